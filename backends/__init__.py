@@ -1,0 +1,1 @@
+"""The backends that write a plan folder: CSV, FMU, Modelica table, C arrays, plots."""

@@ -1,0 +1,58 @@
+"""Named tolerances and thresholds, in one place so that lint, planner and verifier agree.
+
+Every number here is part of the contract with users: changing one changes which task files pass lint or which
+plans pass the certificate. Each is tested on both sides of its threshold.
+"""
+
+import math
+
+# --- task files ------------------------------------------------------------------------------------------------
+#: Largest task file read [bytes]. Task files are hand-written; a bigger file is almost surely not one, and
+#: parsing it would take seconds.
+MAX_TASK_FILE_BYTES = 512 * 1024
+#: Largest number of YAML nodes a task file may expand to once aliases are followed (guards against alias bombs).
+MAX_TASK_NODES = 100_000
+#: Deepest nesting of YAML collections accepted.
+MAX_TASK_DEPTH = 64
+
+# --- geometry ----------------------------------------------------------------------------------------------------
+#: Shortest segment accepted [m].
+MIN_SEGMENT_LENGTH = 1e-6
+#: How far an arc's end may be from the circle through its start [m].
+ARC_RADIUS_TOLERANCE = 1e-6
+#: sin of the smallest angle between (start - center) and (to - center) for an arc to define its own plane;
+#: below it the three points are collinear and the arc needs `normal`.
+ARC_COLLINEAR_SINE = 1e-9
+#: How far a point may be from where it should be (a path that must close, q_init vs start) [m].
+POINT_TOLERANCE = 1e-6
+
+# --- junctions and transitions (Huang and McClamroch) ------------------------------------------------------------
+#: Largest angle between the unit tangents on both sides of a junction that still counts as tangent-continuous
+#: [rad]. Above it the junction is a corner and needs a stop (TC302). 1e-3 rad = 0.057 deg: a corner the robot
+#: would round off by less than 1 µm at 1 mm of path.
+CORNER_ANGLE_TOLERANCE = 1e-3
+#: Largest desired force at a transition point crossed at nonzero speed [N] (HM001).
+TRANSITION_FORCE_TOLERANCE = 1e-6
+#: Largest |t . n| (sine of the angle between the path tangent and the surface's tangent plane) at a transition
+#: point crossed at nonzero speed (HM002). 1e-3 = 0.057 deg.
+TRANSITION_TANGENT_TOLERANCE = 1e-3
+#: Largest jump of the desired force at a junction crossed at nonzero speed inside a contact [N] (TC403).
+FORCE_JUMP_TOLERANCE = 1e-6
+
+# --- surfaces ----------------------------------------------------------------------------------------------------
+#: Largest distance of a contact segment's points from its surface's plane [m] (TC304).
+SURFACE_TOLERANCE = 1e-5
+#: Step between the path points checked by the path rules (TC303, TC304, TC305) [m].
+PATH_CHECK_STEP = 0.005
+
+# --- robot -------------------------------------------------------------------------------------------------------
+#: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").
+Q_INIT_TOLERANCE = 1e-3
+#: Slack on joint position limits when checking a configuration that comes from a file [rad].
+JOINT_LIMIT_SLACK = 1e-9
+#: Position IK: converged when the tip is this close to its target [m].
+IK_TOLERANCE = 1e-9
+#: Smallest singular value of the position task Jacobian below which a configuration is singular [m/rad].
+SINGULARITY_THRESHOLD = 1e-2
+
+DEG = math.pi / 180.0

@@ -1,0 +1,54 @@
+"""The exceptions tcmpc raises. Each carries the data a caller needs to explain or fix the problem."""
+
+from __future__ import annotations
+
+
+class TcmpcError(Exception):
+    """Base of every error tcmpc raises on purpose (anything else is a bug in tcmpc)."""
+
+
+class TaskFileError(TcmpcError):
+    """A task file could not be read or has errors; `diagnostics` lists them."""
+
+    def __init__(self, path: str, diagnostics: list) -> None:
+        self.path = path
+        self.diagnostics = diagnostics
+        n = sum(1 for d in diagnostics if d.severity == "error")
+        super().__init__(f"{path}: {n} error(s) in the task file; run `tcmpc lint {path}` to see them")
+
+
+class RobotModelError(TcmpcError):
+    """A robot model could not be loaded or does not fit the task (unknown model, URDF missing or unreadable)."""
+
+    def __init__(self, message: str, *, field: str = "model") -> None:
+        self.field = field
+        super().__init__(message)
+
+
+class UnknownJointError(RobotModelError):
+    """A joint named in the task does not exist in the robot model."""
+
+    def __init__(self, joint: str, available: list[str], *, where: str) -> None:
+        self.joint = joint
+        self.available = list(available)
+        self.where = where
+        super().__init__(
+            f"joint {joint!r} named in {where} is not a joint of the robot (joints: {', '.join(available)})",
+            field=where,
+        )
+
+
+class PathGeometryError(TcmpcError):
+    """A path segment is degenerate (zero length, an arc whose end is not on its circle, an ambiguous arc)."""
+
+    def __init__(self, segment: int, field: str, message: str, hint: str | None = None, code: str = "TC301") -> None:
+        self.segment = segment
+        self.field = field
+        self.hint = hint
+        self.code = code
+        self.reason = message
+        super().__init__(f"segment {segment + 1}: {message}")
+
+
+class UsageError(TcmpcError):
+    """The command line was used wrongly (a missing file, a bad option); exit status 2."""

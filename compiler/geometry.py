@@ -1,0 +1,38 @@
+"""Small rigid-body helpers: rotations from the task file's roll-pitch-yaw in degrees, poses, interpolation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .constants import DEG
+from .task import Pose
+
+
+def rotation_rpy_deg(rpy: tuple[float, float, float]) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) from [roll, pitch, yaw] in [deg] (the URDF convention). Shape (3, 3)."""
+    return pin.rpy.rpyToMatrix(*(float(a) * DEG for a in rpy))
+
+
+def se3(pose: Pose) -> pin.SE3:
+    """A task-file pose as a Pinocchio placement (world frame)."""
+    return pin.SE3(rotation_rpy_deg(pose.rpy), np.asarray(pose.xyz, dtype=float))
+
+
+def interpolate_se3(a: pin.SE3, b: pin.SE3, alpha: float) -> pin.SE3:
+    """Linear interpolation of position and geodesic (slerp) interpolation of orientation, alpha in [0, 1]."""
+    rotation = a.rotation @ pin.exp3(alpha * pin.log3(a.rotation.T @ b.rotation))
+    return pin.SE3(rotation, (1.0 - alpha) * a.translation + alpha * b.translation)
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """v / |v| (v must not be zero)."""
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def orthonormal_complement(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors u, v with (u, v, n) a right-handed orthonormal frame, for a unit vector n."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = unit(np.cross(helper, n))
+    return u, np.cross(n, u)

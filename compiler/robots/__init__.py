@@ -1,0 +1,1 @@
+"""Built-in robot models, as URDF files written for tcmpc from published data."""

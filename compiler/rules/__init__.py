@@ -1,0 +1,63 @@
+"""The lint rules, one module each, run in this order by `tcmpc.lint`.
+
+Each module's docstring says what it checks, why, and shows a task fragment that fails it. Each exports `CODE` and
+`check(context) -> Iterator[Finding]`.
+"""
+
+from __future__ import annotations
+
+from . import (
+    bad_geometry,
+    corner_needs_stop,
+    degenerate_segment,
+    duplicate_name,
+    force_jump,
+    force_profile,
+    force_without_contact,
+    motion_time_order,
+    off_surface,
+    open_cycle,
+    path_in_obstacle,
+    pulling_force,
+    q_init_limits,
+    q_init_mismatch,
+    transition_force,
+    transition_tangent,
+    unknown_joint,
+    unknown_obstacle,
+    unknown_robot,
+    unreachable,
+)
+
+_MODULES = [
+    force_profile,
+    unknown_robot,
+    unknown_joint,
+    q_init_limits,
+    q_init_mismatch,
+    bad_geometry,
+    duplicate_name,
+    motion_time_order,
+    unknown_obstacle,
+    degenerate_segment,
+    corner_needs_stop,
+    unreachable,
+    off_surface,
+    path_in_obstacle,
+    open_cycle,
+    force_without_contact,
+    pulling_force,
+    force_jump,
+    transition_force,
+    transition_tangent,
+]
+
+RULES = [m.check for m in _MODULES]
+
+#: The rules whose findings make the scene unusable for the rules after them.
+_SCENE_RULES = (bad_geometry, duplicate_name, unknown_obstacle)
+
+
+def scene_rules_clean(context) -> bool:
+    """True when no scene rule finds anything (shapes, normals, names and references are usable)."""
+    return not any(any(True for _ in m.check_scene(context)) for m in _SCENE_RULES)
