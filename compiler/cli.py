@@ -61,7 +61,7 @@ def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
         for text in explained:
             click.echo(text)
         if fmt != "github":
-            click.echo(report.summary(everything, len(tasks)), err=bool(everything))
+            click.echo(report.summary(everything, len(tasks)))
     sys.exit(EXIT_LINT if has_errors(everything) else EXIT_OK)
 
 

@@ -83,3 +83,23 @@ def track_points(robot: Robot, points: np.ndarray, q_start: np.ndarray | None, r
         out.append(q)
         previous = q if q is not None else previous
     return out, errors
+
+
+def initial_configuration(robot: Robot, target: np.ndarray, rng: np.random.Generator, is_free, tries: int = 64) -> np.ndarray | None:
+    """A configuration with the tip at `target` for a task that leaves q_init out.
+
+    Among IK solutions from `tries` random starts that `is_free(q)` accepts (collision-free, regular), the one
+    farthest from its joint limits (the smallest margin, as a fraction of each joint's range, largest); None if
+    no start converged to an acceptable solution.
+    """
+    data = robot.model.createData()
+    span = robot.limits.upper - robot.limits.lower
+    best, best_score = None, -np.inf
+    for guess in random_configurations(robot, rng, tries):
+        q, error = solve_position_ik(robot, target, guess, data)
+        if error > IK_TOLERANCE or not is_free(q):
+            continue
+        margin = float(np.min(np.minimum(q - robot.limits.lower, robot.limits.upper - q) / span))
+        if margin > best_score:
+            best, best_score = q, margin
+    return best
