@@ -53,16 +53,24 @@ def body_labels(robot: Robot) -> list[str]:
 def self_collision_pairs(robot: Robot) -> list[tuple[int, int]]:
     """The pairs of robot collision objects checked against each other (indices in robot.geometry).
 
-    Every pair except objects on the same joint, on joints directly connected (parent and child), or both fixed to
-    the base or its first joint: those touch by construction or cannot move relative to each other much.
+    Every pair except objects on the same joint or on joints directly connected (parent and child), and pairs that
+    already overlap in the model's zero configuration (neighbours in the chain that the robot's design keeps apart,
+    like the LWR-IV's flange and forearm around the wrist).
     """
-    objects = robot.geometry.geometryObjects
-    parents = robot.model.parents
+    model, geometry = robot.model, robot.geometry
+    objects = geometry.geometryObjects
+    parents = model.parents
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    placements = [data.oMi[o.parentJoint] * o.placement for o in objects]
     pairs = []
     for i in range(len(objects)):
         for j in range(i + 1, len(objects)):
             a, b = objects[i].parentJoint, objects[j].parentJoint
             if a == b or parents[a] == b or parents[b] == a:
+                continue
+            request, result = coal.CollisionRequest(), coal.CollisionResult()
+            if coal.collide(objects[i].geometry, placements[i], objects[j].geometry, placements[j], request, result):
                 continue
             pairs.append((i, j))
     return pairs

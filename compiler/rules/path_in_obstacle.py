@@ -39,7 +39,11 @@ def check(context: LintContext) -> Iterator[Finding]:
     scene, path = context.scene, context.path
     if scene is None or path is None:
         return
-    for i, segment in enumerate(context.task.task.path):
+    segments = context.task.task.path
+    for i, segment in enumerate(segments):
+        nearby = [segments[k].contact for k in (i - 1, i, i + 1) if 0 <= k < len(segments)]
+        if any(name is not None and name not in scene.surfaces for name in nearby):
+            continue  # an unknown surface (TC204): which obstacle may be touched is unknown
         s = context.sample(i, PATH_CHECK_STEP)
         points = path(s)
         for name, allowed in allowed_distances(context, i).items():
