@@ -78,7 +78,10 @@ class Robot:
     def q_full(self, q: np.ndarray) -> np.ndarray:
         """Full-model configurations from active ones (frozen joints at their value). Shape (..., full nq)."""
         q = np.asarray(q, dtype=float)
-        out = np.broadcast_to(self.frozen_q, q.shape[:-1] + self.frozen_q.shape).copy()
+        if q.ndim == 1:
+            out = self.frozen_q.copy()
+        else:
+            out = np.broadcast_to(self.frozen_q, q.shape[:-1] + self.frozen_q.shape).copy()
         out[..., self.active_index] = q
         return out
 

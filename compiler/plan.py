@@ -1,0 +1,75 @@
+"""The plan stage: every subproblem of a task, in order, each starting where the previous one stopped."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .planner.dynamic import plan_dynamic
+from .planner.naive import plan_naive
+from .planner.problem import build_problem
+from .planner.result import PlanResult, PlanStatus
+from .planner.tcmp import Progress, plan_kinematic
+from .workcell import Workcell, start_configuration
+
+METHODS = ("kinematic", "dynamic", "naive")
+
+
+@dataclass(frozen=True)
+class TaskPlan:
+    """The planning results of a task's subproblems (stops at the first that failed)."""
+
+    method: str
+    seed: int
+    q_start: np.ndarray
+    results: tuple[PlanResult, ...]
+    planning_time: float
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.results) and all(r.ok for r in self.results)
+
+    @property
+    def failed(self) -> PlanResult | None:
+        return next((r for r in self.results if not r.ok), None)
+
+    @property
+    def vertices(self) -> int:
+        return sum(r.vertices for r in self.results)
+
+
+def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = None, time_limit: float | None = None,
+              progress: Progress | None = None) -> TaskPlan:
+    """Plan every subproblem of the workcell's task with one seeded generator.
+
+    `seed`, `method` and `time_limit` override the task's planner settings; the time limit is for the whole task.
+    """
+    task = cell.task
+    seed = task.planner.seed if seed is None else seed
+    method = method or cell.method
+    options = task.planner if time_limit is None else replace(task.planner, time_limit=time_limit)
+    rng = np.random.default_rng(seed)
+    started = time.perf_counter()
+    q = start_configuration(cell, rng)
+    q_start = q.copy()
+    t = 0.0
+    results = []
+    for sub in cell.subproblems:
+        remaining = options.time_limit - (time.perf_counter() - started)
+        problem = build_problem(task, cell.robot, cell.scene, cell.world, cell.path, cell.forces, sub, q, t,
+                                replace(options, time_limit=max(remaining, 1e-3)))
+        if method == "kinematic":
+            result = plan_kinematic(problem, rng, seed=seed, progress=progress)
+        elif method == "dynamic":
+            result = plan_dynamic(problem, rng, seed=seed, progress=progress)
+        elif method == "naive":
+            result = plan_naive(problem, seed=seed)
+        else:
+            raise ValueError(f"unknown planner method {method!r} (one of {', '.join(METHODS)})")
+        results.append(result)
+        if not result.ok:
+            break
+        q, t = result.path.q[-1], float(result.path.t[-1])
+    return TaskPlan(method, seed, q_start, tuple(results), time.perf_counter() - started)

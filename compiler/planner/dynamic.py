@@ -1,0 +1,201 @@
+"""The motion-force planner: an RRT-like tree in the task-constrained state-time space (section 4).
+
+Vertices are (q, q-dot, t) on the leaves, with s-dot and q' = dq/ds. An extension picks a leaf (biased to the
+frontier), the vertex on it nearest to a random configuration, a constant s-ddot in [-c_max, c_max] and a
+null-space input a, and integrates the second-order scheme (`second_order`) until the subtrajectory lands on the
+next or the previous leaf; any violation of a limit, a singularity or a collision discards it. The first edge
+starts from rest; an edge into the last leaf chooses the s-ddot that brings s-dot to zero exactly there, so the
+task ends at rest (method.md). With moving obstacles a vertex at rest may also wait.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+
+import numpy as np
+
+from .checks import Rejection, SampleChecker
+from .kinematics import Kinematics
+from .motion import Edge, self_motion_edge, wait_edge
+from .problem import Problem
+from .result import PlannedPath, PlanResult, PlanStatus
+from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
+from .tcmp import Progress, check_start, choose_leaf, failure, joint_weights
+from .tree import Tree, Vertex
+
+#: How s-ddot is drawn when the motion may go on past the next leaf: uniformly in [-c_max, c_max], to reach a random
+#: speed at the next leaf, to brake to rest at the end of the subproblem, or to brake to rest at the next leaf
+#: (where the arm may then reconfigure in the null space or wait).
+SDDOT_CHOICES = {"uniform": 0.4, "target speed": 0.3, "brake to end": 0.2, "brake to next": 0.1}
+#: At a leaf next to an end of the subproblem, the motion must land there at rest or turn back before it:
+#: probability of the exact braking value (else a stronger deceleration, which turns the motion around).
+BRAKE_AT_END = 0.7
+#: From rest: probability of starting forwards (else backwards, where there is a leaf behind).
+FORWARD_FROM_REST = 0.85
+#: Probability that a vertex at rest waits (moving obstacles only), and for how long [s].
+WAIT_PROBABILITY = 0.25
+WAIT_DURATION = (0.05, 1.0)
+#: Probability that a vertex at rest reconfigures the arm in the null space, and the length of that motion [rad].
+SELF_MOTION_PROBABILITY = 0.3
+SELF_MOTION_LENGTH = (0.05, 0.8)
+
+
+def _braking(sdot: float, distance: float) -> float:
+    """The constant s-ddot that brings s-dot to zero after `distance` [m] (signed like the motion)."""
+    return -sdot * abs(sdot) / (2.0 * distance)
+
+
+def choose_sddot(problem: Problem, vertex: Vertex, rng: np.random.Generator) -> float | None:
+    """s-ddot for an extension from `vertex`, or None when no admissible value exists."""
+    c = problem.options.sddot_max
+    n = problem.n_leaves
+    leaf, sdot = vertex.leaf, vertex.sdot
+    leaves = problem.leaves
+    if sdot == 0.0:
+        forward = leaf == 0 or (leaf < n - 1 and rng.random() < FORWARD_FROM_REST)
+        return float(rng.uniform(0.05 * c, c)) * (1.0 if forward else -1.0)
+    sign = 1 if sdot > 0 else -1
+    ahead = leaf + sign
+    spacing = abs(leaves[ahead] - leaves[leaf])
+    if ahead in (0, n - 1):
+        # The next leaf ends the subproblem: land there at rest, or decelerate harder and turn back before it.
+        brake = _braking(sdot, spacing)
+        if abs(brake) > c:
+            return None
+        if rng.random() < BRAKE_AT_END:
+            return brake
+        return float(rng.uniform(-c, brake)) if sign > 0 else float(rng.uniform(brake, c))
+    kinds = list(SDDOT_CHOICES)
+    kind = kinds[int(rng.choice(len(kinds), p=np.array(list(SDDOT_CHOICES.values()))))]
+    if kind == "brake to end":
+        brake = _braking(sdot, abs((leaves[-1] if sign > 0 else leaves[0]) - leaves[leaf]))
+        if abs(brake) <= c:
+            return brake
+    elif kind == "brake to next":
+        brake = _braking(sdot, spacing)
+        if abs(brake) <= c:
+            return brake
+    elif kind == "target speed":
+        top = float(np.sqrt(sdot * sdot + 2 * c * spacing))
+        target = float(rng.uniform(0.0, top))
+        return float(np.clip((target * target - sdot * sdot) / (2 * spacing) * sign, -c, c))
+    return float(rng.uniform(-c, c))
+
+
+def _null_input(problem: Problem, q: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A null-space input pointing towards a random configuration (the cap in the scheme bounds its effect)."""
+    target = rng.uniform(problem.robot.limits.lower, problem.robot.limits.upper)
+    direction = target - q
+    return direction / max(np.linalg.norm(direction), 1e-12) * float(rng.uniform(0.0, 50.0))
+
+
+def _dynamic_path(edges: list[Edge], t_start: float) -> PlannedPath:
+    """The dense state-time path of a branch: samples of every edge, each vertex once."""
+    keys = ("sdot", "sddot", "qd", "qdd", "tau")
+    s = [edges[0].s[:1]]
+    q = [edges[0].q[:1]]
+    t = [edges[0].t[:1]]
+    extra = {k: [edges[0].extra[k][:1]] for k in keys}
+    for edge in edges:
+        s.append(edge.s[1:])
+        q.append(edge.q[1:])
+        t.append(edge.t[1:])
+        for k in keys:
+            extra[k].append(edge.extra[k][1:])
+    sdot = np.concatenate(extra["sdot"])
+    rest = np.abs(sdot) == 0.0
+    rest[0] = rest[-1] = True
+    t_all = np.concatenate(t)
+    return PlannedPath(np.concatenate(s), np.concatenate(q), t_all - t_all[0] + t_start, rest, sdot=sdot,
+                       sddot=np.concatenate(extra["sddot"]), qd=np.concatenate(extra["qd"]),
+                       qdd=np.concatenate(extra["qdd"]), tau=np.concatenate(extra["tau"]))
+
+
+def _wait_as_dynamic(edge: Edge, kin: Kinematics, problem: Problem) -> Edge:
+    """Give a wait edge the state-time samples of standing still (q-dot = q-ddot = 0, holding torque)."""
+    g = int(problem.leaf_index[edge.leaf_from])
+    tau = kin.holding_torques(edge.q[0], problem.force[g])
+    m = len(edge.s)
+    zeros = np.zeros((m, kin.nq))
+    edge.extra = {"sdot": np.zeros(m), "sddot": np.zeros(m), "qd": zeros, "qdd": zeros, "tau": np.tile(tau, (m, 1)),
+                  "q_prime": np.zeros((m, kin.nq)), "reversal": False}
+    return edge
+
+
+def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
+                 progress: Progress | None = None) -> PlanResult:
+    """Grow the state-time tree from (q_start, 0, t_start) until a vertex at rest on the last leaf."""
+    started = time.perf_counter()
+    options = problem.options
+    kin = Kinematics(problem.robot)
+    checker = SampleChecker(problem)
+    rejection = check_start(problem, kin, checker)
+    if rejection is not None:
+        return PlanResult(PlanStatus.INVALID_START, "dynamic", seed, None, 0, 0, problem.n_leaves, 0,
+                          time.perf_counter() - started, Counter({rejection.key: 1}),
+                          f"invalid start: {rejection.cause} {rejection.subject} {rejection.detail}".strip())
+    n = problem.n_leaves
+    nq = problem.robot.nq
+    root = Vertex(problem.q_start.copy(), 0, problem.t_start, -1, None, np.zeros(nq), None, 0.0)
+    tree = Tree(root, n, joint_weights(problem))
+    rejections: Counter = Counter()
+    moving = problem.scene.moving
+    lower, upper = problem.robot.limits.lower, problem.robot.limits.upper
+    for tried in range(1, options.max_iterations + 1):
+        if time.perf_counter() - started > options.time_limit:
+            return failure(problem, PlanStatus.TIMEOUT, tree, tried - 1, started, rejections, seed, "dynamic")
+        leaf = choose_leaf(tree, rng)
+        parent = tree.nearest(leaf, rng.uniform(lower, upper))
+        vertex = tree.vertices[parent]
+        g = int(problem.leaf_index[leaf])
+        if vertex.sdot == 0.0 and moving and rng.random() < WAIT_PROBABILITY:
+            result = wait_edge(problem, checker, vertex.q, vertex.t, leaf, float(rng.uniform(*WAIT_DURATION)))
+            if isinstance(result, Rejection):
+                rejections[result.key] += 1
+                continue
+            result = _wait_as_dynamic(result, kin, problem)
+            tree.add(Vertex(vertex.q.copy(), leaf, float(result.t[-1]), parent, result, np.zeros(nq),
+                            vertex.q_prime, 0.0))
+            continue
+        if vertex.sdot == 0.0 and rng.random() < SELF_MOTION_PROBABILITY:
+            direction = _null_input(problem, vertex.q, rng)
+            geometric = self_motion_edge(problem, kin, checker, vertex.q, vertex.t, leaf, direction,
+                                         float(rng.uniform(*SELF_MOTION_LENGTH)))
+            if not isinstance(geometric, Rejection):
+                geometric = timed_self_motion(problem, kin, checker, geometric)
+            if isinstance(geometric, Rejection):
+                rejections[geometric.key] += 1
+                continue
+            tree.add(Vertex(geometric.end.copy(), leaf, float(geometric.t[-1]), parent, geometric, np.zeros(nq),
+                            None, 0.0))
+            continue
+        sddot = choose_sddot(problem, vertex, rng)
+        if sddot is None or (sddot == 0.0 and vertex.sdot == 0.0):
+            rejections[("cannot brake", "", int(problem.segment[g]))] += 1
+            continue
+        q_prime = vertex.q_prime
+        if vertex.sdot == 0.0 or q_prime is None:
+            # At rest q' is free (q-dot = 0 whatever it is): start along the task with a random null-space part.
+            w = _null_input(problem, vertex.q, rng) * 0.02
+            q_prime = rest_velocity(kin, vertex.q, problem.dy[g], w)
+        start = DynamicState(vertex.q, q_prime, float(problem.leaves[leaf]), vertex.sdot, vertex.t)
+        result = second_order_edge(problem, kin, checker, start, leaf, sddot, _null_input(problem, vertex.q, rng),
+                                   _null_input(problem, vertex.q, rng))
+        if isinstance(result, Rejection):
+            rejections[result.key] += 1
+            continue
+        end_sdot = float(result.extra["sdot"][-1])
+        if result.leaf_to in (0, n - 1) and end_sdot != 0.0:
+            # Past the first or the last leaf there is no path: an edge may only land there at rest.
+            rejections[("not at rest at an end", "", int(problem.segment[problem.leaf_index[result.leaf_to]]))] += 1
+            continue
+        index = tree.add(Vertex(result.end.copy(), result.leaf_to, float(result.t[-1]), parent, result, np.zeros(nq),
+                                result.extra["q_prime"][-1].copy(), end_sdot))
+        if progress is not None and tried % 50 == 0:
+            progress(tree.leaves_reached[-1], n, len(tree), time.perf_counter() - started)
+        if result.leaf_to == n - 1:
+            edges = [v.edge for v in tree.branch(index)[1:]]
+            return PlanResult(PlanStatus.EXACT, "dynamic", seed, _dynamic_path(edges, problem.t_start), len(tree),
+                              tried, n, n - 1, time.perf_counter() - started, rejections, "exact solution")
+    return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "dynamic")
