@@ -104,11 +104,13 @@ def _dynamic_path(edges: list[Edge], t_start: float) -> PlannedPath:
         for k in keys:
             extra[k].append(edge.extra[k][1:])
     sdot = np.concatenate(extra["sdot"])
-    rest = np.abs(sdot) == 0.0
+    qd = np.concatenate(extra["qd"])
+    # At rest: the tip stands still and so do the joints (a self-motion at rest keeps s-dot = 0 but moves them).
+    rest = (sdot == 0.0) & np.all(qd == 0.0, axis=1)
     rest[0] = rest[-1] = True
     t_all = np.concatenate(t)
     return PlannedPath(np.concatenate(s), np.concatenate(q), t_all - t_all[0] + t_start, rest, sdot=sdot,
-                       sddot=np.concatenate(extra["sddot"]), qd=np.concatenate(extra["qd"]),
+                       sddot=np.concatenate(extra["sddot"]), qd=qd,
                        qdd=np.concatenate(extra["qdd"]), tau=np.concatenate(extra["tau"]))
 
 

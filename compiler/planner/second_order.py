@@ -221,6 +221,10 @@ def timed_self_motion(problem: Problem, kin: Kinematics, checker: SampleChecker,
         qd = q_lam * lam_dot[:, None]
         qdd = q_lamlam * (lam_dot**2)[:, None] + q_lam * lam_ddot[:, None]
         tau = np.array([kin.torques(q[j], qd[j], qdd[j], force) for j in range(m + 1)])
+        # Exactly at rest at both ends (the profile's slope vanishes there; bisection leaves round-off).
+        qd[0] = qd[-1] = 0.0
+        qdd[0], qdd[-1] = q_lamlam[0] * 0.0 + q_lam[0] * lam_ddot[0], q_lam[-1] * lam_ddot[-1]
+        tau[[0, -1]] = [kin.torques(q[j], qd[j], qdd[j], force) for j in (0, m)]
         if np.all(np.abs(qd) <= vlim) and np.all(np.abs(tau) <= tlim):
             break
         duration *= _TIMING_GROWTH

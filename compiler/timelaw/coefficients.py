@@ -1,0 +1,108 @@
+"""Path dynamics on a grid: tau(lambda) = A lambda-ddot + B lambda-dot^2 + C, and the limits that bound it.
+
+Along a fixed joint path q(lambda), q-dot = q' lambda-dot and q-ddot = q'' lambda-dot^2 + q' lambda-ddot, so the
+torques of eq. (16) are linear in (lambda-ddot, lambda-dot^2):
+A = B(q) q', B = B(q) q'' + C(q, q') q', C = g(q) + J^T(q) f_d(s(lambda)). Every joint of the full model is
+included (a frozen joint still holds its torque). toppra and the CasADi smoother use the same arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..forces import ForceProfile
+from ..paths import Path
+from ..robot import Robot
+from ..split import Subproblem
+from .. import task as tm
+from .geometric import JointPath
+
+#: Fraction of each velocity limit kept in reserve by the time laws: they bound the velocity at grid points only,
+#: and between them |q'(lambda)| varies; this absorbs that (the sampled law is checked against the full limits).
+VELOCITY_MARGIN = 1e-3
+
+
+@dataclass(frozen=True)
+class PathDynamics:
+    """Coefficients and limits at the grid points `lam` (N+1 of them) of one joint path.
+
+    A, B, C: shape (N+1, joints) [Nm, Nm, Nm]; tau_max: (N+1, joints) [Nm] (the torque limits, with the
+    segment scales and the time law's margin applied); xmax: (N+1,) the largest lambda-dot^2 the velocity limits
+    allow [rad^2/s^2]; q_prime: (N+1, active joints).
+    """
+
+    lam: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    tau_max: np.ndarray
+    xmax: np.ndarray
+    q_prime: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of grid intervals."""
+        return len(self.lam) - 1
+
+
+def segment_limits(task: tm.Task, robot: Robot, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity (active joints) and torque (every joint) limits at samples on the given segments."""
+    velocity = np.tile(robot.limits.velocity, (len(segments), 1))
+    torque = np.tile(robot.full_limits.torque, (len(segments), 1))
+    for k, segment in enumerate(task.task.path):
+        if segment.limits is not None:
+            mask = segments == k
+            velocity[mask] *= segment.limits.velocity_scale
+            torque[mask] *= segment.limits.torque_scale
+    return velocity, torque
+
+
+def segments_of(path: Path, sub: Subproblem, s: np.ndarray) -> np.ndarray:
+    """The segment of each s, kept inside the subproblem (its end point belongs to its last segment)."""
+    return np.clip(path.segment_index(s), sub.first, sub.last)
+
+
+def path_dynamics(robot: Robot, task: tm.Task, path: Path, forces: ForceProfile, sub: Subproblem, joint_path: JointPath,
+                  lam: np.ndarray) -> PathDynamics:
+    """The coefficients of a joint path at the grid points `lam` [rad]."""
+    model, data = robot.full_model, robot.full_model.createData()
+    q = joint_path.q(lam)
+    q1 = joint_path.q(lam, 1)
+    q2 = joint_path.q(lam, 2)
+    s = joint_path.s(lam)
+    segments = segments_of(path, sub, s)
+    f = forces(s, segments)
+    n, joints = len(lam), model.nv
+    A, B, C = np.empty((n, joints)), np.empty((n, joints)), np.empty((n, joints))
+    zero = np.zeros(joints)
+    for k in range(n):
+        qf, v, a = robot.q_full(q[k]), robot.v_full(q1[k]), robot.v_full(q2[k])
+        gravity = pin.rnea(model, data, qf, zero, zero)
+        A[k] = pin.rnea(model, data, qf, zero, v) - gravity
+        B[k] = pin.rnea(model, data, qf, v, a) - gravity
+        C[k] = gravity
+        if f[k].any():
+            J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+            C[k] += J.T @ f[k]
+    velocity, torque = segment_limits(task, robot, segments)
+    margin = 1.0 - task.time_law.torque_margin
+    speed = np.abs(q1)
+    with np.errstate(divide="ignore"):
+        allowed = velocity * (1.0 - VELOCITY_MARGIN) / np.maximum(speed, 1e-12)
+        xmax = np.min(np.where(speed > 1e-12, allowed**2, np.inf), axis=1)
+    return PathDynamics(lam, A, B, C, torque * margin, xmax, q1)
+
+
+def static_torque_violation(dynamics: PathDynamics, names: tuple[str, ...]) -> tuple[int, int, float, float] | None:
+    """(grid index, joint, |C|, limit) where standing still already exceeds the torque limit, else None.
+
+    If |g + J^T f_d| exceeds a limit somewhere, no timing of the path can be feasible: report it before solving.
+    """
+    ratio = np.abs(dynamics.C) / dynamics.tau_max
+    k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    if ratio[k, j] >= 1.0:
+        return int(k), int(j), float(abs(dynamics.C[k, j])), float(dynamics.tau_max[k, j])
+    return None

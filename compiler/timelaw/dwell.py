@@ -1,0 +1,54 @@
+"""Standing still on the path: building up or releasing the contact force at a stop, or waiting."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..forces import smoothstep
+from ..trajectory import TrajectoryPart
+from .coefficients import segment_limits
+from .reference import TimeLawInfeasible
+
+#: The quintic smoothstep's largest slope is 1.875 times its mean: the build-up lasts 1.875 |df| / force_rate so
+#: that the force never changes faster than `time_law.force_rate`.
+_PEAK_SLOPE = 1.875
+
+
+def force_dwell(cell, q: np.ndarray, s: float, segment: int, f_from: np.ndarray, f_to: np.ndarray, period: float,
+                label: str, *, duration: float | None = None, segment_before: int | None = None) -> TrajectoryPart:
+    """Hold q (active joints) at rest while the desired force goes from f_from to f_to (smoothly, C2) [N].
+
+    Raises:
+        TimeLawInfeasible: the torque to hold the force exceeds a limit during the build-up.
+    """
+    robot = cell.robot
+    change = float(np.linalg.norm(np.asarray(f_to) - np.asarray(f_from)))
+    if duration is None:
+        duration = _PEAK_SLOPE * change / cell.task.time_law.force_rate
+    n = max(1, int(math.ceil(duration / period - 1e-9)))
+    times = np.arange(n + 1) * period
+    alpha = smoothstep(times / max(n * period, 1e-300))
+    force = np.asarray(f_from) + alpha[:, None] * (np.asarray(f_to) - np.asarray(f_from))
+    model, data = robot.full_model, robot.full_model.createData()
+    qf = robot.q_full(q)
+    zero = np.zeros(model.nv)
+    gravity = pin.rnea(model, data, qf, zero, zero).copy()
+    J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+    tau = gravity + force @ J
+    segments = np.full(n + 1, segment)
+    if segment_before is not None:
+        segments[0] = segment_before
+    _, limit = segment_limits(cell.task, robot, segments)
+    over = np.abs(tau) > limit
+    if over.any():
+        k, j = np.argwhere(over)[0]
+        raise TimeLawInfeasible(
+            f"holding {np.linalg.norm(force[k]):.1f} N at s = {s:.4f} m needs {abs(tau[k, j]):.1f} Nm on "
+            f"{robot.joint_names[j]}, above its limit {limit[k, j]:.1f} Nm", joint=robot.joint_names[j], s=s)
+    zeros = np.zeros((n + 1, model.nv))
+    tip_d = np.tile(cell.path(s), (n + 1, 1))
+    return TrajectoryPart(label, times, np.full(n + 1, s), np.tile(qf, (n + 1, 1)), zeros, zeros.copy(), tau, tip_d,
+                          force, segments, np.ones(n + 1, dtype=bool))

@@ -1,0 +1,316 @@
+"""The time law of a whole task: every planned piece timed, force build-ups at rest, moves, joined and sampled.
+
+For each joint path between rest points: the path dynamics on a grid, toppra's time-optimal T* (the reference),
+then the CasADi smoothed law warm-started from it (toppra's law is used if IPOPT fails, and the report says so).
+The law is sampled at the output rate; if a sample between grid points exceeds a torque or velocity limit (the
+grid only bounds the torques at its points), the grid is refined and the piece solved again.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pinocchio as pin
+
+from ..plan import TaskPlan
+from ..split import Subproblem
+from ..trajectory import Trajectory, TrajectoryPart, join_parts
+from ..workcell import Workcell
+from .coefficients import PathDynamics, path_dynamics, segment_limits, segments_of, static_torque_violation
+from .dwell import force_dwell
+from .geometric import Dwell, JointPath, split_pieces
+from .moves import joint_move
+from .reference import TimeLawInfeasible, time_optimal
+from .sampling import node_times, sample_at, sample_law
+from .smoothing import smooth_law
+
+#: Grid sizes used (one solver each): the smallest whose spacing is at most GRID_SPACING [rad] is chosen.
+GRID_SIZES = (50, 100, 200, 400, 800)
+GRID_SPACING = 0.01
+#: Relative slack on the limits when checking the sampled law (round-off only).
+CHECK_SLACK = 1e-9
+#: Width of the moving average in time applied to the smoothed law at smoothing = 1 [s] (proportional to
+#: `time_law.smoothing`): it turns every step of the law's acceleration into a ramp, so torques are continuous.
+FILTER_WIDTH = 0.006
+#: Where the sampled law exceeds a limit (between grid points, or where the moving average weighs the law's
+#: terms differently), the limits of the grid points that shape it are lowered by the excess (and this safety
+#: factor) and the law solved again, at most this many times.
+TIGHTEN_TRIES = 8
+TIGHTEN_SAFETY = 0.995
+#: Attempts at which the grid is refined (doubled) before solving again.
+REFINE_AT = (2, 4, 6)
+#: When the corrections do not settle, the law is slowed down uniformly in steps of this factor, up to MAX_STRETCH.
+STRETCH_STEP, MAX_STRETCH = 1.01, 3.0
+
+
+@dataclass(frozen=True)
+class PieceTiming:
+    """How one joint path was timed: durations [s], the law used, solver figures."""
+
+    duration: float
+    time_optimal: float
+    law: str
+    grid: int
+    toppra_time: float
+    casadi_time: float
+    casadi_build_time: float
+    iterations: int
+    status: str
+
+
+@dataclass(frozen=True)
+class SubproblemTiming:
+    """The timing of one subproblem: its pieces, its duration and the time-optimal duration of the same paths."""
+
+    index: int
+    s_start: float
+    s_end: float
+    duration: float
+    time_optimal: float
+    pieces: tuple[PieceTiming, ...]
+
+
+@dataclass(frozen=True)
+class TimedTask:
+    """The sampled trajectory and how it was timed."""
+
+    trajectory: Trajectory
+    subproblems: tuple[SubproblemTiming, ...]
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def duration(self) -> float:
+        return self.trajectory.duration
+
+    @property
+    def time_optimal_duration(self) -> float:
+        """toppra's T* for every planned path, plus the same dwells and moves [s]."""
+        motion = sum(sp.duration for sp in self.subproblems)
+        optimal = sum(sp.time_optimal for sp in self.subproblems)
+        return self.duration - motion + optimal
+
+
+#: Target time between grid points of the time law [s]: the grid is placed evenly in time along toppra's
+#: time-optimal law, so the law can ramp torques over several grid points wherever it needs to, rest ends included.
+GRID_TIME_STEP = 0.002
+
+
+def time_uniform_grid(lam: np.ndarray, x: np.ndarray, n: int) -> np.ndarray:
+    """n+1 grid points on the path spaced evenly in time along the law x = lambda-dot^2 given on `lam`."""
+    t_nodes = node_times(lam, x)
+    times = np.linspace(0.0, t_nodes[-1], n + 1)
+    _, value, _, _ = sample_at(lam, x, times)
+    value[0], value[-1] = lam[0], lam[-1]
+    return np.maximum.accumulate(value)
+
+
+def _grid_size(length: float, requested: int | None) -> int:
+    if requested is not None:
+        return requested
+    return next((n for n in GRID_SIZES if length / n <= GRID_SPACING), GRID_SIZES[-1])
+
+
+def _grid_size_for(duration: float) -> int:
+    return next((n for n in GRID_SIZES if duration / n <= GRID_TIME_STEP), GRID_SIZES[-1])
+
+
+def _finer(n: int) -> int | None:
+    larger = [g for g in GRID_SIZES if g > n]
+    return larger[0] if larger else None
+
+
+def _sample(cell: Workcell, sub: Subproblem, joint_path: JointPath, lam_t: np.ndarray, lamd: np.ndarray,
+            lamdd: np.ndarray, label: str, times: np.ndarray) -> TrajectoryPart:
+    robot = cell.robot
+    model, data = robot.full_model, robot.full_model.createData()
+    q = joint_path.q(lam_t)
+    q1, q2 = joint_path.q(lam_t, 1), joint_path.q(lam_t, 2)
+    s = joint_path.s(lam_t)
+    segments = segments_of(cell.path, sub, s)
+    qd = q1 * lamd[:, None]
+    qdd = q2 * (lamd**2)[:, None] + q1 * lamdd[:, None]
+    force = cell.forces(s, segments)
+    qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
+    tau = np.empty_like(qf)
+    for k in range(len(times)):
+        tau[k] = pin.rnea(model, data, qf[k], vf[k], af[k])
+        if force[k].any():
+            J = pin.computeFrameJacobian(model, data, qf[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+            tau[k] += J.T @ force[k]
+    rest = lamd == 0.0
+    return TrajectoryPart(label, times, s, qf, vf, af, tau, cell.path(s), force, segments, rest)
+
+
+def _violation(cell: Workcell, part: TrajectoryPart) -> str | None:
+    velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
+    active = cell.robot.active_index
+    over_v = np.abs(part.qd[:, active]) > velocity * (1 + CHECK_SLACK)
+    over_t = np.abs(part.tau) > torque * (1 + CHECK_SLACK)
+    if over_t.any():
+        k, j = np.argwhere(over_t)[0]
+        return f"torque of {cell.robot.joint_names[j]} {abs(part.tau[k, j]):.2f} Nm > {torque[k, j]:.2f} Nm at s = {part.s[k]:.4f} m"
+    if over_v.any():
+        k, j = np.argwhere(over_v)[0]
+        return f"velocity of {cell.robot.active_joints[j]} at s = {part.s[k]:.4f} m"
+    return None
+
+
+def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
+    """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints."""
+    velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
+    active = cell.robot.active_index
+    return np.maximum(np.max(np.abs(part.tau) / torque, axis=1),
+                      np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
+
+
+def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
+               period: float) -> tuple[TrajectoryPart, PieceTiming]:
+    """Time one joint path between two rests and sample it.
+
+    Raises:
+        TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
+            limit, or toppra finds the path uncontrollable).
+    """
+    task, robot = cell.task, cell.robot
+    n = _grid_size(joint_path.length, task.time_law.grid)
+    lam = np.linspace(0.0, joint_path.length, n + 1)
+    dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam)
+    violation = static_torque_violation(dynamics, robot.joint_names)
+    if violation is not None:
+        k, j, value, limit = violation
+        s = float(joint_path.s(lam[k]))
+        raise TimeLawInfeasible(
+            f"holding the path needs {value:.1f} Nm on {robot.joint_names[j]} at s = {s:.4f} m, above its limit "
+            f"{limit:.1f} Nm (|g + J^T f_d| with the torque margin): no timing can be feasible",
+            joint=robot.joint_names[j], s=s)
+    reference = time_optimal(dynamics, joint_path)
+    if task.time_law.grid is None:
+        # Re-grid evenly in time along the time-optimal law, and solve again on that grid.
+        lam = time_uniform_grid(lam, reference.x, _grid_size_for(reference.duration))
+        dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam)
+        reference = time_optimal(dynamics, joint_path)
+    width = FILTER_WIDTH * smoothing
+    tighten = np.ones(len(lam))
+    solve_time = build_time = 0.0
+    for attempt in range(TIGHTEN_TRIES):
+        if attempt in REFINE_AT and task.time_law.grid is None and _finer(len(lam) - 1) is not None:
+            # Still over a limit: the grid does not resolve the path dynamics there; refine it and keep the
+            # corrections made so far.
+            finer = time_uniform_grid(lam, x, _finer(len(lam) - 1))
+            tighten = np.interp(finer, lam, tighten)
+            lam = finer
+            dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam)
+            reference = time_optimal(dynamics, joint_path)
+        tightened = replace(dynamics, tau_max=dynamics.tau_max * tighten[:, None], xmax=dynamics.xmax * tighten**2)
+        warm = np.minimum(reference.x, tightened.xmax)
+        smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, warm, period,
+                            width / period)
+        solve_time += smooth.solve_time
+        build_time += smooth.build_time
+        if smooth.ok:
+            x, law, duration = smooth.x, "casadi", smooth.duration
+        else:
+            fallback = time_optimal(tightened, joint_path)
+            x, law, duration = fallback.x, f"toppra (IPOPT: {smooth.status})", fallback.duration
+        times, lam_t, lamd, lamdd = sample_law(lam, x, period, width)
+        part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
+        ratio = _ratios(cell, part)
+        over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
+        if not len(over):
+            timing = PieceTiming(duration + width, reference.duration, law, len(lam) - 1, reference.solve_time,
+                                 solve_time, build_time, smooth.iterations, smooth.status)
+            return part, timing
+        # The filtered sample at t depends on the law over [t - width, t]: lower the limits at the grid points
+        # there (and one beyond on each side) by the excess, and solve again.
+        t_nodes = node_times(lam, x)
+        spacing = float(np.max(np.diff(t_nodes)))
+        for k in over:
+            near = (t_nodes >= times[k] - width - spacing) & (t_nodes <= times[k] + spacing)
+            tighten[near] = np.minimum(tighten[near], TIGHTEN_SAFETY / ratio[k])
+    # Last resort: slow the whole law down (velocities scale with 1 / stretch, the dynamic part of the torques with
+    # 1 / stretch^2, the holding torques not at all, and those are within the limits).
+    stretch = 1.0
+    while stretch < MAX_STRETCH:
+        stretch *= STRETCH_STEP
+        times, lam_t, lamd, lamdd = sample_law(lam, x / stretch**2, period, width)
+        part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
+        if np.all(_ratios(cell, part) <= 1.0 + CHECK_SLACK):
+            duration = float(node_times(lam, x / stretch**2)[-1])
+            timing = PieceTiming(duration + width, reference.duration, law + f", slowed by {stretch:.3f}", len(lam) - 1,
+                                 reference.solve_time, solve_time, build_time, smooth.iterations, smooth.status)
+            return part, timing
+    raise TimeLawInfeasible(f"{label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
+                            f"{_violation(cell, part)}")
+
+
+def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float) -> TrajectoryPart:
+    duration = dwell.t1 - dwell.t0
+    n = int(math.ceil(duration / period - 1e-9))
+    segment = int(segments_of(cell.path, sub, np.array([dwell.s]))[0])
+    return force_dwell(cell, dwell.q, dwell.s, segment, cell.forces(np.array([dwell.s]), np.array([segment]))[0],
+                       cell.forces(np.array([dwell.s]), np.array([segment]))[0], period, "wait", duration=n * period)
+
+
+def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None,
+              smoothing: float | None = None) -> TimedTask:
+    """Time every subproblem of a planned task and join them, with force build-ups at rest and the moves."""
+    task = cell.task
+    rate = rate or task.output.rate
+    period = 1.0 / rate
+    smoothing = task.time_law.smoothing if smoothing is None else smoothing
+    robot = cell.robot
+    parts: list[TrajectoryPart] = []
+    timings: list[SubproblemTiming] = []
+    notes: list[str] = []
+    first, last = cell.subproblems[0], cell.subproblems[-1]
+    q_start = plan.results[0].path.q[0]
+    if task.task.approach is not None:
+        parts.append(joint_move(cell, robot.to_model_units(task.task.approach.q), q_start, task.task.approach,
+                                period, "approach", s=0.0, segment=first.first))
+    start_force = cell.forces(np.array([0.0]), np.array([first.first]))[0]
+    if np.any(start_force):
+        parts.append(force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period,
+                                 f"force build-up at s = 0"))
+    for sub, result in zip(cell.subproblems, plan.results):
+        pieces = split_pieces(result.path)
+        piece_timings = []
+        for k, piece in enumerate(pieces):
+            if isinstance(piece, Dwell):
+                parts.append(_dwell_part(cell, sub, piece, period))
+                continue
+            label = f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if len(pieces) > 1 else "")
+            part, timing = time_piece(cell, sub, piece, label, smoothing, period)
+            parts.append(part)
+            piece_timings.append(timing)
+            if not timing.law.startswith("casadi"):
+                notes.append(f"{label}: the smoothed law failed ({timing.status}); toppra's time-optimal law is used")
+        timings.append(SubproblemTiming(sub.index, sub.s_start, sub.s_end, sum(p.duration for p in piece_timings),
+                                        sum(p.time_optimal for p in piece_timings), tuple(piece_timings)))
+        q_end = result.path.q[-1]
+        if sub is not last:
+            after = cell.subproblems[sub.index + 1]
+            f_in = cell.forces(np.array([sub.s_end]), np.array([sub.last]))[0]
+            f_out = cell.forces(np.array([sub.s_end]), np.array([after.first]))[0]
+            if np.any(f_in != f_out):
+                parts.append(force_dwell(cell, q_end, sub.s_end, after.first, f_in, f_out, period,
+                                         f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at "
+                                         f"s = {sub.s_end:.4f} m", segment_before=sub.last))
+    q_end = plan.results[-1].path.q[-1]
+    end_force = cell.forces(np.array([last.s_end]), np.array([last.last]))[0]
+    if np.any(end_force):
+        parts.append(force_dwell(cell, q_end, last.s_end, last.last, end_force, np.zeros(3), period,
+                                 f"force release at s = {last.s_end:.4f} m"))
+    if task.task.retract is not None:
+        parts.append(joint_move(cell, q_end, robot.to_model_units(task.task.retract.q), task.task.retract, period,
+                                "retract", s=last.s_end, segment=last.last))
+    data = robot.full_model.createData()
+    q_all = np.concatenate([p.q if i == 0 else p.q[1:] for i, p in enumerate(parts)])
+    tip = np.empty((len(q_all), 3))
+    for k, qf in enumerate(q_all):
+        pin.forwardKinematics(robot.full_model, data, qf)
+        tip[k] = pin.updateFramePlacement(robot.full_model, data, robot.full_tip_frame).translation
+    trajectory = join_parts(parts, robot.joint_names, rate, tip)
+    return TimedTask(trajectory, tuple(timings), tuple(notes))

@@ -1,0 +1,75 @@
+"""Jerk-limited rest-to-rest joint moves with Ruckig: the approach to q_init and the retract to a home pose.
+
+Ruckig computes a time-optimal, jerk-limited, time-synchronised move under the joint velocity limits and the move's
+acceleration and jerk limits (the community version, offline: never its intermediate waypoints, which need a
+network service). Ruckig knows nothing of torques or obstacles, so the move is sampled and checked afterwards:
+collisions at every sample, and the torques by inverse dynamics.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+from ruckig import InputParameter, Result, Ruckig, Trajectory as RuckigTrajectory
+
+from ..constants import DEG
+from ..trajectory import TrajectoryPart
+from .. import task as tm
+from .reference import TimeLawInfeasible
+
+
+def joint_move(cell, q_from: np.ndarray, q_to: np.ndarray, move: tm.Move, period: float, label: str, *,
+               s: float, segment: int, t_offset: float = 0.0) -> TrajectoryPart:
+    """A rest-to-rest move between two active-joint configurations [rad], sampled every `period` [s].
+
+    Raises:
+        TimeLawInfeasible: Ruckig fails, the move hits an obstacle, or it exceeds a torque limit.
+    """
+    robot = cell.robot
+    n = robot.nq
+    otg = Ruckig(n)
+    inp = InputParameter(n)
+    inp.current_position = list(map(float, q_from))
+    inp.current_velocity = [0.0] * n
+    inp.current_acceleration = [0.0] * n
+    inp.target_position = list(map(float, q_to))
+    inp.target_velocity = [0.0] * n
+    inp.target_acceleration = [0.0] * n
+    inp.max_velocity = list(map(float, robot.limits.velocity))
+    inp.max_acceleration = [move.acceleration * DEG] * n
+    inp.max_jerk = [move.jerk * DEG] * n
+    trajectory = RuckigTrajectory(n)
+    result = otg.calculate(inp, trajectory)
+    if result not in (Result.Working, Result.Finished):
+        raise TimeLawInfeasible(f"the {label} move could not be computed (Ruckig: {result})")
+    duration = float(trajectory.duration)
+    steps = max(1, int(math.ceil(duration / period - 1e-9)))
+    times = np.arange(steps + 1) * period
+    q = np.empty((steps + 1, n))
+    qd = np.empty((steps + 1, n))
+    qdd = np.empty((steps + 1, n))
+    for k, t in enumerate(times):
+        p, v, a = trajectory.at_time(min(float(t), duration))
+        q[k], qd[k], qdd[k] = p, v, a
+    q[-1], qd[-1], qdd[-1] = q_to, 0.0, 0.0
+    data = robot.model.createData()
+    for k in range(steps + 1):
+        hit = cell.world.first_collision(q[k], segment, t_offset + float(times[k]), data)
+        if hit is not None:
+            raise TimeLawInfeasible(f"the {label} move collides ({hit}) at t = {times[k]:.3f} s; choose another "
+                                    f"home configuration")
+    model, fdata = robot.full_model, robot.full_model.createData()
+    qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
+    tau = np.array([pin.rnea(model, fdata, qf[k], vf[k], af[k]) for k in range(steps + 1)])
+    limit = robot.full_limits.torque
+    over = np.abs(tau) > limit
+    if over.any():
+        k, j = np.argwhere(over)[0]
+        raise TimeLawInfeasible(f"the {label} move needs {abs(tau[k, j]):.1f} Nm on {robot.joint_names[j]} (limit "
+                                f"{limit[j]:.1f} Nm); lower task.{label}.acceleration or .jerk", joint=robot.joint_names[j])
+    rest = np.zeros(steps + 1, dtype=bool)
+    rest[0] = rest[-1] = True
+    return TrajectoryPart(label, times, np.full(steps + 1, s), qf, vf, af, tau, np.tile(cell.path(s), (steps + 1, 1)),
+                          np.zeros((steps + 1, 3)), np.full(steps + 1, -1), rest)

@@ -1,0 +1,139 @@
+"""The CasADi time law: minimum time plus a torque-rate penalty, under the torque and velocity limits.
+
+With x = lambda-dot^2 at the grid points (piecewise linear in lambda) and u = lambda-ddot constant on each grid
+interval, x_{k+1} - x_k = 2 dlambda u_k and the torques A u + B x + C are linear in (u, x) (Verscheure et al.,
+IEEE TAC 2009). The duration sum 2 dlambda / (sqrt(x_k) + sqrt(x_{k+1})) is minimised together with
+
+    smoothing * RATE_WEIGHT * (N / joints) * sum || delta tau / tau_M ||^2,
+
+over every change of the torque along the law, relative to the limits: across each grid interval (where the
+path's curvature may change it), at each grid point (where the acceleration steps) and from and to the holding
+torque at the rest ends; the factor N makes the penalty a
+discretization of an integral, so its weight does not depend on the grid. The duration is measured in units of
+toppra's T* on the same path, so `smoothing` trades a fraction of the time-optimal duration for smoothness.
+Torques are bounded at both ends of every interval (as toppra's Interpolation scheme). IPOPT solves it, warm
+started from toppra's answer; one solver is built per grid size and reused.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from .coefficients import PathDynamics
+from .reference import duration_of
+
+#: Scale of the torque-rate penalty at smoothing = 1 (calibrated on the whiteboard examples so that smoothing 1
+#: costs about 1 % of the time-optimal duration; see benchmarks/bench_timelaw.py).
+RATE_WEIGHT = 0.05
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class SmoothLaw:
+    """The smoothed law: lambda-dot^2 at the grid points, its duration [s], IPOPT's status and timings [s]."""
+
+    x: np.ndarray
+    duration: float
+    status: str
+    iterations: int
+    solve_time: float
+    build_time: float
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+class _Solver:
+    def __init__(self, n: int, m: int) -> None:
+        started = time.perf_counter()
+        opti = ca.Opti()
+        x = opti.variable(n + 1)
+        A, B, C = (opti.parameter(n + 1, m) for _ in range(3))
+        tau_max = opti.parameter(n + 1, m)
+        xmax = opti.parameter(n + 1)
+        dlam = opti.parameter(n)
+        weight = opti.parameter()
+        t_ref = opti.parameter()
+        tau_scale = opti.parameter(1, m)
+        period = opti.parameter()
+        step_time = opti.parameter()
+        spread = opti.parameter()
+        u = (x[1:] - x[:-1]) / (2 * dlam)
+        left = A[:-1, :] * ca.repmat(u, 1, m) + B[:-1, :] * ca.repmat(x[:-1], 1, m) + C[:-1, :]
+        right = A[1:, :] * ca.repmat(u, 1, m) + B[1:, :] * ca.repmat(x[1:], 1, m) + C[1:, :]
+        opti.subject_to(x[0] == 0)
+        opti.subject_to(x[n] == 0)
+        opti.subject_to(opti.bounded(0, x, xmax))
+        opti.subject_to(opti.bounded(ca.vec(-tau_max[:-1, :]), ca.vec(left), ca.vec(tau_max[:-1, :])))
+        opti.subject_to(opti.bounded(ca.vec(-tau_max[1:, :]), ca.vec(right), ca.vec(tau_max[1:, :])))
+        roots = ca.sqrt(x + _EPS)
+        duration = ca.sum1(2 * dlam / (roots[:-1] + roots[1:]))
+        # The torque steps the sampled law will show, per output period, relative to the limits: across each
+        # interval (the path's curvature can change the torque there), and at each grid point and the rest ends
+        # (where the acceleration steps: the sampler's moving average spreads those over `spread` periods).
+        scale = ca.repmat(tau_scale, n, 1)
+        across = (right - left) / scale * (period / step_time)
+        at_points = (left[1:, :] - right[:-1, :]) / ca.repmat(tau_scale, n - 1, 1) / spread
+        ends = ca.vertcat(left[0, :] - C[0, :], C[n, :] - right[n - 1, :]) / ca.repmat(tau_scale, 2, 1) / spread
+        largest = opti.variable()
+        for steps in (across, at_points, ends):
+            opti.subject_to(opti.bounded(-largest, ca.vec(steps), largest))
+        opti.subject_to(largest >= 0)
+        opti.set_initial(largest, 1.0)
+        opti.minimize(duration / t_ref + weight * RATE_WEIGHT * largest)
+        opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
+                    {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 2000,
+                     "bound_relax_factor": 0.0})
+        self.opti, self.x = opti, x
+        self.params = (A, B, C, tau_max, xmax, dlam, weight, t_ref, tau_scale, period, step_time, spread)
+        self.build_time = time.perf_counter() - started
+        self._fresh = True
+
+    def solve(self, dynamics: PathDynamics, weight: float, t_ref: float, tau_scale: np.ndarray,
+              x0: np.ndarray, output_period: float, spread_periods: float) -> SmoothLaw:
+        A, B, C, tau_max, xmax, dlam, w, t, scale, period, step_time, spread = self.params
+        opti = self.opti
+        for parameter, value in ((A, dynamics.A), (B, dynamics.B), (C, dynamics.C), (tau_max, dynamics.tau_max),
+                                 (xmax, np.minimum(dynamics.xmax, 1e8)), (dlam, np.diff(dynamics.lam)),
+                                 (w, weight), (t, t_ref), (scale, tau_scale.reshape(1, -1)),
+                                 (period, output_period), (step_time, t_ref / dynamics.n),
+                                 (spread, max(spread_periods, 1.0))):
+            opti.set_value(parameter, value)
+        opti.set_initial(self.x, x0)
+        started = time.perf_counter()
+        try:
+            solution = opti.solve()
+            x = np.asarray(solution.value(self.x), dtype=float).ravel()
+            stats = solution.stats()
+        except RuntimeError:
+            stats = opti.stats()
+            x = np.asarray(opti.debug.value(self.x), dtype=float).ravel()
+        elapsed = time.perf_counter() - started
+        x = np.maximum(x, 0.0)
+        x[0] = x[-1] = 0.0
+        build_time, self._fresh = (self.build_time if self._fresh else 0.0), False
+        return SmoothLaw(x, duration_of(dynamics.lam, x), str(stats.get("return_status", "unknown")),
+                         int(stats.get("iter_count", -1)), elapsed, build_time)
+
+
+@lru_cache(maxsize=8)
+def solver(n: int, m: int) -> _Solver:
+    """The solver for grids of n intervals and m joints (built on first use, then reused)."""
+    return _Solver(n, m)
+
+
+def smooth_law(dynamics: PathDynamics, smoothing: float, t_ref: float, tau_scale: np.ndarray, x_warm: np.ndarray,
+               period: float = 1e-3, spread: float = 1.0) -> SmoothLaw:
+    """Solve the smoothed law on one joint path's grid, warm started from `x_warm` (toppra's).
+
+    `period` is the output period [s] the steps are measured on, `spread` how many periods the sampler spreads an
+    acceleration step over.
+    """
+    return solver(dynamics.n, dynamics.A.shape[1]).solve(dynamics, smoothing, t_ref, tau_scale, 0.95**2 * x_warm,
+                                                         period, spread)
