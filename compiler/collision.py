@@ -1,7 +1,7 @@
 """The planner's collision world: robot bodies against the scene and against themselves, with Pinocchio and coal.
 
 Every robot body keeps `scene.clearance` from every obstacle (a coal security margin, so a collision query is a
-clearance query). Two exceptions, both about the tool tip touching a contact surface by design:
+clearance query; the margin carries half the check resolution, so the clearance holds between checks too). Two exceptions, both about the tool tip touching a contact surface by design:
 - on a contact segment, and on the free segments right before and after it, the tool is checked against the
   surface's obstacle with no margin and without its last CONTACT_TIP_ALLOWANCE towards the tip (the "shaft"), so
   the tip may touch the surface, tilted, but the tool may not go into it;
@@ -18,13 +18,22 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from .robot import TOOL_BODY, Robot
+from .robot import TOOL_BODY, Robot, body_labels, self_collision_pairs
 from .scene import Scene, SceneObstacle
 from . import task as tm
 
 #: Length of the tool, from its tip, that may touch a contact surface's obstacle [m] (at most half the tool).
 CONTACT_TIP_ALLOWANCE = 0.02
 SHAFT = "tool shaft"
+#: Largest displacement of any point of the robot between two collision checks of the planner [m] (at most half
+#: the clearance). Every pair is checked with its distance plus half of it, so that between two checked
+#: configurations no point comes closer than the required distance.
+CHECK_RESOLUTION = 0.005
+
+
+def check_resolution(clearance: float) -> float:
+    """The planner's check resolution for a scene's clearance [m]."""
+    return min(CHECK_RESOLUTION, clearance / 2) if clearance > 0 else CHECK_RESOLUTION / 2
 
 
 def obstacle_geometry(obstacle: SceneObstacle) -> coal.CollisionGeometry:
@@ -37,43 +46,6 @@ def obstacle_geometry(obstacle: SceneObstacle) -> coal.CollisionGeometry:
     if s.kind == "cylinder":
         return coal.Cylinder(s.radius, 2 * s.half_length)
     return coal.Capsule(s.radius, 2 * s.half_length)
-
-
-def body_labels(robot: Robot) -> list[str]:
-    """A readable name per robot collision object: its link's name (with a number if the link has several)."""
-    frames = [robot.model.frames[o.parentFrame].name if o.name != TOOL_BODY else TOOL_BODY
-              for o in robot.geometry.geometryObjects]
-    labels = []
-    for k, name in enumerate(frames):
-        same = [i for i, f in enumerate(frames) if f == name]
-        labels.append(name if len(same) == 1 else f"{name}[{same.index(k) + 1}]")
-    return labels
-
-
-def self_collision_pairs(robot: Robot) -> list[tuple[int, int]]:
-    """The pairs of robot collision objects checked against each other (indices in robot.geometry).
-
-    Every pair except objects on the same joint or on joints directly connected (parent and child), and pairs that
-    already overlap in the model's zero configuration (neighbours in the chain that the robot's design keeps apart,
-    like the LWR-IV's flange and forearm around the wrist).
-    """
-    model, geometry = robot.model, robot.geometry
-    objects = geometry.geometryObjects
-    parents = model.parents
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-    placements = [data.oMi[o.parentJoint] * o.placement for o in objects]
-    pairs = []
-    for i in range(len(objects)):
-        for j in range(i + 1, len(objects)):
-            a, b = objects[i].parentJoint, objects[j].parentJoint
-            if a == b or parents[a] == b or parents[b] == a:
-                continue
-            request, result = coal.CollisionRequest(), coal.CollisionResult()
-            if coal.collide(objects[i].geometry, placements[i], objects[j].geometry, placements[j], request, result):
-                continue
-            pairs.append((i, j))
-    return pairs
 
 
 def _shaft(robot: Robot) -> pin.GeometryObject | None:
@@ -105,6 +77,8 @@ class CollisionWorld:
     def __init__(self, robot: Robot, scene: Scene, task: tm.Task) -> None:
         self.robot = robot
         self.scene = scene
+        self.resolution = check_resolution(scene.clearance)
+        slack = self.resolution / 2
         gm = robot.geometry.copy()
         labels = body_labels(robot)
         n_robot = len(labels)
@@ -119,15 +93,15 @@ class CollisionWorld:
         self.moving = [(self.obstacle_index[o.name], o) for o in scene.obstacles if o.moving]
         pairs: list[Pair] = []
         for i, j in self_collision_pairs(robot):
-            pairs.append(Pair(i, j, f"{labels[i]} / {labels[j]}", 0.0))
+            pairs.append(Pair(i, j, f"{labels[i]} / {labels[j]}", slack))
         for obstacle in scene.obstacles:
             k = self.obstacle_index[obstacle.name]
             for i in range(n_robot):
                 if robot.geometry.geometryObjects[i].parentJoint == 0 and not obstacle.moving:
                     continue
-                pairs.append(Pair(i, k, f"{labels[i]} / {obstacle.name}", scene.clearance))
+                pairs.append(Pair(i, k, f"{labels[i]} / {obstacle.name}", scene.clearance + slack))
             if self.shaft_index is not None:
-                pairs.append(Pair(self.shaft_index, k, f"{SHAFT} / {obstacle.name}", 0.0))
+                pairs.append(Pair(self.shaft_index, k, f"{SHAFT} / {obstacle.name}", slack))
         self.pairs = pairs
         for p in pairs:
             gm.addCollisionPair(pin.CollisionPair(p.first, p.second))

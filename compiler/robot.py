@@ -315,6 +315,43 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
     )
 
 
+def body_labels(robot: Robot) -> list[str]:
+    """A readable name per robot collision object: its link's name (with a number if the link has several)."""
+    frames = [robot.model.frames[o.parentFrame].name if o.name != TOOL_BODY else TOOL_BODY
+              for o in robot.geometry.geometryObjects]
+    labels = []
+    for k, name in enumerate(frames):
+        same = [i for i, f in enumerate(frames) if f == name]
+        labels.append(name if len(same) == 1 else f"{name}[{same.index(k) + 1}]")
+    return labels
+
+
+def self_collision_pairs(robot: Robot) -> list[tuple[int, int]]:
+    """The pairs of robot collision objects checked against each other (indices in robot.geometry).
+
+    Every pair except objects on the same joint or on joints directly connected (parent and child), and pairs that
+    already overlap in the model's zero configuration (neighbours in the chain that the robot's design keeps apart,
+    like the LWR-IV's flange and forearm around the wrist).
+    """
+    model, geometry = robot.model, robot.geometry
+    objects = geometry.geometryObjects
+    parents = model.parents
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    placements = [data.oMi[o.parentJoint] * o.placement for o in objects]
+    pairs = []
+    for i in range(len(objects)):
+        for j in range(i + 1, len(objects)):
+            a, b = objects[i].parentJoint, objects[j].parentJoint
+            if a == b or parents[a] == b or parents[b] == a:
+                continue
+            request, result = coal.CollisionRequest(), coal.CollisionResult()
+            if coal.collide(objects[i].geometry, placements[i], objects[j].geometry, placements[j], request, result):
+                continue
+            pairs.append((i, j))
+    return pairs
+
+
 def model_joint_names(spec: tm.Robot, task_dir: Path | str = ".") -> list[str]:
     """The joint names of the model a task's `robot:` names, in model order.
 

@@ -10,9 +10,6 @@ import numpy as np
 from ..robot import Robot
 from .problem import Problem
 
-#: Largest displacement of any point of the robot between two collision checks [m] (also at most half the
-#: clearance): with the clearance kept at both checks, no point comes closer than half of it in between.
-CHECK_RESOLUTION = 0.005
 
 
 @dataclass(frozen=True)
@@ -50,8 +47,7 @@ class SampleChecker:
         self.upper = problem.robot.limits.upper
         self.names = problem.robot.limits.names
         self.reach = robot_reach(problem.robot)
-        clearance = problem.scene.clearance
-        self.resolution = min(CHECK_RESOLUTION, clearance / 2) if clearance > 0 else CHECK_RESOLUTION / 2
+        self.resolution = problem.world.resolution
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
 

@@ -2,17 +2,16 @@
 
 With x = lambda-dot^2 at the grid points (piecewise linear in lambda) and u = lambda-ddot constant on each grid
 interval, x_{k+1} - x_k = 2 dlambda u_k and the torques A u + B x + C are linear in (u, x) (Verscheure et al.,
-IEEE TAC 2009). The duration sum 2 dlambda / (sqrt(x_k) + sqrt(x_{k+1})) is minimised together with
+IEEE TAC 2009). The objective is
 
-    smoothing * RATE_WEIGHT * (N / joints) * sum || delta tau / tau_M ||^2,
+    T / T* + smoothing * RATE_WEIGHT * z,   z >= |every torque step per output period| / tau_M,
 
-over every change of the torque along the law, relative to the limits: across each grid interval (where the
-path's curvature may change it), at each grid point (where the acceleration steps) and from and to the holding
-torque at the rest ends; the factor N makes the penalty a
-discretization of an integral, so its weight does not depend on the grid. The duration is measured in units of
-toppra's T* on the same path, so `smoothing` trades a fraction of the time-optimal duration for smoothness.
-Torques are bounded at both ends of every interval (as toppra's Interpolation scheme). IPOPT solves it, warm
-started from toppra's answer; one solver is built per grid size and reused.
+the duration in units of toppra's T* on the same path, plus the largest torque step the sampled law will show:
+across each grid interval (scaled to one output period: where the path's curvature changes the torque), and at
+each grid point and at the rest ends (where the acceleration steps; the sampler's moving average spreads those
+over `spread` periods). Being per output period and relative to the limits, the penalty's weight does not depend
+on the grid. Torques are bounded at both ends of every interval (as toppra's Interpolation scheme). IPOPT solves
+it, warm started from toppra's answer; one solver is built per grid size and reused.
 """
 
 from __future__ import annotations
@@ -27,8 +26,8 @@ import numpy as np
 from .coefficients import PathDynamics
 from .reference import duration_of
 
-#: Scale of the torque-rate penalty at smoothing = 1 (calibrated on the whiteboard examples so that smoothing 1
-#: costs about 1 % of the time-optimal duration; see benchmarks/bench_timelaw.py).
+#: Weight of the largest torque step (as a fraction of the limit) against the duration (as a fraction of T*) at
+#: smoothing = 1: lowering the largest step by 10 % of a limit is worth 0.5 % of the duration.
 RATE_WEIGHT = 0.05
 _EPS = 1e-9
 
