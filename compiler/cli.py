@@ -73,6 +73,120 @@ def _read(path: str) -> str | None:
         return None
 
 
+def _progress_printer(quiet: bool):
+    """A progress callback: a live status line on a terminal, nothing elsewhere (plain lines come from the log)."""
+    if quiet or not sys.stderr.isatty():
+        return None
+    from rich.console import Console
+
+    console = Console(stderr=True)
+    status = console.status("planning")
+    status.start()
+
+    def progress(leaf: int, leaves: int, vertices: int, elapsed: float) -> None:
+        status.update(f"planning: leaf {leaf + 1}/{leaves}, {vertices} vertices, {elapsed:.1f} s")
+
+    progress.stop = status.stop  # type: ignore[attr-defined]
+    return progress
+
+
+@cli.command()
+@click.argument("task", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", required=True, type=click.Path(file_okay=False), help="The plan folder to write.")
+@click.option("--seed", type=int, default=None, help="Seed of the planner (default: planner.seed of the task).")
+@click.option("--time-limit", type=float, default=None, help="Seconds of planning before giving up.")
+@click.option("--formats", default=None, help="Comma-separated: csv, fmu, modelica, c, plots (default: output.formats).")
+@click.option("--rate", type=float, default=None, help="Samples per second of the exported tables.")
+@click.option("--record-times", is_flag=True, help="Record wall-clock planning times in plan.json (then two builds "
+              "differ in that field).")
+@click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
+def build(task: str, out: str, seed: int | None, time_limit: float | None, formats: str | None, rate: float | None,
+          record_times: bool, quiet: bool) -> None:
+    """Compile a task file into a plan folder (CSV, FMU, Modelica table, C arrays, plots, plan.json)."""
+    from . import report
+    from .build import CertificateFailed, LintFailed, NoPlanFound, build as run_build
+
+    log = (lambda line: None) if quiet else (lambda line: click.echo(line))
+    progress = _progress_printer(quiet)
+    try:
+        result = run_build(task, out, seed=seed, time_limit=time_limit,
+                           formats=tuple(f.strip() for f in formats.split(",")) if formats else None, rate=rate,
+                           record_times=record_times, log=log, progress=progress)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    except LintFailed as exc:
+        for d in exc.diagnostics:
+            click.echo(str(d), err=True)
+        click.echo(f"tcmpc: {exc}; nothing was built", err=True)
+        sys.exit(EXIT_LINT)
+    except NoPlanFound as exc:
+        click.echo(f"tcmpc: {exc}", err=True)
+        sys.exit(EXIT_NO_PLAN)
+    except CertificateFailed as exc:
+        for failure in exc.certificate.failures:
+            click.echo(f"tcmpc: certificate failed: {failure.message}", err=True)
+        sys.exit(EXIT_CERTIFICATE)
+    finally:
+        if progress is not None:
+            progress.stop()
+    log(f"wrote {result.folder}/: plan.json, {', '.join(result.files)}")
+
+
+@cli.command()
+@click.argument("folder", type=click.Path(file_okay=False))
+def verify(folder: str) -> None:
+    """Re-run the certificate on an exported plan folder."""
+    from .build import verify_folder
+
+    try:
+        certificate, notes = verify_folder(folder)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    for note in notes:
+        click.echo(f"note: {note}")
+    if not certificate.passed:
+        for failure in certificate.failures:
+            click.echo(f"certificate failed: {failure.message}")
+        sys.exit(EXIT_CERTIFICATE)
+    click.echo(f"certificate passed: {len(certificate.checks)} checks, task error {certificate.task_error_max.value:.2e} m, "
+               f"clearance margin {certificate.clearance_min.value * 1000:.1f} mm, duration {certificate.duration:.3f} s")
+
+
+@cli.command()
+@click.argument("task", type=click.Path(dir_okay=False))
+@click.option("--seed", type=int, default=None, help="Seed of the planner (default: planner.seed of the task).")
+@click.option("--method", type=click.Choice(["kinematic", "dynamic", "naive"]), default=None,
+              help="Planner (default: planner.method of the task; naive is the pure pseudoinverse baseline).")
+@click.option("--time-limit", type=float, default=None, help="Seconds of planning before giving up.")
+def plan(task: str, seed: int | None, method: str | None, time_limit: float | None) -> None:
+    """Run the planner alone and report what it found (no time law, no export)."""
+    from .diagnostics import has_errors
+    from .lint import lint_file
+    from .plan import plan_task
+    from .planner.result import describe_rejections
+    from .workcell import build_workcell
+
+    try:
+        loaded, diagnostics = lint_file(task)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    if loaded is None or has_errors(diagnostics):
+        for d in diagnostics:
+            click.echo(str(d), err=True)
+        sys.exit(EXIT_LINT)
+    cell = build_workcell(loaded)
+    result = plan_task(cell, seed, method=method, time_limit=time_limit)
+    for sub, r in zip(cell.subproblems, result.results):
+        click.echo(f"subproblem {sub.index + 1} (s {sub.s_start:.4f} .. {sub.s_end:.4f} m): {r.status.value}, "
+                   f"{r.vertices} vertices, {r.edges_tried} extensions, {r.planning_time:.2f} s; rejections: "
+                   f"{describe_rejections(r.rejections)}")
+        if not r.ok:
+            click.echo(f"  {r.message}")
+    click.echo(f"{result.method} planner, seed {result.seed}: {'plan found' if result.ok else 'no plan'} in "
+               f"{result.planning_time:.2f} s")
+    sys.exit(EXIT_OK if result.ok else EXIT_NO_PLAN)
+
+
 @cli.command()
 def schema() -> None:
     """Print the task file's JSON Schema."""

@@ -1,0 +1,218 @@
+"""`tcmpc build`: lint, split, plan, time law, join, verify, export; the plan folder appears whole or not at all.
+
+The folder is written beside its target under a temporary name and moved into place last: a failure (or Ctrl-C)
+leaves an earlier plan untouched. The same task and seed give byte-identical files (no timestamps, no absolute
+paths; wall-clock planning times only with `record_times`).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from .diagnostics import Diagnostic, has_errors
+from .errors import TcmpcError, UsageError
+from .lint import lint_file
+from .manifest import TASK_COPY, manifest, sha256, write_manifest
+from .plan import TaskPlan, plan_task
+from .task import OUTPUT_FORMATS
+from .timelaw.law import TimedTask, time_task
+from .timelaw.reference import TimeLawInfeasible
+from .verify import Certificate, certify
+from .workcell import NoStartConfiguration, Workcell, build_workcell
+
+
+class LintFailed(TcmpcError):
+    """The task has lint errors (exit 1)."""
+
+    def __init__(self, diagnostics: list[Diagnostic]) -> None:
+        self.diagnostics = diagnostics
+        super().__init__(f"{sum(d.severity == 'error' for d in diagnostics)} lint error(s)")
+
+
+class NoPlanFound(TcmpcError):
+    """The planner, or the time law, found no plan (exit 3)."""
+
+
+class CertificateFailed(TcmpcError):
+    """The trajectory failed its certificate and was not exported (exit 4)."""
+
+    def __init__(self, certificate: Certificate) -> None:
+        self.certificate = certificate
+        super().__init__("; ".join(f.message for f in certificate.failures))
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """What a build produced."""
+
+    folder: Path
+    cell: Workcell
+    plan: TaskPlan
+    timed: TimedTask
+    certificate: Certificate
+    files: tuple[str, ...]
+    planning_time: float
+
+
+Log = Callable[[str], None]
+
+
+def export(cell: Workcell, plan: TaskPlan, timed: TimedTask, certificate: Certificate, folder: Path,
+           formats: tuple[str, ...], task_text: bytes, planning_time: float | None) -> list[str]:
+    """Write every requested file and plan.json into an existing empty folder."""
+    from .backends.c_arrays import write_c
+    from .backends.csv_ import write_csv
+    from .backends.fmu import write_fmu
+    from .backends.modelica import write_modelica
+    from .backends.plots import write_plots
+    from .backends.table import columns
+
+    tr = timed.trajectory
+    written: list[str] = []
+    (folder / TASK_COPY).write_bytes(task_text)
+    if cell.task.robot.urdf is not None:
+        robot_dir = folder / "robot"
+        robot_dir.mkdir()
+        shutil.copyfile(cell.robot.urdf, robot_dir / Path(cell.robot.urdf).name)
+        written.append(f"robot/{Path(cell.robot.urdf).name}")
+    if "csv" in formats:
+        written += write_csv(tr, folder)
+    if "modelica" in formats:
+        written += write_modelica(tr, folder)
+    if "c" in formats:
+        written += write_c(tr, folder, c_type=cell.task.output.c_type, plan_id=sha256_text(task_text)[:12])
+    if "fmu" in formats:
+        written += write_fmu(tr, folder, name=cell.task.title)
+    if "plots" in formats:
+        robot = cell.robot
+        written += write_plots(tr, folder, torque_limits=robot.full_limits.torque,
+                               velocity_limits=robot.full_limits.velocity, title=cell.task.title)
+    files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
+    content = manifest(cell, plan, timed, certificate, columns(tr), files, sha256_text(task_text), planning_time)
+    write_manifest(folder, content)
+    return written
+
+
+def sha256_text(data: bytes) -> str:
+    import hashlib
+
+    return hashlib.sha256(data).hexdigest()
+
+
+def _replace_folder(built: Path, target: Path) -> None:
+    if target.exists():
+        old = target.parent / f".{target.name}.old-{os.getpid()}"
+        target.rename(old)
+        built.rename(target)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        built.rename(target)
+
+
+def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, time_limit: float | None = None,
+          formats: tuple[str, ...] | None = None, rate: float | None = None, record_times: bool = False,
+          log: Log = lambda _: None, progress=None) -> BuildResult:
+    """Compile a task file into a plan folder.
+
+    Raises:
+        UsageError: the task file is missing, or `out` is not a folder (exit 2).
+        LintFailed: the task has lint errors (exit 1).
+        NoPlanFound: no plan or no feasible timing was found (exit 3).
+        CertificateFailed: the trajectory failed its certificate (exit 4); nothing is exported.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: exists and is not a folder")
+    task, diagnostics = lint_file(str(task_path))
+    if task is None or has_errors(diagnostics):
+        raise LintFailed(diagnostics)
+    formats = tuple(formats or task.output.formats)
+    unknown = [f for f in formats if f not in OUTPUT_FORMATS]
+    if unknown:
+        raise UsageError(f"unknown format(s) {', '.join(unknown)} (known: {', '.join(OUTPUT_FORMATS)})")
+    started = time.perf_counter()
+    cell = build_workcell(task)
+    log(f"{task.title}: {len(cell.subproblems)} subproblem(s), planner {cell.method}, seed "
+        f"{task.planner.seed if seed is None else seed}")
+    try:
+        plan = plan_task(cell, seed, time_limit=time_limit, progress=progress)
+    except NoStartConfiguration as exc:
+        raise NoPlanFound(str(exc)) from None
+    planning_time = time.perf_counter() - started
+    if not plan.ok:
+        failed = plan.failed
+        sub = cell.subproblems[len(plan.results) - 1]
+        raise NoPlanFound(f"no plan for subproblem {sub.index + 1} (s {sub.s_start:.4f} .. {sub.s_end:.4f} m): "
+                          f"{failed.message}")
+    log(f"planned in {planning_time:.2f} s ({plan.vertices} vertices)")
+    try:
+        timed = time_task(cell, plan, rate=rate)
+    except TimeLawInfeasible as exc:
+        raise NoPlanFound(f"no feasible timing of the planned path: {exc}") from None
+    log(f"time law: {timed.duration:.3f} s (time-optimal {timed.time_optimal_duration:.3f} s)")
+    certificate = certify(cell, timed.trajectory)
+    if not certificate.passed:
+        raise CertificateFailed(certificate)
+    log(f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
+        f"{certificate.clearance_min.value * 1000:.1f} mm")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = out.parent / f".{out.name}.tmp-{os.getpid()}"
+    if staging.exists():
+        shutil.rmtree(staging)
+    staging.mkdir()
+    try:
+        task_text = Path(task_path).read_bytes()
+        written = export(cell, plan, timed, certificate, staging, formats, task_text,
+                         planning_time if record_times else None)
+        _replace_folder(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return BuildResult(out, cell, plan, timed, certificate, tuple(written), planning_time)
+
+
+def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
+    """Re-run the certificate on an exported plan, from its files and the task copy stored in it.
+
+    Returns the certificate and notes (files changed since the build).
+
+    Raises:
+        UsageError: the folder is not a plan folder (no plan.json, task.yaml or trajectory.csv).
+    """
+    from dataclasses import replace
+
+    import numpy as np
+
+    from .backends.csv_ import FILE as CSV, read_csv
+    from .backends.table import from_matrix
+    from .loader import parse_task
+    from .manifest import expand_runs, read_manifest
+
+    folder = Path(folder)
+    for needed in ("plan.json", TASK_COPY, CSV):
+        if not (folder / needed).is_file():
+            raise UsageError(f"{folder}: not a plan folder ({needed} is missing)")
+    content = read_manifest(folder)
+    task, diagnostics = parse_task((folder / TASK_COPY).read_text(), str(folder / TASK_COPY))
+    if task is None:
+        raise UsageError(f"{folder / TASK_COPY}: the task copy does not load ({diagnostics[0]})")
+    if task.robot.urdf is not None:
+        task = replace(task, robot=replace(task.robot, urdf=f"robot/{Path(task.robot.urdf).name}"))
+    cell = build_workcell(task)
+    names, values = read_csv(folder / CSV)
+    n = values.shape[0]
+    phases = tuple(p["label"] for p in content["phases"])
+    phase = np.zeros(n, dtype=int)
+    for k, p in enumerate(content["phases"]):
+        phase[p["first_row"]:p["last_row"] + 1] = k
+    trajectory = from_matrix(names, values, tuple(content["robot"]["joints"]), float(content["rate"]),
+                             expand_runs(content["segments"], n), phase, phases,
+                             expand_runs(content["rest"], n).astype(bool))
+    notes = [f"{name} differs from the file the build wrote (sha256)" for name, entry in content["files"].items()
+             if (folder / name).is_file() and sha256(folder / name) != entry["sha256"]]
+    return certify(cell, trajectory), notes
