@@ -52,3 +52,45 @@ def lwr_full():
     from tcmpc.task import Robot
 
     return load_robot(Robot(model="kuka_lwr4"))
+
+
+@pytest.fixture(scope="session")
+def smooth_cell(smooth_task):
+    from tcmpc.workcell import build_workcell
+
+    return build_workcell(smooth_task)
+
+
+@pytest.fixture(scope="session")
+def nonsmooth_cell(nonsmooth_task):
+    from tcmpc.workcell import build_workcell
+
+    return build_workcell(nonsmooth_task)
+
+
+@pytest.fixture(scope="session")
+def built_smooth(tmp_path_factory):
+    """whiteboard_smooth built once for the whole session: (BuildResult, folder)."""
+    from tcmpc.build import build
+
+    folder = tmp_path_factory.mktemp("smooth") / "plan"
+    return build(EXAMPLES / "whiteboard_smooth.yaml", folder), folder
+
+
+@pytest.fixture(scope="session")
+def built_nonsmooth(tmp_path_factory):
+    from tcmpc.build import build
+
+    folder = tmp_path_factory.mktemp("nonsmooth") / "plan"
+    return build(EXAMPLES / "whiteboard_nonsmooth.yaml", folder), folder
+
+
+def task_variant(base: Path, tmp_path: Path, replace: dict[str, str], name: str = "variant.yaml") -> Path:
+    """A copy of a task file with some text replaced (each key must occur), written into tmp_path."""
+    text = base.read_text()
+    for old, new in replace.items():
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    path = tmp_path / name
+    path.write_text(text)
+    return path

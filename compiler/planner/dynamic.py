@@ -16,18 +16,19 @@ from collections import Counter
 import numpy as np
 
 from .checks import Rejection, SampleChecker
+from .feasibility import check_holding
 from .kinematics import Kinematics
 from .motion import Edge, self_motion_edge, wait_edge
 from .problem import Problem
 from .result import PlannedPath, PlanResult, PlanStatus
 from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
-from .tcmp import Progress, check_start, choose_leaf, failure, joint_weights
+from .tcmp import Frontier, Goals, Progress, check_start, choose_leaf, failure, joint_weights
 from .tree import Tree, Vertex
 
 #: How s-ddot is drawn when the motion may go on past the next leaf: uniformly in [-c_max, c_max], to reach a random
 #: speed at the next leaf, to brake to rest at the end of the subproblem, or to brake to rest at the next leaf
 #: (where the arm may then reconfigure in the null space or wait).
-SDDOT_CHOICES = {"uniform": 0.4, "target speed": 0.3, "brake to end": 0.2, "brake to next": 0.1}
+SDDOT_CHOICES = {"uniform": 0.4, "target speed": 0.33, "brake to end": 0.2, "brake to next": 0.07}
 #: At a leaf next to an end of the subproblem, the motion must land there at rest or turn back before it:
 #: probability of the exact braking value (else a stronger deceleration, which turns the motion around).
 BRAKE_AT_END = 0.7
@@ -37,7 +38,7 @@ FORWARD_FROM_REST = 0.85
 WAIT_PROBABILITY = 0.25
 WAIT_DURATION = (0.05, 1.0)
 #: Probability that a vertex at rest reconfigures the arm in the null space, and the length of that motion [rad].
-SELF_MOTION_PROBABILITY = 0.3
+SELF_MOTION_PROBABILITY = 0.2
 SELF_MOTION_LENGTH = (0.05, 0.8)
 
 
@@ -137,6 +138,11 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         return PlanResult(PlanStatus.INVALID_START, "dynamic", seed, None, 0, 0, problem.n_leaves, 0,
                           time.perf_counter() - started, Counter({rejection.key: 1}),
                           f"invalid start: {rejection.cause} {rejection.subject} {rejection.detail}".strip())
+    blocked = check_holding(problem, rng)
+    if blocked is not None:
+        return PlanResult(PlanStatus.INFEASIBLE, "dynamic", seed, None, 0, 0, problem.n_leaves, 0,
+                          time.perf_counter() - started,
+                          Counter({("holding torque", blocked.joint, blocked.segment): 1}), blocked.message)
     n = problem.n_leaves
     nq = problem.robot.nq
     root = Vertex(problem.q_start.copy(), 0, problem.t_start, -1, None, np.zeros(nq), None, 0.0)
@@ -144,9 +150,13 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
     rejections: Counter = Counter()
     moving = problem.scene.moving
     lower, upper = problem.robot.limits.lower, problem.robot.limits.upper
+    goals = Goals()
+    frontier = Frontier()
     for tried in range(1, options.max_iterations + 1):
+        if goals.done(tried) or (goals.paths and time.perf_counter() - started > options.time_limit):
+            break
         if time.perf_counter() - started > options.time_limit:
-            return failure(problem, PlanStatus.TIMEOUT, tree, tried - 1, started, rejections, seed, "dynamic")
+            return failure(problem, PlanStatus.TIMEOUT, tree, tried - 1, started, rejections, seed, "dynamic", frontier)
         leaf = choose_leaf(tree, rng)
         parent = tree.nearest(leaf, rng.uniform(lower, upper))
         vertex = tree.vertices[parent]
@@ -155,6 +165,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
             result = wait_edge(problem, checker, vertex.q, vertex.t, leaf, float(rng.uniform(*WAIT_DURATION)))
             if isinstance(result, Rejection):
                 rejections[result.key] += 1
+                frontier.record(tree, leaf, result)
                 continue
             result = _wait_as_dynamic(result, kin, problem)
             tree.add(Vertex(vertex.q.copy(), leaf, float(result.t[-1]), parent, result, np.zeros(nq),
@@ -168,13 +179,16 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
                 geometric = timed_self_motion(problem, kin, checker, geometric)
             if isinstance(geometric, Rejection):
                 rejections[geometric.key] += 1
+                frontier.record(tree, leaf, geometric)
                 continue
             tree.add(Vertex(geometric.end.copy(), leaf, float(geometric.t[-1]), parent, geometric, np.zeros(nq),
                             None, 0.0))
             continue
         sddot = choose_sddot(problem, vertex, rng)
         if sddot is None or (sddot == 0.0 and vertex.sdot == 0.0):
-            rejections[("cannot brake", "", int(problem.segment[g]))] += 1
+            rejection = Rejection("cannot brake", "", int(problem.segment[g]), float(problem.leaves[leaf]))
+            rejections[rejection.key] += 1
+            frontier.record(tree, leaf, rejection)
             continue
         q_prime = vertex.q_prime
         if vertex.sdot == 0.0 or q_prime is None:
@@ -186,6 +200,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
                                    _null_input(problem, vertex.q, rng))
         if isinstance(result, Rejection):
             rejections[result.key] += 1
+            frontier.record(tree, leaf, result)
             continue
         end_sdot = float(result.extra["sdot"][-1])
         if result.leaf_to in (0, n - 1) and end_sdot != 0.0:
@@ -197,7 +212,9 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         if progress is not None and tried % 50 == 0:
             progress(tree.leaves_reached[-1], n, len(tree), time.perf_counter() - started)
         if result.leaf_to == n - 1:
-            edges = [v.edge for v in tree.branch(index)[1:]]
-            return PlanResult(PlanStatus.EXACT, "dynamic", seed, _dynamic_path(edges, problem.t_start), len(tree),
-                              tried, n, n - 1, time.perf_counter() - started, rejections, "exact solution")
-    return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "dynamic")
+            goals.add(_dynamic_path([v.edge for v in tree.branch(index)[1:]], problem.t_start), tried)
+    if goals.paths:
+        return PlanResult(PlanStatus.EXACT, "dynamic", seed, goals.best(), len(tree), tried, n, n - 1,
+                          time.perf_counter() - started, rejections, f"exact solution (best of {len(goals.paths)})")
+    return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "dynamic",
+                   frontier)

@@ -16,6 +16,7 @@ from typing import Callable
 import numpy as np
 
 from .checks import Rejection, SampleChecker
+from .feasibility import check_holding
 from .kinematics import Kinematics
 from .motion import Edge, first_order_edge, self_motion_edge, wait_edge
 from .problem import Problem
@@ -32,7 +33,36 @@ MOTION_WEIGHTS_MOVING = {"forward": 0.55, "backward": 0.15, "self": 0.1, "wait":
 SELF_MOTION_LENGTH = (0.05, 0.4)
 WAIT_DURATION = (0.05, 1.0)
 
+#: After the first solution the tree keeps growing for this fraction of the extensions that took (at least
+#: QUALITY_MIN_EXTRA more), and the branch with the fewest stops (then the shortest) is returned: every stop costs
+#: the time law a braking and a start.
+QUALITY_EXTRA = 0.5
+QUALITY_MIN_EXTRA = 50
+
 Progress = Callable[[int, int, int, float], None]
+
+
+class Goals:
+    """The solutions found so far and when to stop looking for better ones."""
+
+    def __init__(self) -> None:
+        self.paths: list[PlannedPath] = []
+        self.deadline: int | None = None
+
+    def add(self, path: PlannedPath, tried: int) -> None:
+        self.paths.append(path)
+        if self.deadline is None:
+            self.deadline = tried + max(QUALITY_MIN_EXTRA, int(QUALITY_EXTRA * tried))
+
+    def done(self, tried: int) -> bool:
+        return self.deadline is not None and tried >= self.deadline
+
+    def best(self) -> PlannedPath:
+        """The path with the fewest rest points, then the shortest in joint space."""
+        def score(path: PlannedPath) -> tuple[int, float]:
+            return int(path.rest.sum()), float(np.linalg.norm(np.diff(path.q, axis=0), axis=1).sum())
+
+        return min(self.paths, key=score)
 
 
 def check_start(problem: Problem, kin: Kinematics, checker: SampleChecker) -> Rejection | None:
@@ -85,15 +115,32 @@ def path_from_edges(edges: list[Edge], t_start: float) -> PlannedPath:
     return PlannedPath(np.concatenate(s), np.concatenate(q), t_all - t_all[0] + t_start, np.concatenate(rest))
 
 
+class Frontier:
+    """Why extensions from the furthest leaf reached fail: the cause that blocks the tree."""
+
+    def __init__(self) -> None:
+        self.leaf = 0
+        self.rejections: Counter = Counter()
+
+    def record(self, tree: Tree, leaf: int, rejection: Rejection) -> None:
+        furthest = tree.leaves_reached[-1]
+        if furthest != self.leaf:
+            self.leaf, self.rejections = furthest, Counter()
+        if leaf == furthest:
+            self.rejections[rejection.key] += 1
+
+
 def failure(problem: Problem, status: PlanStatus, tree: Tree, tried: int, started: float, rejections: Counter,
-            seed: int, method: str, extra: str = "") -> PlanResult:
+            seed: int, method: str, frontier: Frontier | None = None) -> PlanResult:
     furthest = tree.leaves_reached[-1] if tree is not None else 0
     n = problem.n_leaves
     s = problem.leaves[furthest]
+    blocking = frontier.rejections if frontier is not None and frontier.rejections else rejections
     message = (f"{status.value}: the tree reached leaf {furthest + 1} of {n} (s = {s:.4f} m) after {tried} extensions "
-               f"({len(tree) if tree else 0} vertices); rejected extensions: {describe_rejections(rejections)}")
+               f"({len(tree) if tree else 0} vertices); extensions from there fail for: {describe_rejections(blocking)}")
     return PlanResult(status, method, seed, None, len(tree) if tree else 0, tried, n, furthest,
-                      time.perf_counter() - started, rejections, extra or message)
+                      time.perf_counter() - started, blocking if frontier is not None and frontier.rejections
+                      else rejections, message)
 
 
 def plan_kinematic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
@@ -108,6 +155,11 @@ def plan_kinematic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         return PlanResult(PlanStatus.INVALID_START, "kinematic", seed, None, 0, 0, problem.n_leaves, 0,
                           time.perf_counter() - started, Counter({rejection.key: 1}),
                           f"invalid start: {rejection.cause} {rejection.subject} {rejection.detail}".strip())
+    blocked = check_holding(problem, rng)
+    if blocked is not None:
+        return PlanResult(PlanStatus.INFEASIBLE, "kinematic", seed, None, 0, 0, problem.n_leaves, 0,
+                          time.perf_counter() - started,
+                          Counter({("holding torque", blocked.joint, blocked.segment): 1}), blocked.message)
     n = problem.n_leaves
     nq = problem.robot.nq
     root = Vertex(problem.q_start.copy(), 0, problem.t_start, -1, None, np.zeros(nq))
@@ -115,9 +167,14 @@ def plan_kinematic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
     weights = MOTION_WEIGHTS_MOVING if problem.scene.moving else MOTION_WEIGHTS
     lower, upper = problem.robot.limits.lower, problem.robot.limits.upper
     rejections: Counter = Counter()
+    frontier = Frontier()
+    goals = Goals()
     for tried in range(1, options.max_iterations + 1):
+        if goals.done(tried) or (goals.paths and time.perf_counter() - started > options.time_limit):
+            break
         if time.perf_counter() - started > options.time_limit:
-            return failure(problem, PlanStatus.TIMEOUT, tree, tried - 1, started, rejections, seed, "kinematic")
+            return failure(problem, PlanStatus.TIMEOUT, tree, tried - 1, started, rejections, seed, "kinematic",
+                           frontier)
         leaf = choose_leaf(tree, rng)
         q_rand = rng.uniform(lower, upper)
         parent = tree.nearest(leaf, q_rand)
@@ -139,12 +196,15 @@ def plan_kinematic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
             result = wait_edge(problem, checker, vertex.q, vertex.t, leaf, float(rng.uniform(*WAIT_DURATION)))
         if isinstance(result, Rejection):
             rejections[result.key] += 1
+            frontier.record(tree, leaf, result)
             continue
         index = tree.add(Vertex(result.end.copy(), result.leaf_to, float(result.t[-1]), parent, result, result.w_end))
         if progress is not None and tried % 50 == 0:
             progress(tree.leaves_reached[-1], n, len(tree), time.perf_counter() - started)
         if result.leaf_to == n - 1:
-            edges = [v.edge for v in tree.branch(index)[1:]]
-            return PlanResult(PlanStatus.EXACT, "kinematic", seed, path_from_edges(edges, problem.t_start), len(tree),
-                              tried, n, n - 1, time.perf_counter() - started, rejections, "exact solution")
-    return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "kinematic")
+            goals.add(path_from_edges([v.edge for v in tree.branch(index)[1:]], problem.t_start), tried)
+    if goals.paths:
+        return PlanResult(PlanStatus.EXACT, "kinematic", seed, goals.best(), len(tree), tried, n, n - 1,
+                          time.perf_counter() - started, rejections, f"exact solution (best of {len(goals.paths)})")
+    return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "kinematic",
+                   frontier)

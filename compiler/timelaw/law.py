@@ -28,7 +28,7 @@ from .sampling import node_times, sample_at, sample_law
 from .smoothing import smooth_law
 
 #: Grid sizes used (one solver each): the smallest whose spacing is at most GRID_SPACING [rad] is chosen.
-GRID_SIZES = (50, 100, 200, 400, 800)
+GRID_SIZES = (50, 100, 200, 400)
 GRID_SPACING = 0.01
 #: Relative slack on the limits when checking the sampled law (round-off only).
 CHECK_SLACK = 1e-9
@@ -167,8 +167,8 @@ def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
 
 
 def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
-               period: float) -> tuple[TrajectoryPart, PieceTiming]:
-    """Time one joint path between two rests and sample it.
+               period: float, *, reference_only: bool = False) -> tuple[TrajectoryPart, PieceTiming]:
+    """Time one joint path between two rests and sample it (with toppra's law alone if `reference_only`).
 
     Raises:
         TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
@@ -192,6 +192,11 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         lam = time_uniform_grid(lam, reference.x, _grid_size_for(reference.duration))
         dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam)
         reference = time_optimal(dynamics, joint_path)
+    if reference_only:
+        times, lam_t, lamd, lamdd = sample_law(lam, reference.x, period)
+        part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
+        return part, PieceTiming(reference.duration, reference.duration, "toppra", len(lam) - 1, reference.solve_time,
+                                 0.0, 0.0, 0, "not run")
     width = FILTER_WIDTH * smoothing
     tighten = np.ones(len(lam))
     solve_time = build_time = 0.0
@@ -254,9 +259,13 @@ def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float) ->
                        cell.forces(np.array([dwell.s]), np.array([segment]))[0], period, "wait", duration=n * period)
 
 
-def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None,
-              smoothing: float | None = None) -> TimedTask:
-    """Time every subproblem of a planned task and join them, with force build-ups at rest and the moves."""
+def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoothing: float | None = None,
+              reference_only: bool = False) -> TimedTask:
+    """Time every subproblem of a planned task and join them, with force build-ups at rest and the moves.
+
+    With `reference_only`, every piece gets toppra's time-optimal law as it is (the baseline the smoothed law is
+    compared with; its torques are not checked between grid points).
+    """
     task = cell.task
     rate = rate or task.output.rate
     period = 1.0 / rate
@@ -282,7 +291,7 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None,
                 parts.append(_dwell_part(cell, sub, piece, period))
                 continue
             label = f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if len(pieces) > 1 else "")
-            part, timing = time_piece(cell, sub, piece, label, smoothing, period)
+            part, timing = time_piece(cell, sub, piece, label, smoothing, period, reference_only=reference_only)
             parts.append(part)
             piece_timings.append(timing)
             if not timing.law.startswith("casadi"):

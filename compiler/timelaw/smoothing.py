@@ -87,7 +87,7 @@ class _Solver:
         opti.set_initial(largest, 1.0)
         opti.minimize(duration / t_ref + weight * RATE_WEIGHT * largest)
         opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
-                    {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 2000,
+                    {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500,
                      "bound_relax_factor": 0.0})
         self.opti, self.x = opti, x
         self.params = (A, B, C, tau_max, xmax, dlam, weight, t_ref, tau_scale, period, step_time, spread)

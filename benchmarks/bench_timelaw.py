@@ -1,0 +1,81 @@
+"""Time-law benchmark: on the paths planned for both whiteboard examples, toppra's time-optimal law against the
+CasADi smoothed law.
+
+For each example and seed it plans once, then reports T* (toppra, same path, same limits), T (smoothed, default
+smoothing) and T at smoothing 0, the solve times of toppra and CasADi, and the ratio of the largest torque step
+between consecutive output samples of toppra's law to that of the smoothed law. Medians over the seeds close the
+table.
+
+    python benchmarks/bench_timelaw.py [--seeds 5] [--methods dynamic kinematic] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tcmpc.lint import lint_file
+from tcmpc.plan import plan_task
+from tcmpc.timelaw.law import time_task
+from tcmpc.workcell import build_workcell
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def largest_step(timed) -> float:
+    return float(np.abs(np.diff(timed.trajectory.tau, axis=0)).max())
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--methods", nargs="+", default=["dynamic", "kinematic"])
+    parser.add_argument("--examples", nargs="+", default=["whiteboard_smooth", "whiteboard_nonsmooth"])
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args(argv)
+    rows = []
+    print(f"{'example':<22}{'method':<10}{'seed':>4}{'pieces':>7}{'T* [s]':>9}{'T [s]':>9}{'T/T*':>8}{'T0/T*':>8}"
+          f"{'toppra [s]':>11}{'casadi [s]':>11}{'step ratio':>11}")
+    for name in args.examples:
+        task, diagnostics = lint_file(str(EXAMPLES / f"{name}.yaml"))
+        cell = build_workcell(task)
+        for method in args.methods:
+            for seed in range(args.seeds):
+                plan = plan_task(cell, seed, method=method)
+                if not plan.ok:
+                    print(f"{name:<22}{method:<10}{seed:>4}  no plan: {plan.failed.message}")
+                    continue
+                reference = time_task(cell, plan, reference_only=True)
+                started = time.perf_counter()
+                smooth = time_task(cell, plan)
+                elapsed = time.perf_counter() - started
+                optimal = time_task(cell, plan, smoothing=0.0)
+                pieces = [p for sp in smooth.subproblems for p in sp.pieces]
+                t_star = sum(p.time_optimal for p in pieces)
+                t = sum(p.duration for p in pieces)
+                t0 = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
+                row = {"example": name, "method": method, "seed": seed, "pieces": len(pieces), "T_star": t_star,
+                       "T": t, "ratio": t / t_star, "ratio_smoothing_0": t0 / t_star,
+                       "toppra_time": sum(p.toppra_time for p in pieces),
+                       "casadi_time": sum(p.casadi_time for p in pieces), "time_law_time": elapsed,
+                       "step_ratio": largest_step(reference) / largest_step(smooth)}
+                rows.append(row)
+                print(f"{name:<22}{method:<10}{seed:>4}{row['pieces']:>7}{t_star:>9.3f}{t:>9.3f}{row['ratio']:>8.4f}"
+                      f"{row['ratio_smoothing_0']:>8.4f}{row['toppra_time']:>11.3f}{row['casadi_time']:>11.3f}"
+                      f"{row['step_ratio']:>11.1f}")
+    for key in ("ratio", "ratio_smoothing_0", "step_ratio", "toppra_time", "casadi_time"):
+        values = [r[key] for r in rows]
+        print(f"median {key}: {statistics.median(values):.4f} (min {min(values):.4f}, max {max(values):.4f})")
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
