@@ -28,7 +28,7 @@ LIMIT_TOLERANCE = 1e-9
 DISTANCE_TOLERANCE = 1e-6
 #: Largest disagreement between the exported torques and the ones recomputed from q, q-dot, q-ddot [Nm].
 TORQUE_CONSISTENCY = 1e-6
-#: Continuity between consecutive samples: besides what the accelerations at both allow (times this slack), q may
+#: Continuity between consecutive samples: besides what the accelerations around them allow (times this slack), q may
 #: disagree with the integral of q-dot by POSITION_CONSISTENCY [rad] and q-dot change by VELOCITY_CONSISTENCY
 #: [rad/s] (where the acceleration peaks between two samples; a real jump is far larger).
 CONTINUITY_SLACK = 1.5
@@ -347,11 +347,15 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
     # With the acceleration between a and b over one period (it may step there), the trapezoid rule for q is off by
     # at most h^2 (|a| + |b|) / 8 and q-dot changes by at most h max(|a|, |b|): anything more is a jump.
     h = tr.period
+    # The acceleration between two samples is bounded by the largest at them and their neighbours (a peak between
+    # samples stays below what the neighbours show, up to the slack).
     acc = np.abs(tr.qdd)
+    padded = np.vstack([acc[:1], acc, acc[-1:]])
+    window = np.maximum.reduce([padded[:-3], padded[1:-2], padded[2:-1], padded[3:]])
     gap = np.abs(np.diff(tr.q, axis=0) - 0.5 * h * (tr.qd[1:] + tr.qd[:-1]))
-    allowed = CONTINUITY_SLACK * h * h * (acc[1:] + acc[:-1]) / 8 + POSITION_CONSISTENCY
+    allowed = CONTINUITY_SLACK * h * h * window / 4 + POSITION_CONSISTENCY
     jump = np.abs(np.diff(tr.qd, axis=0))
-    allowed_jump = CONTINUITY_SLACK * h * np.maximum(acc[1:], acc[:-1]) + VELOCITY_CONSISTENCY
+    allowed_jump = CONTINUITY_SLACK * h * window + VELOCITY_CONSISTENCY
     for excess, value, what, unit in ((gap - allowed, gap, "continuity of q", " rad"),
                                       (jump - allowed_jump, jump, "continuity of q-dot", " rad/s")):
         if excess.max() > 0:

@@ -1,0 +1,129 @@
+"""The time law on planned paths: limits at every output sample, rest where it must be, T* as the reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tcmpc.lint import lint_file
+from tcmpc.plan import plan_task
+from tcmpc.timelaw.geometric import split_pieces
+from tcmpc.timelaw.law import time_piece, time_task
+from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.workcell import build_workcell
+
+from conftest import EXAMPLES, task_variant
+
+
+@pytest.fixture(scope="module")
+def smooth_plan(smooth_cell):
+    return plan_task(smooth_cell, 0, method="kinematic")
+
+
+@pytest.fixture(scope="module")
+def timed(smooth_cell, smooth_plan):
+    return time_task(smooth_cell, smooth_plan)
+
+
+def independent_torques(cell, tr) -> np.ndarray:
+    robot = cell.robot
+    model, data = robot.full_model, robot.full_model.createData()
+    out = np.empty_like(tr.tau)
+    for k in range(len(tr)):
+        out[k] = pin.rnea(model, data, tr.q[k], tr.qd[k], tr.qdd[k])
+        J = pin.computeFrameJacobian(model, data, tr.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        out[k] += J.T @ tr.force[k]
+    return out
+
+
+def test_every_output_sample_is_within_the_limits(smooth_cell, timed):
+    tr = timed.trajectory
+    robot = smooth_cell.robot
+    tau = independent_torques(smooth_cell, tr)
+    np.testing.assert_allclose(tau, tr.tau, atol=1e-8)
+    assert np.all(np.abs(tau) <= robot.full_limits.torque * (1 + 1e-9))
+    assert np.all(np.abs(tr.qd) <= robot.full_limits.velocity * (1 + 1e-9))
+    assert np.all(tr.q >= robot.full_limits.lower) and np.all(tr.q <= robot.full_limits.upper)
+    assert tr.period == pytest.approx(1e-3) and np.allclose(np.diff(tr.t), 1e-3)
+
+
+def test_rest_at_the_ends_and_at_every_rest_point(timed):
+    tr = timed.trajectory
+    assert np.all(tr.qd[0] == 0) and np.all(tr.qd[-1] == 0)
+    assert np.all(tr.qd[tr.rest] == 0)
+    assert tr.rest[0] and tr.rest[-1]
+
+
+def test_task_is_tracked_at_the_output_rate(timed):
+    tr = timed.trajectory
+    assert np.linalg.norm(tr.tip - tr.tip_d, axis=1).max() < 1e-6
+
+
+def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
+    optimal = time_task(smooth_cell, smooth_plan, smoothing=0.0)
+    reference = time_task(smooth_cell, smooth_plan, reference_only=True)
+    pieces = [p for sp in timed.subproblems for p in sp.pieces]
+    t_star = sum(p.time_optimal for p in pieces)
+    t_smooth = sum(p.duration for p in pieces)
+    t_zero = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
+    assert t_zero <= 1.005 * t_star and t_zero >= 0.999 * t_star  # smoothing 0: time-optimal
+    assert t_star <= t_smooth <= 1.08 * t_star  # measured ~1.05; see benchmarks/bench_timelaw.py
+    step = lambda t: np.abs(np.diff(t.trajectory.tau, axis=0)).max()
+    assert step(reference) / step(timed) >= 2.0  # measured 2.6-6.6 across seeds
+    assert all(p.law == "casadi" for p in pieces)
+
+
+def test_the_time_law_says_which_joint_and_where_no_timing_exists(smooth_cell, smooth_plan, tmp_path):
+    path = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path,
+                        {"  frozen: {A6: 0}": "  frozen: {A6: 0}\n  limits: {joints: {A2: {torque: 5}}}"})
+    task, _ = lint_file(str(path))
+    weak = build_workcell(task)
+    piece = split_pieces(smooth_plan.results[0].path)[0]
+    with pytest.raises(TimeLawInfeasible) as info:
+        time_piece(weak, weak.subproblems[0], piece, "piece", 1.0, 1e-3)
+    assert info.value.joint == "A2" and info.value.s is not None
+    assert "A2" in str(info.value) and "s = " in str(info.value) and "no timing can be feasible" in str(info.value)
+
+
+@pytest.fixture(scope="module")
+def nonsmooth_timed(nonsmooth_cell):
+    plan = plan_task(nonsmooth_cell, 0, method="kinematic")
+    return time_task(nonsmooth_cell, plan)
+
+
+def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed):
+    tr = nonsmooth_timed.trajectory
+    labels = tr.phases
+    build_up = [k for k, label in enumerate(labels) if label.startswith("force 0 -> 10 N")]
+    release = [k for k, label in enumerate(labels) if label.startswith("force 10 -> 0 N")]
+    assert len(build_up) == 1 and len(release) == 1
+    rate = nonsmooth_cell.task.time_law.force_rate
+    for k, (f0, f1) in ((build_up[0], (0, 10)), (release[0], (10, 0))):
+        rows = np.flatnonzero(tr.phase == k)
+        force = np.linalg.norm(tr.force[rows], axis=1)
+        assert force[-1] == pytest.approx(f1) and abs(force[0] - f0) < 0.01
+        assert np.all(tr.qd[rows] == 0)  # at rest all along
+        assert np.abs(np.diff(force)).max() / tr.period <= rate * 1.001  # never faster than force_rate
+        assert len(rows) * tr.period == pytest.approx(1.875 * 10 / rate, abs=2 * tr.period)
+
+
+def test_approach_and_retract_moves(tmp_path):
+    path = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path, {
+        "  start: [0.45, -0.30, 0.50]": "  start: [0.45, -0.30, 0.50]\n"
+                                        "  approach: {q: [-40, -10, 0, 90, 0, -60]}\n"
+                                        "  retract: {q: [40, -10, 0, 90, 0, -60], acceleration: 60}"})
+    task, diagnostics = lint_file(str(path))
+    assert not diagnostics, diagnostics
+    cell = build_workcell(task)
+    plan = plan_task(cell, 0, method="kinematic")
+    tr = time_task(cell, plan).trajectory
+    assert tr.phases[0] == "approach" and tr.phases[-1] == "retract"
+    home = cell.robot.q_full(cell.robot.to_model_units([-40, -10, 0, 90, 0, -60]))
+    away = cell.robot.q_full(cell.robot.to_model_units([40, -10, 0, 90, 0, -60]))
+    np.testing.assert_allclose(tr.q[0], home, atol=1e-12)
+    np.testing.assert_allclose(tr.q[-1], away, atol=1e-12)
+    approach = np.flatnonzero(tr.phase == 0)
+    np.testing.assert_allclose(tr.q[approach[-1]], cell.robot.q_full(plan.q_start), atol=1e-9)
+    assert np.all(tr.qd[[0, -1]] == 0)
+    assert np.all(np.abs(tr.tau) <= cell.robot.full_limits.torque)
