@@ -50,6 +50,8 @@ class SampleChecker:
         self.resolution = problem.world.resolution
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
+        times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
+        self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
     def joint_limit(self, q: np.ndarray, segment: int, s: float) -> Rejection | None:
         below, above = q < self.lower, q > self.upper
@@ -63,7 +65,9 @@ class SampleChecker:
         """Check the motion from q_from to q_to (linear in between) at times t_from..t_to; q_from is assumed free."""
         displacement = self.reach * float(np.abs(q_to - q_from).sum())
         if self.moving:
-            displacement += self.max_obstacle_speed * abs(t_to - t_from)
+            # Obstacles only move between their first and last waypoints.
+            moving = max(0.0, min(t_to, self.motion_end) - max(t_from, self.motion_start))
+            displacement += self.max_obstacle_speed * moving
         n = max(1, int(math.ceil(displacement / self.resolution)))
         for i in range(1, n + 1):
             a = i / n

@@ -24,6 +24,10 @@ from .kinematics import Kinematics
 from .motion import Edge, evaluate, project
 from .problem import Problem
 
+#: A subtrajectory that would take longer than this is discarded as too slow [s] (s-dot near zero with s-ddot
+#: near zero creeps along for ever).
+MAX_EDGE_DURATION = 10.0
+
 
 @dataclass
 class DynamicState:
@@ -164,6 +168,8 @@ def second_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker,
         rejection = checker.joint_limit(new.q, segment, s_next)
         if rejection is not None:
             return rejection
+        if t + dt - start.t > MAX_EDGE_DURATION:
+            return Rejection("too slow", "", segment, s_next)
         rejection = checker.collision(q, new.q, t, t + dt, segment, s_next)
         if rejection is not None:
             return rejection

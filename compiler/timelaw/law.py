@@ -25,7 +25,8 @@ from .geometric import Dwell, JointPath, split_pieces
 from .moves import joint_move
 from .reference import TimeLawInfeasible, time_optimal
 from .sampling import node_times, sample_at, sample_law
-from .smoothing import smooth_law
+from .smoothing import TimeWindows, smooth_law
+from .windows import free_windows
 
 #: Grid sizes used (one solver each): the smallest whose spacing is at most GRID_SPACING [rad] is chosen.
 GRID_SIZES = (50, 100, 200, 400)
@@ -166,9 +167,21 @@ def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
                       np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
 
 
+def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
+    """lambda-dot^2 of the planner's own timing at the grid points (0 at the ends)."""
+    t = joint_path.planned_time(lam)
+    rate = np.diff(lam) / np.maximum(np.diff(t), 1e-9)
+    x = np.concatenate([[0.0], (0.5 * (rate[:-1] + rate[1:])) ** 2, [0.0]])
+    return x
+
+
 def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
-               period: float, *, reference_only: bool = False) -> tuple[TrajectoryPart, PieceTiming]:
+               period: float, *, reference_only: bool = False,
+               start_time: float = 0.0) -> tuple[TrajectoryPart, PieceTiming, float]:
     """Time one joint path between two rests and sample it (with toppra's law alone if `reference_only`).
+
+    With moving obstacles the piece may start no earlier than `start_time` [s] (absolute), each grid point is passed
+    while its configuration is free of them, and the returned delay [s] is the wait at rest before the piece.
 
     Raises:
         TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
@@ -196,8 +209,16 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         times, lam_t, lamd, lamdd = sample_law(lam, reference.x, period)
         part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
         return part, PieceTiming(reference.duration, reference.duration, "toppra", len(lam) - 1, reference.solve_time,
-                                 0.0, 0.0, 0, "not run")
+                                 0.0, 0.0, 0, "not run"), 0.0
     width = FILTER_WIDTH * smoothing
+    windows, delay0 = None, 0.0
+    if cell.scene.moving:
+        q_grid = joint_path.q(lam)
+        segments = segments_of(cell.path, sub, joint_path.s(lam))
+        windows = free_windows(cell.world, q_grid, segments, joint_path.planned_time(lam), start_time)
+        # The moving average passes each grid point up to `width` later than the law does: keep that inside too.
+        windows = TimeWindows(windows.lo, windows.hi - width, start_time)
+        delay0 = max(float(joint_path.planned_t[0]) - start_time, 0.0)
     tighten = np.ones(len(lam))
     solve_time = build_time = 0.0
     for attempt in range(TIGHTEN_TRIES):
@@ -210,9 +231,12 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
             dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam)
             reference = time_optimal(dynamics, joint_path)
         tightened = replace(dynamics, tau_max=dynamics.tau_max * tighten[:, None], xmax=dynamics.xmax * tighten**2)
-        warm = np.minimum(reference.x, tightened.xmax)
+        warm = np.minimum(reference.x if windows is None else _planned_speed(joint_path, lam), tightened.xmax)
         smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, warm, period,
-                            width / period)
+                            width / period, windows, delay0)
+        if windows is not None and not smooth.ok:
+            raise TimeLawInfeasible(f"{label}: no timing keeps the planned path clear of the moving obstacles within "
+                                    f"the limits (IPOPT: {smooth.status})")
         solve_time += smooth.solve_time
         build_time += smooth.build_time
         if smooth.ok:
@@ -227,7 +251,7 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         if not len(over):
             timing = PieceTiming(duration + width, reference.duration, law, len(lam) - 1, reference.solve_time,
                                  solve_time, build_time, smooth.iterations, smooth.status)
-            return part, timing
+            return part, timing, smooth.delay
         # The filtered sample at t depends on the law over [t - width, t]: lower the limits at the grid points
         # there (and one beyond on each side) by the excess, and solve again.
         t_nodes = node_times(lam, x)
@@ -244,9 +268,11 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
         if np.all(_ratios(cell, part) <= 1.0 + CHECK_SLACK):
             duration = float(node_times(lam, x / stretch**2)[-1])
+            if windows is not None:
+                break  # slowing down would move the grid points out of their windows
             timing = PieceTiming(duration + width, reference.duration, law + f", slowed by {stretch:.3f}", len(lam) - 1,
                                  reference.solve_time, solve_time, build_time, smooth.iterations, smooth.status)
-            return part, timing
+            return part, timing, 0.0
     raise TimeLawInfeasible(f"{label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
                             f"{_violation(cell, part)}")
 
@@ -283,15 +309,27 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
     if np.any(start_force):
         parts.append(force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period,
                                  f"force build-up at s = 0"))
+    def clock() -> float:
+        return sum((len(p.t) - 1) * period for p in parts)
+
     for sub, result in zip(cell.subproblems, plan.results):
         pieces = split_pieces(result.path)
         piece_timings = []
         for k, piece in enumerate(pieces):
             if isinstance(piece, Dwell):
-                parts.append(_dwell_part(cell, sub, piece, period))
-                continue
+                if not cell.scene.moving:
+                    parts.append(_dwell_part(cell, sub, piece, period))
+                continue  # with moving obstacles the next piece's wait replaces the planner's
             label = f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if len(pieces) > 1 else "")
-            part, timing = time_piece(cell, sub, piece, label, smoothing, period, reference_only=reference_only)
+            part, timing, delay = time_piece(cell, sub, piece, label, smoothing, period, reference_only=reference_only,
+                                             start_time=clock())
+            if delay >= period / 2:
+                s0 = float(piece.s(np.array([0.0]))[0])
+                segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
+                f0 = cell.forces(np.array([s0]), np.array([segment]))[0]
+                parts.append(force_dwell(cell, piece.q(np.array([0.0]))[0], s0, segment, f0, f0, period,
+                                         f"wait at s = {s0:.4f} m", duration=delay))
+                notes.append(f"{label}: waits {delay:.3f} s at rest for the moving obstacles")
             parts.append(part)
             piece_timings.append(timing)
             if not timing.law.startswith("casadi"):

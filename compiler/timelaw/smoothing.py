@@ -33,8 +33,19 @@ _EPS = 1e-9
 
 
 @dataclass(frozen=True)
+class TimeWindows:
+    """When each grid point's configuration is free of the moving obstacles: absolute times lo <= t <= hi [s], and
+    the earliest time the piece may start (the end of the part before it) [s]."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    start: float
+
+
+@dataclass(frozen=True)
 class SmoothLaw:
-    """The smoothed law: lambda-dot^2 at the grid points, its duration [s], IPOPT's status and timings [s]."""
+    """The smoothed law: lambda-dot^2 at the grid points, its duration [s], IPOPT's status and timings [s]; with
+    time windows, the wait at rest before the piece starts [s]."""
 
     x: np.ndarray
     duration: float
@@ -42,6 +53,7 @@ class SmoothLaw:
     iterations: int
     solve_time: float
     build_time: float
+    delay: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -49,7 +61,7 @@ class SmoothLaw:
 
 
 class _Solver:
-    def __init__(self, n: int, m: int) -> None:
+    def __init__(self, n: int, m: int, windows: bool = False) -> None:
         started = time.perf_counter()
         opti = ca.Opti()
         x = opti.variable(n + 1)
@@ -71,7 +83,7 @@ class _Solver:
         opti.subject_to(opti.bounded(0, x, xmax))
         opti.subject_to(opti.bounded(ca.vec(-tau_max[:-1, :]), ca.vec(left), ca.vec(tau_max[:-1, :])))
         opti.subject_to(opti.bounded(ca.vec(-tau_max[1:, :]), ca.vec(right), ca.vec(tau_max[1:, :])))
-        roots = ca.sqrt(x + _EPS)
+        roots = ca.sqrt(ca.fmax(x, 0) + _EPS)  # IPOPT may try x slightly below 0: keep the roots real
         duration = ca.sum1(2 * dlam / (roots[:-1] + roots[1:]))
         # The torque steps the sampled law will show, per output period, relative to the limits: across each
         # interval (the path's curvature can change the torque there), and at each grid point and the rest ends
@@ -85,7 +97,18 @@ class _Solver:
             opti.subject_to(opti.bounded(-largest, ca.vec(steps), largest))
         opti.subject_to(largest >= 0)
         opti.set_initial(largest, 1.0)
-        opti.minimize(duration / t_ref + weight * RATE_WEIGHT * largest)
+        self.windows = None
+        delay = 0
+        if windows:
+            # Each grid point must be passed while its configuration is free of the moving obstacles; the piece may
+            # wait at rest before it starts.
+            delay = opti.variable()
+            lo, hi, start = opti.parameter(n + 1), opti.parameter(n + 1), opti.parameter()
+            times = start + delay + ca.vertcat(0, ca.cumsum(2 * dlam / (roots[:-1] + roots[1:])))
+            opti.subject_to(delay >= 0)
+            opti.subject_to(opti.bounded(lo, times, hi))
+            self.windows = (delay, lo, hi, start)
+        opti.minimize((duration + delay) / t_ref + weight * RATE_WEIGHT * largest)
         opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
                     {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500,
                      "bound_relax_factor": 0.0})
@@ -95,7 +118,8 @@ class _Solver:
         self._fresh = True
 
     def solve(self, dynamics: PathDynamics, weight: float, t_ref: float, tau_scale: np.ndarray,
-              x0: np.ndarray, output_period: float, spread_periods: float) -> SmoothLaw:
+              x0: np.ndarray, output_period: float, spread_periods: float, windows: TimeWindows | None = None,
+              delay0: float = 0.0) -> SmoothLaw:
         A, B, C, tau_max, xmax, dlam, w, t, scale, period, step_time, spread = self.params
         opti = self.opti
         for parameter, value in ((A, dynamics.A), (B, dynamics.B), (C, dynamics.C), (tau_max, dynamics.tau_max),
@@ -105,11 +129,20 @@ class _Solver:
                                  (spread, max(spread_periods, 1.0))):
             opti.set_value(parameter, value)
         opti.set_initial(self.x, x0)
+        if self.windows is not None:
+            delay, lo, hi, start = self.windows
+            opti.set_value(lo, np.maximum(windows.lo, -1e9))
+            opti.set_value(hi, np.minimum(windows.hi, 1e9))
+            opti.set_value(start, windows.start)
+            opti.set_initial(delay, delay0)
         started = time.perf_counter()
+        delay_value = 0.0
         try:
             solution = opti.solve()
             x = np.asarray(solution.value(self.x), dtype=float).ravel()
             stats = solution.stats()
+            if self.windows is not None:
+                delay_value = max(float(solution.value(self.windows[0])), 0.0)
         except RuntimeError:
             stats = opti.stats()
             x = np.asarray(opti.debug.value(self.x), dtype=float).ravel()
@@ -118,21 +151,23 @@ class _Solver:
         x[0] = x[-1] = 0.0
         build_time, self._fresh = (self.build_time if self._fresh else 0.0), False
         return SmoothLaw(x, duration_of(dynamics.lam, x), str(stats.get("return_status", "unknown")),
-                         int(stats.get("iter_count", -1)), elapsed, build_time)
+                         int(stats.get("iter_count", -1)), elapsed, build_time, delay_value)
 
 
 @lru_cache(maxsize=8)
-def solver(n: int, m: int) -> _Solver:
+def solver(n: int, m: int, windows: bool = False) -> _Solver:
     """The solver for grids of n intervals and m joints (built on first use, then reused)."""
-    return _Solver(n, m)
+    return _Solver(n, m, windows)
 
 
 def smooth_law(dynamics: PathDynamics, smoothing: float, t_ref: float, tau_scale: np.ndarray, x_warm: np.ndarray,
-               period: float = 1e-3, spread: float = 1.0) -> SmoothLaw:
-    """Solve the smoothed law on one joint path's grid, warm started from `x_warm` (toppra's).
+               period: float = 1e-3, spread: float = 1.0, windows: TimeWindows | None = None,
+               delay0: float = 0.0) -> SmoothLaw:
+    """Solve the smoothed law on one joint path's grid, warm started from `x_warm` (toppra's, or the planner's).
 
     `period` is the output period [s] the steps are measured on, `spread` how many periods the sampler spreads an
-    acceleration step over.
+    acceleration step over; `windows` keeps each grid point inside the times its configuration is free.
     """
-    return solver(dynamics.n, dynamics.A.shape[1]).solve(dynamics, smoothing, t_ref, tau_scale, 0.95**2 * x_warm,
-                                                         period, spread)
+    warm = x_warm if windows is not None else 0.95**2 * x_warm
+    return solver(dynamics.n, dynamics.A.shape[1], windows is not None).solve(
+        dynamics, smoothing, t_ref, tau_scale, warm, period, spread, windows, delay0)
