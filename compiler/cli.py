@@ -182,6 +182,8 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
                    f"{describe_rejections(r.rejections)}")
         if not r.ok:
             click.echo(f"  {r.message}")
+    if loaded.task.cyclic and result.ok:
+        click.echo(f"joint-space closure |q(T) - q(0)| = {result.closure:.3g} rad")
     click.echo(f"{result.method} planner, seed {result.seed}: {'plan found' if result.ok else 'no plan'} in "
                f"{result.planning_time:.2f} s")
     sys.exit(EXIT_OK if result.ok else EXIT_NO_PLAN)

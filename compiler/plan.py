@@ -7,6 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .planner.cyclic import plan_cyclic
 from .planner.dynamic import plan_dynamic
 from .planner.naive import plan_naive
 from .planner.problem import build_problem
@@ -39,6 +40,13 @@ class TaskPlan:
     def vertices(self) -> int:
         return sum(r.vertices for r in self.results)
 
+    @property
+    def closure(self) -> float | None:
+        """|q(T) - q(0)| [rad] of a complete plan: what a cyclic task must bring to zero."""
+        if not self.ok:
+            return None
+        return float(np.linalg.norm(self.results[-1].path.q[-1] - self.q_start))
+
 
 def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = None, time_limit: float | None = None,
               progress: Progress | None = None) -> TaskPlan:
@@ -60,7 +68,14 @@ def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = N
         remaining = options.time_limit - (time.perf_counter() - started)
         problem = build_problem(task, cell.robot, cell.scene, cell.world, cell.path, cell.forces, sub, q, t,
                                 replace(options, time_limit=max(remaining, 1e-3)))
-        if method == "kinematic":
+        cyclic_end = task.task.cyclic and sub is cell.subproblems[-1]
+        if cyclic_end and method == "kinematic":
+            result = plan_cyclic(problem, q_start, rng, seed=seed, progress=progress)
+        elif cyclic_end and method == "dynamic":
+            result = PlanResult(PlanStatus.INFEASIBLE, method, seed, None, 0, 0, 0, 0, 0.0, message=(
+                "cyclic tasks are planned by the first-order planner and its loop closure: set planner.method: "
+                "kinematic (the time law then respects the torque limits)"))
+        elif method == "kinematic":
             result = plan_kinematic(problem, rng, seed=seed, progress=progress)
         elif method == "dynamic":
             result = plan_dynamic(problem, rng, seed=seed, progress=progress)

@@ -41,10 +41,13 @@ class Workcell:
 
     @property
     def method(self) -> str:
-        """The planner method: the task's, else dynamic when it presses a force or avoids moving obstacles."""
+        """The planner method: the task's, else kinematic for cyclic tasks (C-TCMP is first order), else dynamic when
+        it presses a force or avoids moving obstacles, else kinematic."""
         chosen = self.task.planner.method
         if chosen is not None:
             return chosen
+        if self.task.task.cyclic:
+            return "kinematic"
         return "dynamic" if (self.forces.any or self.scene.moving) else "kinematic"
 
 

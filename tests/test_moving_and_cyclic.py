@@ -1,0 +1,95 @@
+"""Moving obstacles (TCMP_MO and the state-time planner) and cyclic tasks (C-TCMP)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcmpc.build import build
+from tcmpc.lint import lint_file
+from tcmpc.plan import plan_task
+from tcmpc.planner.result import PlanStatus
+from tcmpc.workcell import build_workcell
+
+from conftest import EXAMPLES, task_variant
+
+CROSSING = 0.3  # s where the path crosses the part's line [m]
+
+
+@pytest.fixture(scope="module")
+def moving_cell():
+    task, diagnostics = lint_file(str(EXAMPLES / "moving_obstacle.yaml"))
+    assert task is not None and not diagnostics
+    return build_workcell(task)
+
+
+@pytest.mark.parametrize("method", ["kinematic", "dynamic"])
+def test_the_robot_lets_the_part_pass(moving_cell, method):
+    plan = plan_task(moving_cell, 0, method=method)
+    assert plan.ok, plan.failed.message
+    path = plan.results[0].path
+    # The part sits on the crossing until t = 1.5 s: the tip may only cross after it has gone.
+    crossing = path.t[np.argmin(np.abs(path.s - CROSSING))]
+    assert crossing > 1.4
+    assert path.t[-1] > 1.5
+    if method == "dynamic":
+        assert path.sdot.min() >= 0.0 and np.percentile(path.sdot, 10) < 0.1  # it slowed down
+
+
+def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
+    frozen = task_variant(EXAMPLES / "moving_obstacle.yaml", tmp_path, {
+        "        - {t: 1.5, xyz: [0.52, 0.0, 0.50]}\n        - {t: 2.5, xyz: [0.95, 0.0, 0.50]}":
+            "        - {t: 1.5, xyz: [0.45, 0.0, 0.50]}",
+        "  seed: 0": "  seed: 0\n  time_limit: 8\n  max_iterations: 2500"})
+    task, diagnostics = lint_file(str(frozen))
+    assert not diagnostics
+    plan = plan_task(build_workcell(task), 0)
+    assert not plan.ok
+    assert plan.failed.status in (PlanStatus.TIMEOUT, PlanStatus.EXHAUSTED)
+    assert "part" in plan.failed.message and "collision" in plan.failed.message
+
+
+def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path):
+    result = build(EXAMPLES / "moving_obstacle.yaml", tmp_path / "plan")
+    assert result.certificate.passed
+    tr = result.timed.trajectory
+    crossing = tr.t[np.argmin(np.abs(tr.s - CROSSING))]
+    assert crossing > 1.4
+    assert any("waits" in note for note in result.timed.notes) or tr.duration > 1.5
+
+
+@pytest.fixture(scope="module")
+def cyclic_cell():
+    task, diagnostics = lint_file(str(EXAMPLES / "cyclic_circle.yaml"))
+    assert task is not None and not diagnostics
+    return build_workcell(task)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_cyclic_plan_closes_in_joint_space(cyclic_cell, seed):
+    plan = plan_task(cyclic_cell, seed)
+    assert plan.ok, plan.failed.message
+    assert plan.closure <= 1e-6
+    path = plan.results[0].path
+    robot = cyclic_cell.robot
+    tips = np.array([robot.tip_position(q) for q in path.q])
+    assert np.linalg.norm(tips - cyclic_cell.path(path.s), axis=1).max() <= 1e-6
+
+
+def test_the_pseudoinverse_drifts_over_one_cycle(cyclic_cell):
+    naive = plan_task(cyclic_cell, 0, method="naive")
+    assert naive.ok and naive.closure > 1e-3
+
+
+def test_cyclic_build_certifies_the_closure(tmp_path):
+    result = build(EXAMPLES / "cyclic_circle.yaml", tmp_path / "plan")
+    assert result.certificate.passed and result.certificate.closure <= 1e-6
+    tr = result.timed.trajectory
+    np.testing.assert_allclose(tr.q[-1], tr.q[0], atol=1e-9)
+
+
+def test_cyclic_with_the_dynamic_method_says_what_to_change(tmp_path):
+    variant = task_variant(EXAMPLES / "cyclic_circle.yaml", tmp_path, {"  method: kinematic": "  method: dynamic"})
+    task, _ = lint_file(str(variant))
+    plan = plan_task(build_workcell(task), 0)
+    assert not plan.ok and "planner.method: kinematic" in plan.failed.message
