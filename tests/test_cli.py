@@ -24,7 +24,7 @@ def run(*args, env=None):
 def test_examples_lint_clean():
     result = run("lint", *map(str, sorted(EXAMPLES.glob("*.yaml"))))
     assert result.exit_code == 0, result.output
-    assert "All checks passed (2 files)." in result.output
+    assert f"All checks passed ({len(list(EXAMPLES.glob('*.yaml')))} files)." in result.output
 
 
 def test_errors_exit_1_in_concise_format():
