@@ -88,3 +88,12 @@ def test_console_script_never_shows_a_traceback(tmp_path, content):
     assert done.returncode == 1, done.stderr
     assert "Traceback" not in done.stdout + done.stderr
     assert ":1:" in done.stdout
+
+
+@pytest.mark.parametrize("example", sorted(EXAMPLES.glob("*.yaml")), ids=lambda p: p.stem)
+def test_explain_matches_the_golden_file_beside_the_example(example):
+    golden = example.with_suffix(".explain.txt")
+    result = run("lint", "--explain", "--format", "concise", str(example))
+    assert result.exit_code == 0
+    produced = "\n".join(line for line in result.output.splitlines() if not line.startswith("All checks")) + "\n"
+    assert produced == golden.read_text(), f"regenerate {golden.name} if the change is intended"

@@ -4,14 +4,15 @@ With x = lambda-dot^2 at the grid points (piecewise linear in lambda) and u = la
 interval, x_{k+1} - x_k = 2 dlambda u_k and the torques A u + B x + C are linear in (u, x) (Verscheure et al.,
 IEEE TAC 2009). The objective is
 
-    T / T* + smoothing * RATE_WEIGHT * z,   z >= |every torque step per output period| / tau_M,
+    T / T* + smoothing * RATE_WEIGHT * (N / joints) * sum || delta tau / (spread tau_M) ||^2,
 
-the duration in units of toppra's T* on the same path, plus the largest torque step the sampled law will show:
-across each grid interval (scaled to one output period: where the path's curvature changes the torque), and at
-each grid point and at the rest ends (where the acceleration steps; the sampler's moving average spreads those
-over `spread` periods). Being per output period and relative to the limits, the penalty's weight does not depend
-on the grid. Torques are bounded at both ends of every interval (as toppra's Interpolation scheme). IPOPT solves
-it, warm started from toppra's answer; one solver is built per grid size and reused.
+the duration in units of toppra's T* on the same path, plus the torque steps where the acceleration steps (at each
+grid point and from and to the holding torque at the rest ends) as the sampled law shows them after its moving
+average (`sampling`, which spreads each over `spread` output periods), relative to the limits; the factor N makes
+the penalty a discretisation of an integral, so its weight does not depend on the grid. Torques are bounded at
+both ends of every interval (as toppra's Interpolation scheme). IPOPT solves it, warm started from toppra's answer;
+one solver is built per grid size and reused. With moving obstacles each grid point must also be passed inside
+its free time window, and the piece may wait at rest before it starts.
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ import numpy as np
 from .coefficients import PathDynamics
 from .reference import duration_of
 
-#: Weight of the largest torque step (as a fraction of the limit) against the duration (as a fraction of T*) at
-#: smoothing = 1: lowering the largest step by 10 % of a limit is worth 0.5 % of the duration.
-RATE_WEIGHT = 0.05
+#: Weight of the torque-rate penalty at smoothing = 1 against the duration as a fraction of T* (calibrated with
+#: benchmarks/bench_timelaw.py: the moving average does most of the smoothing, this term what remains).
+RATE_WEIGHT = 1e-3
 _EPS = 1e-9
 
 
@@ -73,7 +74,6 @@ class _Solver:
         t_ref = opti.parameter()
         tau_scale = opti.parameter(1, m)
         period = opti.parameter()
-        step_time = opti.parameter()
         spread = opti.parameter()
         u = (x[1:] - x[:-1]) / (2 * dlam)
         left = A[:-1, :] * ca.repmat(u, 1, m) + B[:-1, :] * ca.repmat(x[:-1], 1, m) + C[:-1, :]
@@ -85,18 +85,13 @@ class _Solver:
         opti.subject_to(opti.bounded(ca.vec(-tau_max[1:, :]), ca.vec(right), ca.vec(tau_max[1:, :])))
         roots = ca.sqrt(ca.fmax(x, 0) + _EPS)  # IPOPT may try x slightly below 0: keep the roots real
         duration = ca.sum1(2 * dlam / (roots[:-1] + roots[1:]))
-        # The torque steps the sampled law will show, per output period, relative to the limits: across each
-        # interval (the path's curvature can change the torque there), and at each grid point and the rest ends
-        # (where the acceleration steps: the sampler's moving average spreads those over `spread` periods).
-        scale = ca.repmat(tau_scale, n, 1)
-        across = (right - left) / scale * (period / step_time)
+        # The torque steps where the acceleration steps (at each grid point, and from and to the holding torque at
+        # the rest ends), as the sampled law will show them per output period after its moving average (which
+        # spreads each over `spread` periods), relative to the limits. N / joints times their sum of squares is a
+        # discretisation of an integral over the path, so its weight does not depend on the grid.
         at_points = (left[1:, :] - right[:-1, :]) / ca.repmat(tau_scale, n - 1, 1) / spread
         ends = ca.vertcat(left[0, :] - C[0, :], C[n, :] - right[n - 1, :]) / ca.repmat(tau_scale, 2, 1) / spread
-        largest = opti.variable()
-        for steps in (across, at_points, ends):
-            opti.subject_to(opti.bounded(-largest, ca.vec(steps), largest))
-        opti.subject_to(largest >= 0)
-        opti.set_initial(largest, 1.0)
+        rate = (n / m) * (ca.sumsqr(at_points) + ca.sumsqr(ends))
         self.windows = None
         delay = 0
         if windows:
@@ -108,25 +103,24 @@ class _Solver:
             opti.subject_to(delay >= 0)
             opti.subject_to(opti.bounded(lo, times, hi))
             self.windows = (delay, lo, hi, start)
-        opti.minimize((duration + delay) / t_ref + weight * RATE_WEIGHT * largest)
+        opti.minimize((duration + delay) / t_ref + weight * RATE_WEIGHT * rate)
         opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
                     {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500,
                      "bound_relax_factor": 0.0})
         self.opti, self.x = opti, x
-        self.params = (A, B, C, tau_max, xmax, dlam, weight, t_ref, tau_scale, period, step_time, spread)
+        self.params = (A, B, C, tau_max, xmax, dlam, weight, t_ref, tau_scale, period, spread)
         self.build_time = time.perf_counter() - started
         self._fresh = True
 
     def solve(self, dynamics: PathDynamics, weight: float, t_ref: float, tau_scale: np.ndarray,
               x0: np.ndarray, output_period: float, spread_periods: float, windows: TimeWindows | None = None,
               delay0: float = 0.0) -> SmoothLaw:
-        A, B, C, tau_max, xmax, dlam, w, t, scale, period, step_time, spread = self.params
+        A, B, C, tau_max, xmax, dlam, w, t, scale, period, spread = self.params
         opti = self.opti
         for parameter, value in ((A, dynamics.A), (B, dynamics.B), (C, dynamics.C), (tau_max, dynamics.tau_max),
                                  (xmax, np.minimum(dynamics.xmax, 1e8)), (dlam, np.diff(dynamics.lam)),
                                  (w, weight), (t, t_ref), (scale, tau_scale.reshape(1, -1)),
-                                 (period, output_period), (step_time, t_ref / dynamics.n),
-                                 (spread, max(spread_periods, 1.0))):
+                                 (period, output_period), (spread, max(spread_periods, 1.0))):
             opti.set_value(parameter, value)
         opti.set_initial(self.x, x0)
         if self.windows is not None:
