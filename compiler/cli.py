@@ -103,7 +103,6 @@ def _progress_printer(quiet: bool):
 def build(task: str, out: str, seed: int | None, time_limit: float | None, formats: str | None, rate: float | None,
           record_times: bool, quiet: bool) -> None:
     """Compile a task file into a plan folder (CSV, FMU, Modelica table, C arrays, plots, plan.json)."""
-    from . import report
     from .build import CertificateFailed, LintFailed, NoPlanFound, build as run_build
 
     log = (lambda line: None) if quiet else (lambda line: click.echo(line))

@@ -72,10 +72,10 @@ def _approach(angle: float) -> str:
 
     length = 0.2
     start = (0.70 - length * math.sin(angle), -0.05 - length * math.cos(angle), 0.5)
-    return f"""    - line: {{to: [0.70, -0.05, 0.50]}}
-    - line: {{to: [0.70, 0.20, 0.50]}}
+    return """    - line: {to: [0.70, -0.05, 0.50]}
+    - line: {to: [0.70, 0.20, 0.50]}
       contact: board
-      force: {{normal: 10, ramp: 0.05}}
+      force: {normal: 10, ramp: 0.05}
 """, start
 
 

@@ -44,12 +44,16 @@ def test_every_node_remembers_its_position():
 
 
 def test_format_page_example_is_a_valid_task():
-    page = (ROOT.parent / "shared" / "design" / "task-format.md")
-    if not page.exists():
-        pytest.skip("the design folder is not beside this checkout")
-    text = page.read_text().split("```yaml")[1].split("```")[0]
-    task, diagnostics = parse_task(text, "format-page.yaml")
+    from conftest import TASKS
+
+    copy = (TASKS / "format_page_example.yaml").read_text()
+    task, diagnostics = parse_task(copy, "format-page.yaml")
     assert diagnostics == [] and task is not None
+    assert task.task.path[1].force.normal == 10.0 and task.robot.frozen["A6"] == 0.0
+    page = ROOT.parent / "shared" / "design" / "task-format.md"
+    if page.exists():  # the copy must stay the page's example
+        text = page.read_text().split("```yaml")[1].split("```")[0]
+        assert copy.split("\n", 2)[2] == text.lstrip("\n")
 
 
 def test_unknown_key_suggests_the_known_one():

@@ -16,12 +16,11 @@ from collections import Counter
 import numpy as np
 
 from .checks import Rejection, SampleChecker
-from .feasibility import check_holding
 from .kinematics import Kinematics
-from .motion import Edge, evaluate, first_order_edge, project, self_motion_edge
+from .motion import Edge, check_step, evaluate, first_order_edge, project, self_motion_edge
 from .problem import Problem
 from .result import PlanResult, PlanStatus
-from .tcmp import (SELF_MOTION_LENGTH, Frontier, check_start, failure, joint_weights, path_from_edges)
+from .tcmp import SELF_MOTION_LENGTH, Frontier, failure, joint_weights, path_from_edges, preflight
 from .tree import Tree, Vertex
 
 #: Weighted joint distance (fractions of the joint ranges, summed) under which two vertices on a leaf try to join.
@@ -53,14 +52,9 @@ def loop_closure(problem: Problem, kin: Kinematics, checker: SampleChecker, q_fr
             return Rejection("closure stalls", "", segment, s)
         step = direction * min(1.0, CLOSURE_STEP / norm)
         new = project(kin, state.q + step, target_tip)
-        if kin.singular(new.sigma_min):
-            return Rejection("singularity", "", segment, s)
-        for rejection in (checker.joint_limit(new.q, segment, s),
-                          checker.collision(state.q, new.q, 0.0, 0.0, segment, s),
-                          checker.holding_torque(kin.holding_torques(new.q, problem.force[g]),
-                                                 problem.torque_limit[g], segment, s)):
-            if rejection is not None:
-                return rejection
+        rejection = check_step(problem, kin, checker, state.q, new, g, 0.0, 0.0, segment, s)
+        if rejection is not None:
+            return rejection
         qs.append(new.q)
         state = new
     else:
@@ -110,16 +104,9 @@ def plan_cyclic(problem: Problem, q_home: np.ndarray, rng: np.random.Generator, 
     options = problem.options
     kin = Kinematics(problem.robot)
     checker = SampleChecker(problem)
-    rejection = check_start(problem, kin, checker)
-    if rejection is not None:
-        return PlanResult(PlanStatus.INVALID_START, "kinematic", seed, None, 0, 0, problem.n_leaves, 0,
-                          time.perf_counter() - started, Counter({rejection.key: 1}),
-                          f"invalid start: {rejection.cause} {rejection.subject}".strip())
-    blocked = check_holding(problem, rng)
-    if blocked is not None:
-        return PlanResult(PlanStatus.INFEASIBLE, "kinematic", seed, None, 0, 0, problem.n_leaves, 0,
-                          time.perf_counter() - started,
-                          Counter({("holding torque", blocked.joint, blocked.segment): 1}), blocked.message)
+    early = preflight(problem, kin, checker, rng, "kinematic", seed, started)
+    if early is not None:
+        return early
     n = problem.n_leaves
     nq = problem.robot.nq
     weights = joint_weights(problem)

@@ -16,13 +16,12 @@ from collections import Counter
 import numpy as np
 
 from .checks import Rejection, SampleChecker
-from .feasibility import check_holding
 from .kinematics import Kinematics
 from .motion import Edge, self_motion_edge, wait_edge
 from .problem import Problem
 from .result import PlannedPath, PlanResult, PlanStatus
 from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
-from .tcmp import Frontier, Goals, Progress, check_start, choose_leaf, failure, joint_weights
+from .tcmp import Frontier, Goals, Progress, choose_leaf, failure, joint_weights, preflight
 from .tree import Tree, Vertex
 
 #: How s-ddot is drawn when the motion may go on past the next leaf: uniformly in [-c_max, c_max], to reach a random
@@ -133,16 +132,9 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
     options = problem.options
     kin = Kinematics(problem.robot)
     checker = SampleChecker(problem)
-    rejection = check_start(problem, kin, checker)
-    if rejection is not None:
-        return PlanResult(PlanStatus.INVALID_START, "dynamic", seed, None, 0, 0, problem.n_leaves, 0,
-                          time.perf_counter() - started, Counter({rejection.key: 1}),
-                          f"invalid start: {rejection.cause} {rejection.subject} {rejection.detail}".strip())
-    blocked = check_holding(problem, rng)
-    if blocked is not None:
-        return PlanResult(PlanStatus.INFEASIBLE, "dynamic", seed, None, 0, 0, problem.n_leaves, 0,
-                          time.perf_counter() - started,
-                          Counter({("holding torque", blocked.joint, blocked.segment): 1}), blocked.message)
+    early = preflight(problem, kin, checker, rng, "dynamic", seed, started)
+    if early is not None:
+        return early
     n = problem.n_leaves
     nq = problem.robot.nq
     root = Vertex(problem.q_start.copy(), 0, problem.t_start, -1, None, np.zeros(nq), None, 0.0)

@@ -73,6 +73,22 @@ def project(kin: Kinematics, q_pred: np.ndarray, target: np.ndarray) -> _State:
     return state
 
 
+def check_step(problem: Problem, kin: Kinematics, checker: SampleChecker, q_from: np.ndarray, new: _State, g: int,
+               t_from: float, t_to: float, segment: int, s: float) -> Rejection | None:
+    """Every check of a first-order step from q_from to `new` (on grid point g): singularity, joint limits, collision
+    along the step at times t_from..t_to, holding torque."""
+    if kin.singular(new.sigma_min):
+        return Rejection("singularity", "", segment, s)
+    rejection = checker.joint_limit(new.q, segment, s)
+    if rejection is not None:
+        return rejection
+    rejection = checker.collision(q_from, new.q, t_from, t_to, segment, s)
+    if rejection is not None:
+        return rejection
+    tau = kin.holding_torques(new.q, problem.force[g])
+    return checker.holding_torque(tau, problem.torque_limit[g], segment, s)
+
+
 def _time_step(dq: np.ndarray, velocity_limit: np.ndarray, speed: float) -> float:
     """The time to move by dq at `speed` times the joint velocity limits (the slowest joint sets it) [s]."""
     return float(np.max(np.abs(dq) / (speed * velocity_limit)))
@@ -110,17 +126,8 @@ def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, 
         q_pred = state.q + (range_term + null_term) * ds
         new = project(kin, q_pred, problem.y[g_next])
         s_next = float(problem.grid[g_next])
-        if kin.singular(new.sigma_min):
-            return Rejection("singularity", "", segment, s_next)
-        rejection = checker.joint_limit(new.q, segment, s_next)
-        if rejection is not None:
-            return rejection
         dt = _time_step(new.q - state.q, problem.velocity_limit[g_next], speed)
-        rejection = checker.collision(state.q, new.q, t, t + dt, segment, s_next)
-        if rejection is not None:
-            return rejection
-        tau = kin.holding_torques(new.q, problem.force[g_next])
-        rejection = checker.holding_torque(tau, problem.torque_limit[g_next], segment, s_next)
+        rejection = check_step(problem, kin, checker, state.q, new, g_next, t, t + dt, segment, s_next)
         if rejection is not None:
             return rejection
         t += dt
@@ -147,17 +154,8 @@ def self_motion_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, 
         if norm < 1e-9:
             return Rejection("singularity", "", segment, s)
         new = project(kin, state.q + null_term * (length / steps / norm), target)
-        if kin.singular(new.sigma_min):
-            return Rejection("singularity", "", segment, s)
-        rejection = checker.joint_limit(new.q, segment, s)
-        if rejection is not None:
-            return rejection
         dt = _time_step(new.q - state.q, problem.velocity_limit[g], speed)
-        rejection = checker.collision(state.q, new.q, ts[-1], ts[-1] + dt, segment, s)
-        if rejection is not None:
-            return rejection
-        tau = kin.holding_torques(new.q, problem.force[g])
-        rejection = checker.holding_torque(tau, problem.torque_limit[g], segment, s)
+        rejection = check_step(problem, kin, checker, state.q, new, g, ts[-1], ts[-1] + dt, segment, s)
         if rejection is not None:
             return rejection
         qs.append(new.q)

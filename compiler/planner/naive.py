@@ -17,7 +17,7 @@ from .kinematics import Kinematics
 from .motion import first_order_edge
 from .problem import Problem
 from .result import PlanResult, PlanStatus
-from .tcmp import check_start, path_from_edges
+from .tcmp import path_from_edges, preflight
 
 
 def plan_naive(problem: Problem, *, seed: int = 0) -> PlanResult:
@@ -25,11 +25,9 @@ def plan_naive(problem: Problem, *, seed: int = 0) -> PlanResult:
     started = time.perf_counter()
     kin = Kinematics(problem.robot)
     checker = SampleChecker(problem)
-    rejection = check_start(problem, kin, checker)
-    if rejection is not None:
-        return PlanResult(PlanStatus.INVALID_START, "naive", seed, None, 0, 0, problem.n_leaves, 0,
-                          time.perf_counter() - started, Counter({rejection.key: 1}),
-                          f"invalid start: {rejection.cause} {rejection.subject}")
+    early = preflight(problem, kin, checker, None, "naive", seed, started)
+    if early is not None:
+        return early
     zero = np.zeros(problem.robot.nq)
     q, t = problem.q_start, problem.t_start
     edges = []

@@ -80,6 +80,25 @@ def check_start(problem: Problem, kin: Kinematics, checker: SampleChecker) -> Re
     return checker.holding_torque(kin.holding_torques(q, problem.force[g0]), problem.torque_limit[g0], segment, s)
 
 
+def preflight(problem: Problem, kin: Kinematics, checker: SampleChecker, rng: np.random.Generator | None,
+              method: str, seed: int, started: float) -> PlanResult | None:
+    """The result to return before growing a tree: an invalid start, or a force no posture can hold (None: go on).
+
+    Without `rng` only the start is checked.
+    """
+    rejection = check_start(problem, kin, checker)
+    if rejection is not None:
+        return PlanResult(PlanStatus.INVALID_START, method, seed, None, 0, 0, problem.n_leaves, 0,
+                          time.perf_counter() - started, Counter({rejection.key: 1}),
+                          f"invalid start: {rejection.cause} {rejection.subject} {rejection.detail}".strip())
+    blocked = check_holding(problem, rng) if rng is not None else None
+    if blocked is not None:
+        return PlanResult(PlanStatus.INFEASIBLE, method, seed, None, 0, 0, problem.n_leaves, 0,
+                          time.perf_counter() - started,
+                          Counter({("holding torque", blocked.joint, blocked.segment): 1}), blocked.message)
+    return None
+
+
 def choose_leaf(tree: Tree, rng: np.random.Generator) -> int:
     reached = tree.leaves_reached
     if rng.random() < FRONTIER_BIAS:
@@ -150,16 +169,9 @@ def plan_kinematic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
     options = problem.options
     kin = Kinematics(problem.robot)
     checker = SampleChecker(problem)
-    rejection = check_start(problem, kin, checker)
-    if rejection is not None:
-        return PlanResult(PlanStatus.INVALID_START, "kinematic", seed, None, 0, 0, problem.n_leaves, 0,
-                          time.perf_counter() - started, Counter({rejection.key: 1}),
-                          f"invalid start: {rejection.cause} {rejection.subject} {rejection.detail}".strip())
-    blocked = check_holding(problem, rng)
-    if blocked is not None:
-        return PlanResult(PlanStatus.INFEASIBLE, "kinematic", seed, None, 0, 0, problem.n_leaves, 0,
-                          time.perf_counter() - started,
-                          Counter({("holding torque", blocked.joint, blocked.segment): 1}), blocked.message)
+    early = preflight(problem, kin, checker, rng, "kinematic", seed, started)
+    if early is not None:
+        return early
     n = problem.n_leaves
     nq = problem.robot.nq
     root = Vertex(problem.q_start.copy(), 0, problem.t_start, -1, None, np.zeros(nq))

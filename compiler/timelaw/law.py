@@ -9,7 +9,6 @@ grid only bounds the torques at its points), the grid is refined and the piece s
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -19,7 +18,7 @@ from ..plan import TaskPlan
 from ..split import Subproblem
 from ..trajectory import Trajectory, TrajectoryPart, join_parts
 from ..workcell import Workcell
-from .coefficients import PathDynamics, path_dynamics, segment_limits, segments_of, static_torque_violation
+from .coefficients import path_dynamics, segment_limits, segments_of, static_torque_violation
 from .dwell import force_dwell
 from .geometric import Dwell, JointPath, split_pieces
 from .moves import joint_move
@@ -220,6 +219,7 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         windows = TimeWindows(windows.lo, windows.hi - width, start_time)
         delay0 = max(float(joint_path.planned_t[0]) - start_time, 0.0)
     tighten = np.ones(len(lam))
+    x = reference.x
     solve_time = build_time = 0.0
     for attempt in range(TIGHTEN_TRIES):
         if attempt in REFINE_AT and task.time_law.grid is None and _finer(len(lam) - 1) is not None:
@@ -308,7 +308,7 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
     start_force = cell.forces(np.array([0.0]), np.array([first.first]))[0]
     if np.any(start_force):
         parts.append(force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period,
-                                 f"force build-up at s = 0"))
+                                 "force build-up at s = 0"))
     def clock() -> float:
         return sum((len(p.t) - 1) * period for p in parts)
 
