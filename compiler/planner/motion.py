@@ -24,6 +24,8 @@ from .problem import Problem
 _RECHECK = 1e-7
 #: Joint-space step of a self-motion [rad].
 SELF_MOTION_STEP = 0.01
+#: Path length over which a reference-following residual input settles to its feedback value [m].
+REFERENCE_FILTER = 0.02
 
 
 @dataclass
@@ -96,8 +98,15 @@ def _time_step(dq: np.ndarray, velocity_limit: np.ndarray, speed: float) -> floa
 
 def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, q0: np.ndarray, t0: float,
                      leaf: int, direction: int, w_start: np.ndarray, w_target: np.ndarray,
-                     speed: float = 1.0) -> Edge | Rejection:
-    """A forward (direction +1) or backward (-1) subpath from q0 on leaf `leaf` to the adjacent leaf."""
+                     speed: float = 1.0, reference: np.ndarray | None = None,
+                     gain: float = 0.0) -> Edge | Rejection:
+    """A forward (direction +1) or backward (-1) subpath from q0 on leaf `leaf` to the adjacent leaf.
+
+    With `reference` (a configuration per grid point, shape (grid, nq)) the residual input follows the feedback
+    gain (reference - q) [1/m] through a first-order filter over REFERENCE_FILTER of path, starting from w_start,
+    instead of the blend to w_target: the subpath follows the reference through the null space as far as the cap
+    allows, and where the reference jumps (a detour it made at rest) the joint path still turns smoothly.
+    """
     options = problem.options
     g0 = int(problem.leaf_index[leaf])
     g1 = int(problem.leaf_index[leaf + direction])
@@ -115,7 +124,11 @@ def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, 
         g, g_next = indices[j], indices[j + 1]
         ds = abs(problem.grid[g_next] - problem.grid[g])
         segment = int(problem.segment[min(g, g_next)])
-        w = w_start + (w_target - w_start) * smoothstep((j + 0.5) / m)
+        if reference is None:
+            w = w_start + (w_target - w_start) * smoothstep((j + 0.5) / m)
+        else:
+            w_prev = w_start if j == 0 else w
+            w = w_prev + (ds / (ds + REFERENCE_FILTER)) * (gain * (reference[g] - state.q) - w_prev)
         e = problem.y[g] - state.tip
         range_term = state.J_pinv @ (direction * problem.dy[g] + options.kt * e)
         null_term = w - state.J_pinv @ (state.J @ w)
@@ -134,7 +147,8 @@ def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, 
         qs[j + 1], ts[j + 1] = new.q, t
         state = new
     kind = "forward" if direction > 0 else "backward"
-    return Edge(kind, leaf, leaf + direction, problem.grid[indices].copy(), qs, ts, w_target.copy())
+    w_end = w_target.copy() if reference is None else w.copy()
+    return Edge(kind, leaf, leaf + direction, problem.grid[indices].copy(), qs, ts, w_end)
 
 
 def self_motion_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, q0: np.ndarray, t0: float,

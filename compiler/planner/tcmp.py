@@ -21,6 +21,7 @@ from .kinematics import Kinematics
 from .motion import Edge, first_order_edge, self_motion_edge, wait_edge
 from .problem import Problem
 from .result import PlannedPath, PlanResult, PlanStatus, describe_rejections
+from .shortcut import shortcut
 from .tree import Tree, Vertex
 
 #: Probability of extending from the furthest leaf reached (else a leaf drawn uniformly among those reached).
@@ -216,7 +217,10 @@ def plan_kinematic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         if result.leaf_to == n - 1:
             goals.add(path_from_edges([v.edge for v in tree.branch(index)[1:]], problem.t_start), tried)
     if goals.paths:
-        return PlanResult(PlanStatus.EXACT, "kinematic", seed, goals.best(), len(tree), tried, n, n - 1,
+        best = goals.best()
+        if not problem.scene.moving:  # with moving obstacles the stops may be waits that are needed
+            best = shortcut(problem, kin, checker, best)
+        return PlanResult(PlanStatus.EXACT, "kinematic", seed, best, len(tree), tried, n, n - 1,
                           time.perf_counter() - started, rejections, f"exact solution (best of {len(goals.paths)})")
     return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "kinematic",
                    frontier)
