@@ -21,6 +21,7 @@ from .kinematics import Kinematics
 from .motion import Edge, first_order_edge, self_motion_edge, wait_edge
 from .problem import Problem
 from .result import PlannedPath, PlanResult, PlanStatus, describe_rejections
+from .relax import relax
 from .shortcut import shortcut
 from .tree import Tree, Vertex
 
@@ -218,8 +219,8 @@ def plan_kinematic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
             goals.add(path_from_edges([v.edge for v in tree.branch(index)[1:]], problem.t_start), tried)
     if goals.paths:
         best = goals.best()
-        if not problem.scene.moving:  # with moving obstacles the stops may be waits that are needed
-            best = shortcut(problem, kin, checker, best)
+        if not problem.scene.moving:  # with moving obstacles the stops may be waits, and the timing matters
+            best = relax(problem, kin, checker, shortcut(problem, kin, checker, best))
         return PlanResult(PlanStatus.EXACT, "kinematic", seed, best, len(tree), tried, n, n - 1,
                           time.perf_counter() - started, rejections, f"exact solution (best of {len(goals.paths)})")
     return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "kinematic",
