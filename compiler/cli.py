@@ -73,21 +73,40 @@ def _read(path: str) -> str | None:
         return None
 
 
-def _progress_printer(quiet: bool):
-    """A progress callback: a live status line on a terminal, nothing elsewhere (plain lines come from the log)."""
-    if quiet or not sys.stderr.isatty():
-        return None
-    from rich.console import Console
+class _Reporter:
+    """What a build tells its user: plain lines, and on a terminal a live status line under them."""
 
-    console = Console(stderr=True)
-    status = console.status("planning")
-    status.start()
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self.status = None
+        if not quiet and sys.stderr.isatty():
+            from rich.console import Console
 
-    def progress(leaf: int, leaves: int, vertices: int, elapsed: float) -> None:
-        status.update(f"planning: leaf {leaf + 1}/{leaves}, {vertices} vertices, {elapsed:.1f} s")
+            self.console = Console(stderr=True)
+            self.status = self.console.status("loading the task")
+            self.status.start()
 
-    progress.stop = status.stop  # type: ignore[attr-defined]
-    return progress
+    def log(self, line: str) -> None:
+        if self.quiet:
+            return
+        if self.status is not None:
+            self.console.print(line, highlight=False)
+            stage = {"planned": "timing the path", "time law": "checking the certificate",
+                     "certificate": "writing the plan folder"}
+            for prefix, text in stage.items():
+                if line.startswith(prefix):
+                    self.status.update(text)
+        else:
+            click.echo(line)
+
+    def progress(self, leaf: int, leaves: int, vertices: int, elapsed: float, subproblem: int, subproblems: int) -> None:
+        if self.status is not None:
+            self.status.update(f"planning subproblem {subproblem + 1}/{subproblems}: leaf {leaf + 1}/{leaves}, "
+                               f"{vertices} vertices, {elapsed:.1f} s")
+
+    def stop(self) -> None:
+        if self.status is not None:
+            self.status.stop()
 
 
 @cli.command()
@@ -105,12 +124,11 @@ def build(task: str, out: str, seed: int | None, time_limit: float | None, forma
     """Compile a task file into a plan folder (CSV, FMU, Modelica table, C arrays, plots, plan.json)."""
     from .build import CertificateFailed, LintFailed, NoPlanFound, build as run_build
 
-    log = (lambda line: None) if quiet else (lambda line: click.echo(line))
-    progress = _progress_printer(quiet)
+    reporter = _Reporter(quiet)
     try:
         result = run_build(task, out, seed=seed, time_limit=time_limit,
                            formats=tuple(f.strip() for f in formats.split(",")) if formats else None, rate=rate,
-                           record_times=record_times, log=log, progress=progress)
+                           record_times=record_times, log=reporter.log, progress=reporter.progress)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
     except LintFailed as exc:
@@ -126,9 +144,8 @@ def build(task: str, out: str, seed: int | None, time_limit: float | None, forma
             click.echo(f"tcmpc: certificate failed: {failure.message}", err=True)
         sys.exit(EXIT_CERTIFICATE)
     finally:
-        if progress is not None:
-            progress.stop()
-    log(f"wrote {result.folder}/: plan.json, {', '.join(result.files)}")
+        reporter.stop()
+    reporter.log(f"wrote {result.folder}/: plan.json, {', '.join(result.files)}")
 
 
 @cli.command()

@@ -53,6 +53,7 @@ def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = N
     """Plan every subproblem of the workcell's task with one seeded generator.
 
     `seed`, `method` and `time_limit` override the task's planner settings; the time limit is for the whole task.
+    `progress(leaf, leaves, vertices, elapsed, subproblem, subproblems)` is called now and then while planning.
     """
     task = cell.task
     seed = task.planner.seed if seed is None else seed
@@ -66,19 +67,24 @@ def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = N
     results = []
     for sub in cell.subproblems:
         remaining = options.time_limit - (time.perf_counter() - started)
+        if progress is not None:
+            progress(0, task.planner.samples, 0, 0.0, sub.index, len(cell.subproblems))
         problem = build_problem(task, cell.robot, cell.scene, cell.world, cell.path, cell.forces, sub, q, t,
                                 replace(options, time_limit=max(remaining, 1e-3)))
+        report = None if progress is None else (
+            lambda leaf, leaves, vertices, elapsed, k=sub.index: progress(leaf, leaves, vertices, elapsed, k,
+                                                                          len(cell.subproblems)))
         cyclic_end = task.task.cyclic and sub is cell.subproblems[-1]
         if cyclic_end and method == "kinematic":
-            result = plan_cyclic(problem, q_start, rng, seed=seed, progress=progress)
+            result = plan_cyclic(problem, q_start, rng, seed=seed, progress=report)
         elif cyclic_end and method == "dynamic":
             result = PlanResult(PlanStatus.INFEASIBLE, method, seed, None, 0, 0, 0, 0, 0.0, message=(
                 "cyclic tasks are planned by the first-order planner and its loop closure: set planner.method: "
                 "kinematic (the time law then respects the torque limits)"))
         elif method == "kinematic":
-            result = plan_kinematic(problem, rng, seed=seed, progress=progress)
+            result = plan_kinematic(problem, rng, seed=seed, progress=report)
         elif method == "dynamic":
-            result = plan_dynamic(problem, rng, seed=seed, progress=progress)
+            result = plan_dynamic(problem, rng, seed=seed, progress=report)
         elif method == "naive":
             result = plan_naive(problem, seed=seed)
         else:

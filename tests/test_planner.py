@@ -179,3 +179,11 @@ def test_holding_torque_above_a_limit_fails_naming_joint_and_segment(tmp_path):
         assert "(segment 2)" in message and "above its limit" in message
         (cause, joint, segment), _ = plan.failed.top_rejections(1)[0]
         assert cause == "holding torque" and segment == 1 and joint in message
+
+
+def test_progress_reports_subproblem_leaf_and_vertices(nonsmooth_cell):
+    calls = []
+    plan = plan_task(nonsmooth_cell, 0, method="kinematic", progress=lambda *args: calls.append(args))
+    assert plan.ok
+    subproblems = {c[4] for c in calls}
+    assert subproblems == {0, 1, 2} and all(c[5] == 3 and c[1] == 11 for c in calls)
