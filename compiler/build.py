@@ -22,7 +22,7 @@ from .plan import TaskPlan, plan_task
 from .task import OUTPUT_FORMATS
 from .timelaw.law import TimedTask, time_task
 from .timelaw.reference import TimeLawInfeasible
-from .verify import Certificate, certify
+from .verify import Certificate, CertificateUnsupported, certify
 from .workcell import NoStartConfiguration, Workcell, build_workcell
 
 
@@ -44,6 +44,10 @@ class CertificateFailed(TcmpcError):
     def __init__(self, certificate: Certificate) -> None:
         self.certificate = certificate
         super().__init__("; ".join(f.message for f in certificate.failures))
+
+
+class NoCertificate(TcmpcError):
+    """The certificate cannot check this task, so nothing is exported (exit 4)."""
 
 
 @dataclass(frozen=True)
@@ -128,6 +132,9 @@ def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, ti
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"{out}: exists and is not a folder")
+    parent = next((p for p in (out.parent, *out.parent.parents) if p.exists()), Path("."))
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"{out}: cannot write there ({parent} is not writable)")
     task, diagnostics = lint_file(str(task_path))
     if task is None or has_errors(diagnostics):
         raise LintFailed(diagnostics)
@@ -155,21 +162,30 @@ def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, ti
     except TimeLawInfeasible as exc:
         raise NoPlanFound(f"no feasible timing of the planned path: {exc}") from None
     log(f"time law: {timed.duration:.3f} s (time-optimal {timed.time_optimal_duration:.3f} s)")
-    certificate = certify(cell, timed.trajectory)
+    try:
+        certificate = certify(cell, timed.trajectory)
+    except CertificateUnsupported as exc:
+        raise NoCertificate(str(exc)) from None
     if not certificate.passed:
         raise CertificateFailed(certificate)
     log(f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm")
-    out.parent.mkdir(parents=True, exist_ok=True)
     staging = out.parent / f".{out.name}.tmp-{os.getpid()}"
-    if staging.exists():
-        shutil.rmtree(staging)
-    staging.mkdir()
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if staging.exists():
+            shutil.rmtree(staging)
+        staging.mkdir()
+    except OSError as exc:
+        raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
     try:
         task_text = Path(task_path).read_bytes()
         written = export(cell, plan, timed, certificate, staging, formats, task_text,
                          planning_time if record_times else None)
         _replace_folder(staging, out)
+    except OSError as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise UsageError(f"{out}: writing the plan folder failed ({exc.strerror or exc}); nothing was changed") from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
@@ -197,14 +213,20 @@ def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
     for needed in ("plan.json", TASK_COPY, CSV):
         if not (folder / needed).is_file():
             raise UsageError(f"{folder}: not a plan folder ({needed} is missing)")
-    content = read_manifest(folder)
+    try:
+        content = read_manifest(folder)
+    except ValueError as exc:
+        raise UsageError(f"{folder}/plan.json is not a valid manifest ({exc})") from None
     task, diagnostics = parse_task((folder / TASK_COPY).read_text(), str(folder / TASK_COPY))
     if task is None:
         raise UsageError(f"{folder / TASK_COPY}: the task copy does not load ({diagnostics[0]})")
     if task.robot.urdf is not None:
         task = replace(task, robot=replace(task.robot, urdf=f"robot/{Path(task.robot.urdf).name}"))
     cell = build_workcell(task)
-    names, values = read_csv(folder / CSV)
+    try:
+        names, values = read_csv(folder / CSV)
+    except ValueError as exc:
+        raise UsageError(f"{folder}/{CSV} is not a trajectory table ({exc})") from None
     n = values.shape[0]
     phases = tuple(p["label"] for p in content["phases"])
     phase = np.zeros(n, dtype=int)
@@ -215,4 +237,7 @@ def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
                              expand_runs(content["rest"], n).astype(bool))
     notes = [f"{name} differs from the file the build wrote (sha256)" for name, entry in content["files"].items()
              if (folder / name).is_file() and sha256(folder / name) != entry["sha256"]]
-    return certify(cell, trajectory), notes
+    try:
+        return certify(cell, trajectory), notes
+    except CertificateUnsupported as exc:
+        raise UsageError(str(exc)) from None

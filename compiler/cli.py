@@ -122,7 +122,7 @@ class _Reporter:
 def build(task: str, out: str, seed: int | None, time_limit: float | None, formats: str | None, rate: float | None,
           record_times: bool, quiet: bool) -> None:
     """Compile a task file into a plan folder (CSV, FMU, Modelica table, C arrays, plots, plan.json)."""
-    from .build import CertificateFailed, LintFailed, NoPlanFound, build as run_build
+    from .build import CertificateFailed, LintFailed, NoCertificate, NoPlanFound, build as run_build
 
     reporter = _Reporter(quiet)
     try:
@@ -142,6 +142,9 @@ def build(task: str, out: str, seed: int | None, time_limit: float | None, forma
     except CertificateFailed as exc:
         for failure in exc.certificate.failures:
             click.echo(f"tcmpc: certificate failed: {failure.message}", err=True)
+        sys.exit(EXIT_CERTIFICATE)
+    except NoCertificate as exc:
+        click.echo(f"tcmpc: no certificate, nothing exported: {exc}", err=True)
         sys.exit(EXIT_CERTIFICATE)
     finally:
         reporter.stop()

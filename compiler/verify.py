@@ -16,10 +16,15 @@ import numpy as np
 import pinocchio as pin
 
 from .collision import CONTACT_TIP_ALLOWANCE
+from .errors import TcmpcError
 from .robot import TOOL_BODY, Robot, body_labels, self_collision_pairs
 from .scene import SceneObstacle
 from .trajectory import Trajectory
 from .workcell import Workcell
+
+class CertificateUnsupported(TcmpcError):
+    """The certificate cannot check this task (a collision body it does not handle)."""
+
 
 #: Largest task error |k(q) - y_d(s)| accepted at any sample [m].
 TASK_ERROR_TOLERANCE = 1e-5
@@ -129,7 +134,8 @@ def _robot_shape(geometry):
         return _fcl_shape("cylinder", geometry.radius, geometry.halfLength)
     if name == "Box":
         return _fcl_shape("box", half_extents=geometry.halfSide)
-    raise NotImplementedError(f"the certificate checks primitive collision shapes only, not {name}")
+    raise CertificateUnsupported(f"the certificate checks collision bodies that are boxes, spheres, cylinders or "
+                                 f"capsules; this robot has a {name}: describe its collision geometry with those")
 
 
 def _obstacle_shape(obstacle: SceneObstacle):

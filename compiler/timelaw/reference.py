@@ -102,7 +102,10 @@ def time_optimal(dynamics: PathDynamics, joint_path) -> TimeOptimal:
     toppra, torque, velocity = _constraints(dynamics)
     algorithm = toppra.algorithm.TOPPRA([velocity, torque], _Path(joint_path), gridpoints=dynamics.lam,
                                         solver_wrapper="seidel", parametrizer="ParametrizeConstAccel")
-    _, sd, _ = algorithm.compute_parameterization(0.0, 0.0)
+    try:
+        _, sd, _ = algorithm.compute_parameterization(0.0, 0.0)
+    except (ValueError, RuntimeError, ArithmeticError) as exc:  # toppra's own failures (e.g. its LP solver)
+        raise TimeLawInfeasible(f"toppra failed on the path: {exc}") from None
     if sd is None:
         raise TimeLawInfeasible("toppra found no feasible timing of the path (it is not controllable at rest)")
     x = np.asarray(sd, dtype=float) ** 2
