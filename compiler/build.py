@@ -132,12 +132,15 @@ def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, ti
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"{out}: exists and is not a folder")
-    parent = next((p for p in (out.parent, *out.parent.parents) if p.exists()), Path("."))
-    if not os.access(parent, os.W_OK):
-        raise UsageError(f"{out}: cannot write there ({parent} is not writable)")
     task, diagnostics = lint_file(str(task_path))
     if task is None or has_errors(diagnostics):
         raise LintFailed(diagnostics)
+    try:  # fail before planning, not after, when the plan cannot be written
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
+    if not os.access(out.parent, os.W_OK):
+        raise UsageError(f"{out}: cannot write the plan folder there ({out.parent} is not writable)")
     formats = tuple(formats or task.output.formats)
     unknown = [f for f in formats if f not in OUTPUT_FORMATS]
     if unknown:
