@@ -14,6 +14,7 @@ import click
 
 from . import __version__
 from .errors import UsageError
+from .report import FORMATS
 
 EXIT_OK, EXIT_LINT, EXIT_USAGE, EXIT_NO_PLAN, EXIT_CERTIFICATE, EXIT_INTERNAL = 0, 1, 2, 3, 4, 101
 REPORT_URL = "https://github.com/tcmpc/tcmpc/issues"
@@ -27,7 +28,7 @@ def cli() -> None:
 
 @cli.command()
 @click.argument("tasks", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("--format", "fmt", type=click.Choice(["concise", "full", "json", "github"]), default=None,
+@click.option("--format", "fmt", type=click.Choice(list(FORMATS)), default=None,
               help="Output format (default: github under GitHub Actions, else full).")
 @click.option("--explain", is_flag=True, help="Also print the segments, transition points and subproblems.")
 def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:

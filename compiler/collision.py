@@ -148,7 +148,3 @@ class CollisionWorld:
             if result.isCollision():
                 return self.pairs[k].label
         return "unknown pair"
-
-    def obstacle_of(self, label: str) -> str:
-        """The obstacle (or robot body) named second in a pair label."""
-        return label.split(" / ")[-1]

@@ -7,16 +7,6 @@ class TcmpcError(Exception):
     """Base of every error tcmpc raises on purpose (anything else is a bug in tcmpc)."""
 
 
-class TaskFileError(TcmpcError):
-    """A task file could not be read or has errors; `diagnostics` lists them."""
-
-    def __init__(self, path: str, diagnostics: list) -> None:
-        self.path = path
-        self.diagnostics = diagnostics
-        n = sum(1 for d in diagnostics if d.severity == "error")
-        super().__init__(f"{path}: {n} error(s) in the task file; run `tcmpc lint {path}` to see them")
-
-
 class RobotModelError(TcmpcError):
     """A robot model could not be loaded or does not fit the task (unknown model, URDF missing or unreadable)."""
 

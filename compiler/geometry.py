@@ -30,9 +30,3 @@ def unit(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / np.linalg.norm(v)
 
-
-def orthonormal_complement(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors u, v with (u, v, n) a right-handed orthonormal frame, for a unit vector n."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = unit(np.cross(helper, n))
-    return u, np.cross(n, u)

@@ -10,10 +10,6 @@ from .diagnostics import Diagnostic
 FORMATS = ("concise", "full", "json", "github")
 
 
-def concise(d: Diagnostic) -> str:
-    return str(d)
-
-
 def full(d: Diagnostic, text: str | None) -> str:
     lines = [str(d)]
     source = text.splitlines() if text else []

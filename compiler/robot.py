@@ -41,10 +41,6 @@ class JointLimits:
     velocity: np.ndarray
     torque: np.ndarray
 
-    def scaled(self, velocity: float = 1.0, torque: float = 1.0) -> "JointLimits":
-        """The same limits with velocities and torques multiplied by the given factors."""
-        return JointLimits(self.names, self.lower, self.upper, self.velocity * velocity, self.torque * torque)
-
 
 @dataclass(frozen=True)
 class Robot:
@@ -97,10 +93,6 @@ class Robot:
         revolute = self.revolute if full else self.revolute[self.active_index]
         values = np.asarray(values_deg, dtype=float)
         return np.where(revolute, values * DEG, values)
-
-    def from_model_units(self, q: np.ndarray) -> np.ndarray:
-        """Active joint values from rad / m to the task file's units (deg / m)."""
-        return np.where(self.revolute[self.active_index], np.asarray(q) / DEG, np.asarray(q))
 
     def tip_position(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
         """k(q): the tool tip in the world frame [m] at active configuration q."""

@@ -27,7 +27,6 @@ class Kinematics:
         self.tip = robot.tip_frame
         self.full_tip = robot.full_tip_frame
         self.nq = robot.nq
-        self._zeros_full = np.zeros(self.full.nv)
 
     def tip_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tip position [m] and its world-aligned linear Jacobian, shape (3, nq)."""

@@ -52,10 +52,6 @@ class Problem:
     def n_leaves(self) -> int:
         return len(self.leaves)
 
-    @property
-    def has_force(self) -> bool:
-        return bool(np.any(self.force != 0.0))
-
 
 def build_problem(task: tm.Task, robot: Robot, scene: Scene, world: CollisionWorld, path: Path, forces: ForceProfile,
                   subproblem: Subproblem, q_start: np.ndarray, t_start: float = 0.0,

@@ -42,12 +42,6 @@ class PlannedPath:
     def __len__(self) -> int:
         return len(self.s)
 
-    @property
-    def pieces(self) -> list[tuple[int, int]]:
-        """(first, last) sample indices of the runs between rest points."""
-        idx = np.flatnonzero(self.rest)
-        return [(int(a), int(b)) for a, b in zip(idx[:-1], idx[1:]) if b > a]
-
 
 @dataclass(frozen=True)
 class PlanResult:
