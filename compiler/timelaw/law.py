@@ -32,9 +32,15 @@ GRID_SIZES = (50, 100, 200, 400)
 GRID_SPACING = 0.01
 #: Relative slack on the limits when checking the sampled law (round-off only).
 CHECK_SLACK = 1e-9
-#: Width of the moving average in time applied to the smoothed law at smoothing = 1 [s] (proportional to
-#: `time_law.smoothing`): it turns every step of the law's acceleration into a ramp, so torques are continuous.
+#: Width of the moving average in time applied to the smoothed law at smoothing = 1 [s] when a piece is timed alone
+#: (proportional to `time_law.smoothing`): it turns every step of the law's acceleration into a ramp, so torques
+#: are continuous.
 FILTER_WIDTH = 0.006
+#: In a whole task each piece's average spreads its steps over enough output periods that the largest is this many
+#: times smaller than the largest step of the time-optimal laws (times `time_law.smoothing`), at most
+#: MAX_FILTER_WIDTH: a piece whose steps are already small gets a short average, and loses less time.
+STEP_REDUCTION = 5.5
+MAX_FILTER_WIDTH = 0.008
 #: Where the sampled law exceeds a limit (between grid points, or where the moving average weighs the law's
 #: terms differently), the limits of the grid points that shape it are lowered by the excess (and this safety
 #: factor) and the law solved again, at most this many times.
@@ -174,17 +180,23 @@ def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
     return x
 
 
-def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
-               period: float, *, reference_only: bool = False,
-               start_time: float = 0.0) -> tuple[TrajectoryPart, PieceTiming, float]:
-    """Time one joint path between two rests and sample it (with toppra's law alone if `reference_only`).
+@dataclass(frozen=True)
+class PreparedPiece:
+    """A joint path's grid, path dynamics and toppra law, and the largest torque step of that law sampled at the
+    output rate (from and to the holding torque at its rest ends included) [Nm]."""
 
-    With moving obstacles the piece may start no earlier than `start_time` [s] (absolute), each grid point is passed
-    while its configuration is free of them, and the returned delay [s] is the wait at rest before the piece.
+    lam: np.ndarray
+    dynamics: object
+    reference: object
+    step: float
+    part: TrajectoryPart
+
+
+def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, period: float) -> PreparedPiece:
+    """Grid, path dynamics and toppra's time-optimal law of one joint path.
 
     Raises:
-        TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
-            limit, or toppra finds the path uncontrollable).
+        TimeLawInfeasible: standing still on the path already exceeds a torque limit, or toppra fails.
     """
     task, robot = cell.task, cell.robot
     n = _grid_size(joint_path.length, task.time_law.grid)
@@ -204,12 +216,46 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         lam = time_uniform_grid(lam, reference.x, _grid_size_for(reference.duration))
         dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam)
         reference = time_optimal(dynamics, joint_path)
+    times, lam_t, lamd, lamdd = sample_law(lam, reference.x, period)
+    part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
+    steps = np.abs(np.diff(part.tau, axis=0))
+    start = np.abs(part.tau[0] - _holding(cell, part, 0))
+    step = float(max(steps.max() if len(steps) else 0.0, start.max()))
+    return PreparedPiece(lam, dynamics, reference, step, part)
+
+
+def _holding(cell: Workcell, part: TrajectoryPart, k: int) -> np.ndarray:
+    """The torque that holds the sample's configuration at rest with its force [Nm]."""
+    robot = cell.robot
+    model, data = robot.full_model, robot.full_model.createData()
+    tau = pin.rnea(model, data, part.q[k], np.zeros(model.nv), np.zeros(model.nv)).copy()
+    if part.force[k].any():
+        J = pin.computeFrameJacobian(model, data, part.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        tau += J.T @ part.force[k]
+    return tau
+
+
+def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
+               period: float, *, reference_only: bool = False, start_time: float = 0.0,
+               prepared: PreparedPiece | None = None,
+               width: float | None = None) -> tuple[TrajectoryPart, PieceTiming, float]:
+    """Time one joint path between two rests and sample it (with toppra's law alone if `reference_only`).
+
+    `width` is the moving average's [s] (default FILTER_WIDTH * smoothing). With moving obstacles the piece may
+    start no earlier than `start_time` [s] (absolute), each grid point is passed while its configuration is free of
+    them, and the returned delay [s] is the wait at rest before the piece.
+
+    Raises:
+        TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
+            limit, or toppra finds the path uncontrollable).
+    """
+    task, robot = cell.task, cell.robot
+    prepared = prepared or prepare_piece(cell, sub, joint_path, label, period)
+    lam, dynamics, reference = prepared.lam, prepared.dynamics, prepared.reference
     if reference_only:
-        times, lam_t, lamd, lamdd = sample_law(lam, reference.x, period)
-        part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
-        return part, PieceTiming(reference.duration, reference.duration, "toppra", len(lam) - 1, reference.solve_time,
-                                 0.0, 0.0, 0, "not run"), 0.0
-    width = FILTER_WIDTH * smoothing
+        return prepared.part, PieceTiming(reference.duration, reference.duration, "toppra", len(lam) - 1,
+                                          reference.solve_time, 0.0, 0.0, 0, "not run"), 0.0
+    width = FILTER_WIDTH * smoothing if width is None else width
     windows, delay0 = None, 0.0
     if cell.scene.moving:
         q_grid = joint_path.q(lam)
@@ -234,6 +280,9 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         warm = np.minimum(reference.x if windows is None else _planned_speed(joint_path, lam), tightened.xmax)
         smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, warm, period,
                             width / period, windows, delay0)
+        if not smooth.ok:  # IPOPT sometimes stalls from toppra's extreme law; a slower start usually converges
+            smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, 0.25 * warm,
+                                period, width / period, windows, delay0)
         if windows is not None and not smooth.ok:
             raise TimeLawInfeasible(f"{label}: no timing keeps the planned path clear of the moving obstacles within "
                                     f"the limits (IPOPT: {smooth.status})")
@@ -312,8 +361,23 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
     def clock() -> float:
         return sum((len(p.t) - 1) * period for p in parts)
 
-    for sub, result in zip(cell.subproblems, plan.results):
-        pieces = split_pieces(result.path)
+    # First toppra on every piece: the largest torque step of the time-optimal laws sets how much each piece's
+    # moving average must spread its own steps (a piece whose steps are small needs a short one).
+    split = [(sub, result, split_pieces(result.path)) for sub, result in zip(cell.subproblems, plan.results)]
+    prepared: dict[tuple[int, int], PreparedPiece] = {}
+    for sub, _, pieces in split:
+        for k, piece in enumerate(pieces):
+            if not isinstance(piece, Dwell):
+                prepared[(sub.index, k)] = prepare_piece(cell, sub, piece, "", period)
+    largest = max((p.step for p in prepared.values()), default=0.0)
+
+    def width_of(p: PreparedPiece) -> float:
+        if largest <= 0.0 or smoothing <= 0.0:
+            return 0.0
+        samples = math.ceil(STEP_REDUCTION * smoothing * p.step / largest - 1e-9)
+        return min(max(samples, 1) * period, MAX_FILTER_WIDTH)
+
+    for sub, result, pieces in split:
         piece_timings = []
         for k, piece in enumerate(pieces):
             if isinstance(piece, Dwell):
@@ -321,8 +385,10 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
                     parts.append(_dwell_part(cell, sub, piece, period))
                 continue  # with moving obstacles the next piece's wait replaces the planner's
             label = f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if len(pieces) > 1 else "")
+            ready = prepared[(sub.index, k)]
             part, timing, delay = time_piece(cell, sub, piece, label, smoothing, period, reference_only=reference_only,
-                                             start_time=clock())
+                                             start_time=clock(), prepared=ready, width=width_of(ready))
+            part.label = label
             if delay >= period / 2:
                 s0 = float(piece.s(np.array([0.0]))[0])
                 segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
