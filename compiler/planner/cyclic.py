@@ -17,7 +17,7 @@ import numpy as np
 
 from .checks import Rejection, SampleChecker
 from .kinematics import Kinematics
-from .motion import Edge, check_step, evaluate, first_order_edge, project, self_motion_edge
+from .motion import Edge, first_order_edge, loop_closure, self_motion_edge
 from .problem import Problem
 from .result import PlanResult, PlanStatus
 from .tcmp import SELF_MOTION_LENGTH, Frontier, failure, joint_weights, path_from_edges, preflight
@@ -25,43 +25,6 @@ from .tree import Tree, Vertex
 
 #: Weighted joint distance (fractions of the joint ranges, summed) under which two vertices on a leaf try to join.
 CLOSURE_DISTANCE = 0.35
-#: Joint-space step of the loop closure [rad] and its largest number of steps.
-CLOSURE_STEP = 0.01
-CLOSURE_STEPS = 400
-#: Converged when the joints are this close to the other tree's vertex [rad].
-CLOSURE_TOLERANCE = 1e-10
-
-
-def loop_closure(problem: Problem, kin: Kinematics, checker: SampleChecker, q_from: np.ndarray, q_to: np.ndarray,
-                 leaf: int) -> Edge | Rejection:
-    """A self-motion on `leaf` from q_from to q_to (both on it), by null-space feedback; ends exactly at q_to."""
-    g = int(problem.leaf_index[leaf])
-    target_tip = problem.y[g]
-    segment = int(problem.segment[g])
-    s = float(problem.grid[g])
-    qs = [q_from.copy()]
-    state = evaluate(kin, q_from)
-    for _ in range(CLOSURE_STEPS):
-        error = q_to - state.q
-        distance = float(np.linalg.norm(error))
-        if distance <= CLOSURE_TOLERANCE:
-            break
-        direction = error - state.J_pinv @ (state.J @ error)
-        norm = float(np.linalg.norm(direction))
-        if norm < 0.2 * distance:
-            return Rejection("closure stalls", "", segment, s)
-        step = direction * min(1.0, CLOSURE_STEP / norm)
-        new = project(kin, state.q + step, target_tip)
-        rejection = check_step(problem, kin, checker, state.q, new, g, 0.0, 0.0, segment, s)
-        if rejection is not None:
-            return rejection
-        qs.append(new.q)
-        state = new
-    else:
-        return Rejection("closure does not converge", "", segment, s)
-    qs[-1] = q_to.copy()
-    n = len(qs)
-    return Edge("closure", leaf, leaf, np.full(n, s), np.array(qs), np.zeros(n), np.zeros(kin.nq))
 
 
 def _reversed(edge: Edge) -> Edge:

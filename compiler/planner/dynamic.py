@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from dataclasses import replace
 
 import numpy as np
 
 from .checks import Rejection, SampleChecker
 from .kinematics import Kinematics
-from .motion import Edge, self_motion_edge, wait_edge
+from .motion import Edge, loop_closure, self_motion_edge, wait_edge
 from .problem import Problem
 from .result import PlannedPath, PlanResult, PlanStatus
 from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
@@ -47,13 +48,19 @@ def _braking(sdot: float, distance: float) -> float:
 
 
 def choose_sddot(problem: Problem, vertex: Vertex, rng: np.random.Generator) -> float | None:
-    """s-ddot for an extension from `vertex`, or None when no admissible value exists."""
+    """s-ddot for an extension from `vertex`, or None when no admissible value exists.
+
+    Motions that turn back along the path (backwards from rest, or a deceleration that reverses the motion) are
+    drawn only when obstacles move: among static obstacles they come back where the tree has been, and every
+    reversal is a stop.
+    """
     c = problem.options.sddot_max
     n = problem.n_leaves
     leaf, sdot = vertex.leaf, vertex.sdot
     leaves = problem.leaves
+    reversals = problem.scene.moving
     if sdot == 0.0:
-        forward = leaf == 0 or (leaf < n - 1 and rng.random() < FORWARD_FROM_REST)
+        forward = leaf == 0 or (leaf < n - 1 and (not reversals or rng.random() < FORWARD_FROM_REST))
         return float(rng.uniform(0.05 * c, c)) * (1.0 if forward else -1.0)
     sign = 1 if sdot > 0 else -1
     ahead = leaf + sign
@@ -63,9 +70,23 @@ def choose_sddot(problem: Problem, vertex: Vertex, rng: np.random.Generator) -> 
         brake = _braking(sdot, spacing)
         if abs(brake) > c:
             return None
-        if rng.random() < BRAKE_AT_END:
+        if not reversals or rng.random() < BRAKE_AT_END:
             return brake
         return float(rng.uniform(-c, brake)) if sign > 0 else float(rng.uniform(brake, c))
+    if not reversals:
+        # At most braking to rest at the next leaf.
+        lowest = max(-c, _braking(sdot, spacing)) if sign > 0 else -c
+        highest = c if sign > 0 else min(c, _braking(sdot, spacing))
+        value = _draw(problem, vertex, rng, c, sign, spacing)
+        return float(np.clip(value, lowest, highest)) if value is not None else None
+    return _draw(problem, vertex, rng, c, sign, spacing)
+
+
+def _draw(problem: Problem, vertex: Vertex, rng: np.random.Generator, c: float, sign: int,
+          spacing: float) -> float | None:
+    """One of the SDDOT_CHOICES for a vertex in motion that is not next to an end of the subproblem."""
+    leaf, sdot = vertex.leaf, vertex.sdot
+    leaves = problem.leaves
     kinds = list(SDDOT_CHOICES)
     kind = kinds[int(rng.choice(len(kinds), p=np.array(list(SDDOT_CHOICES.values()))))]
     if kind == "brake to end":
@@ -112,6 +133,32 @@ def _dynamic_path(edges: list[Edge], t_start: float) -> PlannedPath:
     return PlannedPath(np.concatenate(s), np.concatenate(q), t_all - t_all[0] + t_start, rest, sdot=sdot,
                        sddot=np.concatenate(extra["sddot"]), qd=qd,
                        qdd=np.concatenate(extra["qdd"]), tau=np.concatenate(extra["tau"]))
+
+
+def merge_self_motions(problem: Problem, kin: Kinematics, checker: SampleChecker, edges: list[Edge]) -> list[Edge]:
+    """Replace each run of consecutive self-motions at rest on one leaf by one (a closure from the run's first
+    configuration to its last), where that passes the checks: each self-motion is a stop, one is enough."""
+    out: list[Edge] = []
+    shift = 0.0  # the edges after a merged run start earlier (or later) by this much [s]
+    k = 0
+    while k < len(edges):
+        j = k
+        while j + 1 < len(edges) and edges[j + 1].kind == "self" and edges[k].kind == "self" \
+                and edges[j + 1].leaf_from == edges[k].leaf_from:
+            j += 1
+        if j > k:
+            closure = loop_closure(problem, kin, checker, edges[k].q[0], edges[j].q[-1], edges[k].leaf_from)
+            if isinstance(closure, Edge) and len(closure.q) > 2:
+                closure.t = np.full(len(closure.q), edges[k].t[0] + shift)
+                timed = timed_self_motion(problem, kin, checker, closure)
+                if isinstance(timed, Edge):
+                    out.append(timed)
+                    shift = float(timed.t[-1] - edges[j].t[-1])
+                    k = j + 1
+                    continue
+        out.append(edges[k] if shift == 0.0 else replace(edges[k], t=edges[k].t + shift))
+        k += 1
+    return out
 
 
 def _wait_as_dynamic(edge: Edge, kin: Kinematics, problem: Problem) -> Edge:
@@ -204,7 +251,10 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         if progress is not None and tried % 50 == 0:
             progress(tree.leaves_reached[-1], n, len(tree), time.perf_counter() - started)
         if result.leaf_to == n - 1:
-            goals.add(_dynamic_path([v.edge for v in tree.branch(index)[1:]], problem.t_start), tried)
+            edges = [v.edge for v in tree.branch(index)[1:]]
+            if not moving:  # with moving obstacles the timing of each self-motion matters
+                edges = merge_self_motions(problem, kin, checker, edges)
+            goals.add(_dynamic_path(edges, problem.t_start), tried)
     if goals.paths:
         return PlanResult(PlanStatus.EXACT, "dynamic", seed, goals.best(), len(tree), tried, n, n - 1,
                           time.perf_counter() - started, rejections, f"exact solution (best of {len(goals.paths)})")

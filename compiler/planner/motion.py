@@ -26,6 +26,11 @@ _RECHECK = 1e-7
 SELF_MOTION_STEP = 0.01
 #: Path length over which a reference-following residual input settles to its feedback value [m].
 REFERENCE_FILTER = 0.02
+#: Joint-space step of a closure (a self-motion to a given configuration) [rad] and its largest number of steps.
+CLOSURE_STEP = 0.01
+CLOSURE_STEPS = 400
+#: Converged when the joints are this close to the configuration aimed at [rad].
+CLOSURE_TOLERANCE = 1e-10
 
 
 @dataclass
@@ -192,3 +197,35 @@ def wait_edge(problem: Problem, checker: SampleChecker, q0: np.ndarray, t0: floa
         if hit is not None:
             return Rejection("collision", hit, segment, s)
     return Edge("wait", leaf, leaf, np.full(n + 1, s), np.tile(q0, (n + 1, 1)), times, np.zeros(len(q0)))
+
+
+def loop_closure(problem: Problem, kin: Kinematics, checker: SampleChecker, q_from: np.ndarray, q_to: np.ndarray,
+                 leaf: int) -> Edge | Rejection:
+    """A self-motion on `leaf` from q_from to q_to (both on it), by null-space feedback; ends exactly at q_to."""
+    g = int(problem.leaf_index[leaf])
+    target_tip = problem.y[g]
+    segment = int(problem.segment[g])
+    s = float(problem.grid[g])
+    qs = [q_from.copy()]
+    state = evaluate(kin, q_from)
+    for _ in range(CLOSURE_STEPS):
+        error = q_to - state.q
+        distance = float(np.linalg.norm(error))
+        if distance <= CLOSURE_TOLERANCE:
+            break
+        direction = error - state.J_pinv @ (state.J @ error)
+        norm = float(np.linalg.norm(direction))
+        if norm < 0.2 * distance:
+            return Rejection("closure stalls", "", segment, s)
+        step = direction * min(1.0, CLOSURE_STEP / norm)
+        new = project(kin, state.q + step, target_tip)
+        rejection = check_step(problem, kin, checker, state.q, new, g, 0.0, 0.0, segment, s)
+        if rejection is not None:
+            return rejection
+        qs.append(new.q)
+        state = new
+    else:
+        return Rejection("closure does not converge", "", segment, s)
+    qs[-1] = q_to.copy()
+    n = len(qs)
+    return Edge("closure", leaf, leaf, np.full(n, s), np.array(qs), np.zeros(n), np.zeros(kin.nq))
