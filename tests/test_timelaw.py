@@ -127,3 +127,18 @@ def test_approach_and_retract_moves(tmp_path):
     np.testing.assert_allclose(tr.q[approach[-1]], cell.robot.q_full(plan.q_start), atol=1e-9)
     assert np.all(tr.qd[[0, -1]] == 0)
     assert np.all(np.abs(tr.tau) <= cell.robot.full_limits.torque)
+
+
+def test_round_off_does_not_split_a_path():
+    from tcmpc.planner.result import PlannedPath
+    from tcmpc.timelaw.geometric import JointPath
+
+    q = np.linspace(0.0, 1.0, 101)[:, None] * np.ones((1, 6))
+    q[50] += 5e-9 * np.array([1, -1, 1, -1, 1, -1])  # a wobble of round-off size
+    q = np.insert(q, 51, q[50] + 1e-9, axis=0)  # and a near-duplicate sample
+    s = np.linspace(0.0, 0.5, len(q))
+    rest = np.zeros(len(q), dtype=bool)
+    rest[[0, -1]] = True
+    pieces = split_pieces(PlannedPath(s, q, s.copy(), rest))
+    assert len(pieces) == 1 and isinstance(pieces[0], JointPath)
+    assert pieces[0].length == pytest.approx(np.sqrt(6), rel=1e-6)

@@ -18,6 +18,10 @@ from ..planner.result import PlannedPath
 
 #: Samples closer than this in joint space are merged [rad] (a wait, or a repeated vertex).
 MIN_STEP = 1e-9
+#: Steps shorter than this do not define a direction (cusp detection) [rad], and pieces shorter than
+#: MIN_PIECE_LENGTH between two rests are no motion (their ends coincide to that) [rad].
+MIN_CUSP_STEP = 1e-6
+MIN_PIECE_LENGTH = 1e-7
 #: Consecutive joint-space steps turning by more than this are a corner or a cusp: the motion must stop there
 #: [rad]. The planners' paths are C1 between their rest points (a turn of a few hundredths of a radian per step);
 #: this catches a corner the planner did not mark.
@@ -63,7 +67,8 @@ def _cusps(q: np.ndarray) -> np.ndarray:
     norms = np.linalg.norm(steps, axis=1)
     cos = np.einsum("ij,ij->i", steps[:-1], steps[1:]) / np.maximum(norms[:-1] * norms[1:], 1e-300)
     flags = np.zeros(len(q), dtype=bool)
-    flags[1:-1] = cos < np.cos(CUSP_ANGLE)
+    # The direction of a step shorter than MIN_CUSP_STEP is round-off, not a turn of the path.
+    flags[1:-1] = (cos < np.cos(CUSP_ANGLE)) & (norms[:-1] > MIN_CUSP_STEP) & (norms[1:] > MIN_CUSP_STEP)
     return flags
 
 
@@ -82,6 +87,8 @@ def split_pieces(path: PlannedPath) -> list[JointPath | Dwell]:
                 out[-1] = Dwell(out[-1].q, out[-1].s, out[-1].t0, float(t[-1]))
             elif t[-1] > t[0]:
                 out.append(Dwell(q[0].copy(), float(s[0]), float(t[0]), float(t[-1])))
+            continue
+        if np.sum(steps) < MIN_PIECE_LENGTH:
             continue
         q, s, t = q[keep], s[keep], t[keep]
         if not keep[-1]:  # the dropped tail sample was the rest point: end exactly there
