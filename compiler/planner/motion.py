@@ -226,6 +226,9 @@ def loop_closure(problem: Problem, kin: Kinematics, checker: SampleChecker, q_fr
         state = new
     else:
         return Rejection("closure does not converge", "", segment, s)
-    qs[-1] = q_to.copy()
+    if len(qs) > 1 and np.linalg.norm(qs[-1] - q_to) < CLOSURE_STEP / 10:
+        qs[-1] = q_to.copy()  # snap the last sample (within the tolerance) rather than add a near-duplicate
+    else:
+        qs.append(q_to.copy())
     n = len(qs)
     return Edge("closure", leaf, leaf, np.full(n, s), np.array(qs), np.zeros(n), np.zeros(kin.nq))

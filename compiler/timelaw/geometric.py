@@ -16,8 +16,9 @@ from scipy.interpolate import CubicSpline
 
 from ..planner.result import PlannedPath
 
-#: Samples closer than this in joint space are merged [rad] (a wait, or a repeated vertex).
-MIN_STEP = 1e-9
+#: Samples closer than this in joint space are merged [rad] (a wait, a repeated vertex, a snap onto a target):
+#: a spline through two nearly equal samples turns sharply between them.
+MIN_STEP = 1e-7
 #: Steps shorter than this do not define a direction (cusp detection) [rad], and pieces shorter than
 #: MIN_PIECE_LENGTH between two rests are no motion (their ends coincide to that) [rad].
 MIN_CUSP_STEP = 1e-6
