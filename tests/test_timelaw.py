@@ -9,7 +9,8 @@ import pytest
 from tcmpc.lint import lint_file
 from tcmpc.plan import plan_task
 from tcmpc.timelaw.geometric import split_pieces
-from tcmpc.timelaw.law import time_piece, time_task
+from tcmpc.timelaw.law import time_task
+from tcmpc.timelaw.piece import time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
 from tcmpc.workcell import build_workcell
 
