@@ -34,6 +34,8 @@ SDDOT_CHOICES = {"uniform": 0.4, "target speed": 0.33, "brake to end": 0.2, "bra
 BRAKE_AT_END = 0.7
 #: From rest: probability of starting forwards (else backwards, where there is a leaf behind).
 FORWARD_FROM_REST = 0.85
+#: From a vertex a forward edge braked to rest on, probability of going on with the same q' (no corner there).
+KEEP_DIRECTION = 0.7
 #: Probability that a vertex at rest waits (moving obstacles only), and for how long [s].
 WAIT_PROBABILITY = 0.25
 WAIT_DURATION = (0.05, 1.0)
@@ -128,6 +130,13 @@ def _dynamic_path(edges: list[Edge], t_start: float) -> PlannedPath:
     qd = np.concatenate(extra["qd"])
     # At rest: the tip stands still and so do the joints (a self-motion at rest keeps s-dot = 0 but moves them).
     rest = (sdot == 0.0) & np.all(qd == 0.0, axis=1)
+    # ... except where an edge goes on the way the one before it came (q' continuous there): the planner's own
+    # timing stops there, the path need not.
+    junction = 0
+    for edge in edges:
+        if edge.extra.get("continues"):
+            rest[junction] = False
+        junction += len(edge.s) - 1
     rest[0] = rest[-1] = True
     t_all = np.concatenate(t)
     return PlannedPath(np.concatenate(s), np.concatenate(q), t_all - t_all[0] + t_start, rest, sdot=sdot,
@@ -230,10 +239,18 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
             frontier.record(tree, leaf, rejection)
             continue
         q_prime = vertex.q_prime
+        continues = False
         if vertex.sdot == 0.0 or q_prime is None:
-            # At rest q' is free (q-dot = 0 whatever it is): start along the task with a random null-space part.
-            w = _null_input(problem, vertex.q, rng) * 0.02
-            q_prime = rest_velocity(kin, vertex.q, problem.dy[g], w)
+            came_forward = (vertex.edge is not None and vertex.edge.kind == "dynamic"
+                            and vertex.edge.leaf_to > vertex.edge.leaf_from and not vertex.edge.extra["reversal"])
+            if came_forward and q_prime is not None and sddot > 0 and rng.random() < KEEP_DIRECTION:
+                # Go on the way the braking edge came: the joint path stays smooth (C1) through this rest, so the
+                # time law need not stop here.
+                continues = True
+            else:
+                # At rest q' is free (q-dot = 0 whatever it is): start along the task, random null-space part.
+                w = _null_input(problem, vertex.q, rng) * 0.02
+                q_prime = rest_velocity(kin, vertex.q, problem.dy[g], w)
         start = DynamicState(vertex.q, q_prime, float(problem.leaves[leaf]), vertex.sdot, vertex.t)
         result = second_order_edge(problem, kin, checker, start, leaf, sddot, _null_input(problem, vertex.q, rng),
                                    _null_input(problem, vertex.q, rng))
@@ -241,6 +258,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
             rejections[result.key] += 1
             frontier.record(tree, leaf, result)
             continue
+        result.extra["continues"] = continues
         end_sdot = float(result.extra["sdot"][-1])
         if result.leaf_to in (0, n - 1) and end_sdot != 0.0:
             # Past the first or the last leaf there is no path: an edge may only land there at rest.
