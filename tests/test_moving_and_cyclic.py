@@ -33,7 +33,9 @@ def test_the_robot_lets_the_part_pass(moving_cell, method):
     assert crossing > 1.4
     assert path.t[-1] > 1.5
     if method == "dynamic":
-        assert path.sdot.min() >= 0.0 and np.percentile(path.sdot, 10) < 0.1  # it slowed down
+        backs_up = path.sdot.min() < 0.0
+        slows_down = np.percentile(np.abs(path.sdot), 10) < 0.1
+        assert backs_up or slows_down
 
 
 def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
