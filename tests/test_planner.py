@@ -116,7 +116,8 @@ def test_dynamic_planner_respects_every_limit_recomputed(name, dynamic_plans, sm
     assert plan.ok, plan.failed.message
     robot = cell.robot
     for sub, result in zip(cell.subproblems, plan.results):
-        path = result.path
+        assert task_errors(cell, result.path).max() <= 1e-5
+        path = result.state_time  # the planner's own timing, before its stops were shortcut
         assert task_errors(cell, path).max() <= 1e-5
         assert np.all(np.abs(path.qd) <= robot.limits.velocity * (1 + 1e-9))
         assert np.all(path.q >= robot.limits.lower) and np.all(path.q <= robot.limits.upper)
@@ -129,8 +130,34 @@ def test_dynamic_planner_respects_every_limit_recomputed(name, dynamic_plans, sm
         assert path.sdot[0] == 0 and path.sdot[-1] == 0
 
 
+@pytest.mark.parametrize("name", ["smooth", "nonsmooth"])
+def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_everything(name, dynamic_plans,
+                                                                                     smooth_cell, nonsmooth_cell):
+    cell = smooth_cell if name == "smooth" else nonsmooth_cell
+    plan = dynamic_plans[name]
+    for sub, result in zip(cell.subproblems, plan.results):
+        path = result.path
+        assert task_errors(cell, path).max() <= 1e-5
+        limits = cell.robot.limits
+        assert np.all(path.q >= limits.lower) and np.all(path.q <= limits.upper)
+        assert path.rest.sum() <= result.state_time.rest.sum()
+        assert_collision_free(cell, path, lambda s: np.clip(cell.path.segment_index(np.array([s]))[0],
+                                                           sub.first, sub.last))
+    for a, b in zip(plan.results, plan.results[1:]):
+        np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
+
+
+def test_shortcut_removes_the_reconfiguration_stops_of_the_nonsmooth_example(dynamic_plans):
+    # The state-time branch of the first subproblem stops to reconfigure the arm before the lamp; following it
+    # forward with the reconfiguration spread ahead of the lamp needs no stop.
+    first = dynamic_plans["nonsmooth"].results[0]
+    assert first.state_time.rest.sum() > 2
+    assert first.path.rest.sum() == 2
+    assert "replaced by a first-order forward motion" in first.message
+
+
 def test_dynamic_plan_crosses_smooth_transitions_at_speed(dynamic_plans, smooth_cell):
-    path = dynamic_plans["smooth"].results[0].path
+    path = dynamic_plans["smooth"].results[0].state_time
     for s_transition in smooth_cell.path.offsets[1:-1]:
         k = int(np.argmin(np.abs(path.s - s_transition)))
         assert abs(path.s[k] - s_transition) < 0.005
@@ -142,13 +169,15 @@ def test_dynamic_plan_stops_at_the_nonsmooth_transitions(dynamic_plans, nonsmoot
     plan = dynamic_plans["nonsmooth"]
     assert len(plan.results) == 3
     for result in plan.results:
-        assert np.all(result.path.qd[0] == 0) and np.all(result.path.qd[-1] == 0)
+        assert np.all(result.state_time.qd[0] == 0) and np.all(result.state_time.qd[-1] == 0)
+        assert result.path.rest[0] and result.path.rest[-1]
+        np.testing.assert_array_equal(result.path.q[0], result.state_time.q[0])
 
 
 def test_dynamic_same_seed_same_result(smooth_cell, dynamic_plans):
     again = plan_task(smooth_cell, 0, method="dynamic")
     np.testing.assert_array_equal(again.results[0].path.q, dynamic_plans["smooth"].results[0].path.q)
-    np.testing.assert_array_equal(again.results[0].path.tau, dynamic_plans["smooth"].results[0].path.tau)
+    np.testing.assert_array_equal(again.results[0].state_time.tau, dynamic_plans["smooth"].results[0].state_time.tau)
 
 
 def test_lower_torque_limits_still_plan_more_slowly(tmp_path, dynamic_plans):
@@ -159,7 +188,7 @@ def test_lower_torque_limits_still_plan_more_slowly(tmp_path, dynamic_plans):
     cell = build_workcell(task)
     plan = plan_task(cell, 0, method="dynamic")
     assert plan.ok, plan.failed.message
-    result = plan.results[0].path
+    result = plan.results[0].state_time
     assert np.all(np.abs(result.tau) <= cell.robot.full_limits.torque * (1 + 1e-9))
     assert np.abs(result.tau / cell.robot.full_limits.torque).max() <= 1.0
     assert cell.robot.full_limits.torque[0] == pytest.approx(88.0)

@@ -5,7 +5,12 @@ frontier), the vertex on it nearest to a random configuration, a constant s-ddot
 null-space input a, and integrates the second-order scheme (`second_order`) until the subtrajectory lands on the
 next or the previous leaf; any violation of a limit, a singularity or a collision discards it. The first edge
 starts from rest; an edge into the last leaf chooses the s-ddot that brings s-dot to zero exactly there, so the
-task ends at rest (method.md). With moving obstacles a vertex at rest may also wait.
+task ends at rest (method.md). With moving obstacles a vertex at rest may also wait. A vertex at rest may
+reconfigure the arm in the null space, on a leaf where going on has failed often enough to need it.
+
+Among static obstacles the time law re-times the found path anyway, so its stops are shortcut (`shortcut`): the
+result's `path` is the branch with as many stops as possible replaced by one smooth forward motion, and
+`state_time` the branch itself with the planner's own timing.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from .motion import Edge, loop_closure, self_motion_edge, wait_edge
 from .problem import Problem
 from .result import PlannedPath, PlanResult, PlanStatus
 from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
+from .shortcut import shortcut
 from .tcmp import Frontier, Goals, Progress, choose_leaf, failure, joint_weights, preflight
 from .tree import Tree, Vertex
 
@@ -40,7 +46,10 @@ KEEP_DIRECTION = 0.7
 WAIT_PROBABILITY = 0.25
 WAIT_DURATION = (0.05, 1.0)
 #: Probability that a vertex at rest reconfigures the arm in the null space, and the length of that motion [rad].
+#: Self-motions are tried on a leaf only once this many extensions from it have been rejected: each one is a stop
+#: the time law pays for, so the tree reconfigures only where going on is hard.
 SELF_MOTION_PROBABILITY = 0.2
+SELF_MOTION_AFTER = 30
 SELF_MOTION_LENGTH = (0.05, 0.8)
 
 
@@ -200,6 +209,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
     lower, upper = problem.robot.limits.lower, problem.robot.limits.upper
     goals = Goals()
     frontier = Frontier()
+    stalled = np.zeros(n, dtype=int)  # rejected extensions from each leaf
     for tried in range(1, options.max_iterations + 1):
         if goals.done(tried) or (goals.paths and time.perf_counter() - started > options.time_limit):
             break
@@ -213,13 +223,14 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
             result = wait_edge(problem, checker, vertex.q, vertex.t, leaf, float(rng.uniform(*WAIT_DURATION)))
             if isinstance(result, Rejection):
                 rejections[result.key] += 1
+                stalled[leaf] += 1
                 frontier.record(tree, leaf, result)
                 continue
             result = _wait_as_dynamic(result, kin, problem)
             tree.add(Vertex(vertex.q.copy(), leaf, float(result.t[-1]), parent, result, np.zeros(nq),
                             vertex.q_prime, 0.0))
             continue
-        if vertex.sdot == 0.0 and rng.random() < SELF_MOTION_PROBABILITY:
+        if vertex.sdot == 0.0 and stalled[leaf] >= SELF_MOTION_AFTER and rng.random() < SELF_MOTION_PROBABILITY:
             direction = _null_input(problem, vertex.q, rng)
             geometric = self_motion_edge(problem, kin, checker, vertex.q, vertex.t, leaf, direction,
                                          float(rng.uniform(*SELF_MOTION_LENGTH)))
@@ -227,6 +238,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
                 geometric = timed_self_motion(problem, kin, checker, geometric)
             if isinstance(geometric, Rejection):
                 rejections[geometric.key] += 1
+                stalled[leaf] += 1
                 frontier.record(tree, leaf, geometric)
                 continue
             tree.add(Vertex(geometric.end.copy(), leaf, float(geometric.t[-1]), parent, geometric, np.zeros(nq),
@@ -236,6 +248,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         if sddot is None or (sddot == 0.0 and vertex.sdot == 0.0):
             rejection = Rejection("cannot brake", "", int(problem.segment[g]), float(problem.leaves[leaf]))
             rejections[rejection.key] += 1
+            stalled[leaf] += 1
             frontier.record(tree, leaf, rejection)
             continue
         q_prime = vertex.q_prime
@@ -256,6 +269,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
                                    _null_input(problem, vertex.q, rng))
         if isinstance(result, Rejection):
             rejections[result.key] += 1
+            stalled[leaf] += 1
             frontier.record(tree, leaf, result)
             continue
         result.extra["continues"] = continues
@@ -263,6 +277,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         if result.leaf_to in (0, n - 1) and end_sdot != 0.0:
             # Past the first or the last leaf there is no path: an edge may only land there at rest.
             rejections[("not at rest at an end", "", int(problem.segment[problem.leaf_index[result.leaf_to]]))] += 1
+            stalled[leaf] += 1
             continue
         index = tree.add(Vertex(result.end.copy(), result.leaf_to, float(result.t[-1]), parent, result, np.zeros(nq),
                                 result.extra["q_prime"][-1].copy(), end_sdot))
@@ -274,7 +289,16 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
                 edges = merge_self_motions(problem, kin, checker, edges)
             goals.add(_dynamic_path(edges, problem.t_start), tried)
     if goals.paths:
-        return PlanResult(PlanStatus.EXACT, "dynamic", seed, goals.best(), len(tree), tried, n, n - 1,
-                          time.perf_counter() - started, rejections, f"exact solution (best of {len(goals.paths)})")
+        best = goals.best()
+        path, message = best, f"exact solution (best of {len(goals.paths)})"
+        if not moving:
+            # Among static obstacles the time law re-times the path anyway: every stop a forward motion can replace
+            # is time the robot need not spend braking and starting again.
+            path = shortcut(problem, kin, checker, best)
+            if path is not best:
+                message += (f"; {int(best.rest.sum() - path.rest.sum())} of its stops replaced by a first-order "
+                            f"forward motion")
+        return PlanResult(PlanStatus.EXACT, "dynamic", seed, path, len(tree), tried, n, n - 1,
+                          time.perf_counter() - started, rejections, message, state_time=best)
     return failure(problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "dynamic",
                    frontier)

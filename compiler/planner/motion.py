@@ -26,6 +26,8 @@ _RECHECK = 1e-7
 SELF_MOTION_STEP = 0.01
 #: Path length over which a reference-following residual input settles to its feedback value [m].
 REFERENCE_FILTER = 0.02
+#: A reference that moves by more than this between two grid points jumps there [rad].
+REFERENCE_JUMP = 0.02
 #: Joint-space step of a closure (a self-motion to a given configuration) [rad] and its largest number of steps.
 CLOSURE_STEP = 0.01
 CLOSURE_STEPS = 400
@@ -104,13 +106,14 @@ def _time_step(dq: np.ndarray, velocity_limit: np.ndarray, speed: float) -> floa
 def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, q0: np.ndarray, t0: float,
                      leaf: int, direction: int, w_start: np.ndarray, w_target: np.ndarray,
                      speed: float = 1.0, reference: np.ndarray | None = None,
-                     gain: float = 0.0) -> Edge | Rejection:
+                     gain: float = 0.0, null_space_ratio: float | None = None) -> Edge | Rejection:
     """A forward (direction +1) or backward (-1) subpath from q0 on leaf `leaf` to the adjacent leaf.
 
     With `reference` (a configuration per grid point, shape (grid, nq)) the residual input follows the feedback
     gain (reference - q) [1/m] through a first-order filter over REFERENCE_FILTER of path, starting from w_start,
     instead of the blend to w_target: the subpath follows the reference through the null space as far as the cap
     allows, and where the reference jumps (a detour it made at rest) the joint path still turns smoothly.
+    `null_space_ratio` overrides the planner's cap on |null-space term| / |range-space term| (math.inf: none).
     """
     options = problem.options
     g0 = int(problem.leaf_index[leaf])
@@ -123,7 +126,7 @@ def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, 
     state = evaluate(kin, q0)
     if kin.singular(state.sigma_min):
         return Rejection("singularity", "", int(problem.segment[g0]), float(problem.grid[g0]))
-    ratio = options.null_space_ratio
+    ratio = options.null_space_ratio if null_space_ratio is None else null_space_ratio
     t = t0
     for j in range(m):
         g, g_next = indices[j], indices[j + 1]
@@ -133,7 +136,12 @@ def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, 
             w = w_start + (w_target - w_start) * smoothstep((j + 0.5) / m)
         else:
             w_prev = w_start if j == 0 else w
-            w = w_prev + (ds / (ds + REFERENCE_FILTER)) * (gain * (reference[g] - state.q) - w_prev)
+            # The reference's own rate is fed forward (a smooth reference is followed without lag), except across
+            # a jump in it, which the feedback smooths; the filter rounds the corners where the rate jumps.
+            rate = (reference[g_next] - reference[g]) / ds
+            if np.linalg.norm(rate) * ds > REFERENCE_JUMP:
+                rate = np.zeros_like(rate)
+            w = w_prev + (ds / (ds + REFERENCE_FILTER)) * (gain * (reference[g] - state.q) + rate - w_prev)
         e = problem.y[g] - state.tip
         range_term = state.J_pinv @ (direction * problem.dy[g] + options.kt * e)
         null_term = w - state.J_pinv @ (state.J @ w)

@@ -58,6 +58,10 @@ class PlanResult:
     planning_time: float
     rejections: Counter = field(default_factory=Counter)
     message: str = ""
+    #: The dynamic planner's state-time branch (s-dot, q-dot, torques along its own timing). It is `path` itself
+    #: unless the path's stops were shortcut afterwards by a first-order motion (static scenes), whose timing the
+    #: time law sets.
+    state_time: PlannedPath | None = None
 
     @property
     def ok(self) -> bool:

@@ -1,17 +1,26 @@
-"""Shortcuts: fewer stops on a found first-order path.
+"""Shortcuts: fewer stops on a found path.
 
 Every self-motion and every change between forward and backward motion in a tree branch is a point where the
 robot must stop (the joint path turns a corner there). Once a branch reaches the last leaf, forward-only subpaths
 try to follow it from one of its stops to the end, the residual input steering the null space towards the branch's
-configurations (q' = J^+ y_d' + (I - J^+ J) K (q_ref(s) - q), the feedback filtered along s); the first that gets
-through smoothly, from the earliest stop, replaces the rest of the branch. The result is checked like any planned
-subpath, and it still tracks the task path exactly; only its stops go.
+configurations (q' = J^+ y_d' + (I - J^+ J) (q_ref'(s) + K (q_ref(s) - q)), filtered along s, without the
+planner's cap on the null-space part: the reference bounds it); the first that gets through smoothly, from the
+earliest stop, replaces the rest of the branch. The reference is the branch smoothed along s by a Gaussian, so its
+corners at the stops become curves. A reconfiguration the branch made at rest
+(a self-motion at s_k, from q_b to q_a) is spread over the path before s_k in the reference: q_ref(s) gains
+smoothstep((s - s_k + L) / L) (q_a - q_b), so the forward motion is already reconfigured where the branch needed
+it, for each lead L of LEADS in turn. The result is checked like any planned subpath, and it still tracks the task
+path exactly; only its stops go.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from ..forces import smoothstep
 from .checks import SampleChecker
 from .kinematics import Kinematics
 from .motion import Edge, first_order_edge
@@ -23,6 +32,12 @@ GAIN = 30.0
 #: A shortcut whose joint path turns by more than this between two steps is not taken [rad]: it would replace a
 #: stop by a kink the time law must crawl through.
 MAX_TURN = 0.1
+#: Path lengths over which a reconfiguration at rest is spread ahead of where the branch made it [m]; 0 follows the
+#: branch as it is (the jump smoothed by the feedback's filter only), math.inf spreads it from the stop on.
+LEADS = (0.0, 0.05, 0.1, 0.2, math.inf)
+#: Width (standard deviation) of the Gaussian the reference is smoothed with along s [m]: the branch's corners at
+#: its stops become curves the forward motion can follow at speed without a kink in its curvature (a torque step).
+SMOOTHING = 0.05
 
 
 def _largest_turn(q: np.ndarray) -> float:
@@ -45,28 +60,45 @@ def _reference(problem: Problem, path: PlannedPath) -> np.ndarray:
     return ref
 
 
+def _anticipating(problem: Problem, path: PlannedPath, reference: np.ndarray, lead: float,
+                  s_from: float) -> np.ndarray:
+    """The reference with every reconfiguration at rest after s_from [m] spread over `lead` [m] of path before it
+    (no further back than s_from, where the shortcut starts on the branch)."""
+    if lead <= 0.0:
+        return reference
+    out = reference.copy()
+    grid = problem.grid
+    still = np.flatnonzero(np.diff(path.s) == 0.0)  # steps of a self-motion (or a wait) at one s
+    if not len(still):
+        return out
+    # Runs of consecutive still steps: one reconfiguration each, from q[first] to q[last + 1].
+    breaks = np.flatnonzero(np.diff(still) > 1)
+    for first, last in zip(np.concatenate([[still[0]], still[breaks + 1]]), np.concatenate([still[breaks], [still[-1]]])):
+        s_k = float(path.s[first])
+        if s_k <= s_from:
+            continue
+        length = min(lead, s_k - s_from)
+        displacement = path.q[last + 1] - path.q[first]
+        before = (grid < s_k) & (grid >= s_k - length)
+        out[before] += smoothstep((grid[before] - (s_k - length)) / length)[:, None] * displacement
+    return out
+
+
 def shortcut(problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath) -> PlannedPath:
     """The branch with as many of its stops replaced by one forward motion as the checks allow."""
     stops = np.flatnonzero(path.rest)[:-1]
     if len(stops) <= 1:
         return path
-    reference = _reference(problem, path)
+    base = _reference(problem, path)
     leaf_of = {float(s): k for k, s in enumerate(problem.leaves)}
     for stop in stops:
         leaf = leaf_of.get(float(path.s[stop]))
         if leaf is None or leaf >= problem.n_leaves - 1:
             continue
-        q, t, w = path.q[stop], float(path.t[stop]), np.zeros(kin.nq)
-        edges: list[Edge] = []
-        for k in range(leaf, problem.n_leaves - 1):
-            edge = first_order_edge(problem, kin, checker, q, t, k, 1, w, w, reference=reference, gain=GAIN)
-            if not isinstance(edge, Edge):
-                break
-            edges.append(edge)
-            q, t, w = edge.end, float(edge.t[-1]), edge.w_end
-        else:
-            chain = np.concatenate([edges[0].q] + [e.q[1:] for e in edges[1:]])
-            if _largest_turn(chain) > MAX_TURN:
+        for lead in LEADS:
+            reference = _smoothed(problem, _anticipating(problem, path, base, lead, float(path.s[stop])))
+            edges = _follow(problem, kin, checker, path, stop, leaf, reference)
+            if edges is None:
                 continue
             s = np.concatenate([path.s[:stop + 1]] + [e.s[1:] for e in edges])
             qs = np.concatenate([path.q[:stop + 1]] + [e.q[1:] for e in edges])
@@ -75,3 +107,28 @@ def shortcut(problem: Problem, kin: Kinematics, checker: SampleChecker, path: Pl
             rest[-1] = True
             return PlannedPath(s, qs, ts, rest)
     return path
+
+
+def _smoothed(problem: Problem, reference: np.ndarray) -> np.ndarray:
+    """The reference smoothed along s by a Gaussian of SMOOTHING [m]."""
+    if SMOOTHING <= 0.0 or len(reference) < 3:
+        return reference
+    spacing = float(np.mean(np.diff(problem.grid)))
+    return gaussian_filter1d(reference, SMOOTHING / spacing, axis=0, mode="nearest")
+
+
+def _follow(problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath, stop: int, leaf: int,
+            reference: np.ndarray) -> list[Edge] | None:
+    """Forward edges from the branch's sample `stop` (on `leaf`) to the last leaf, following `reference`; None
+    where one is rejected or the joint path turns too sharply."""
+    q, t, w = path.q[stop], float(path.t[stop]), np.zeros(kin.nq)
+    edges: list[Edge] = []
+    for k in range(leaf, problem.n_leaves - 1):
+        edge = first_order_edge(problem, kin, checker, q, t, k, 1, w, w, reference=reference, gain=GAIN,
+                                null_space_ratio=math.inf)
+        if not isinstance(edge, Edge):
+            return None
+        edges.append(edge)
+        q, t, w = edge.end, float(edge.t[-1]), edge.w_end
+    chain = np.concatenate([edges[0].q] + [e.q[1:] for e in edges[1:]])
+    return None if _largest_turn(chain) > MAX_TURN else edges

@@ -104,8 +104,7 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
     def width_of(p: PreparedPiece) -> float:
         if largest <= 0.0 or smoothing <= 0.0:
             return 0.0
-        samples = math.ceil(STEP_REDUCTION * smoothing * p.step / largest - 1e-9)
-        return min(max(samples, 1) * period, MAX_FILTER_WIDTH)
+        return min(max(STEP_REDUCTION * smoothing * p.step / largest, 1.0) * period, MAX_FILTER_WIDTH)
 
     for sub, result, pieces in split:
         piece_timings = []

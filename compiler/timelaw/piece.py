@@ -9,6 +9,7 @@ solved again, the grid refined if that does not settle it, and the law slowed do
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -35,7 +36,8 @@ CHECK_SLACK = 1e-9
 FILTER_WIDTH = 0.006
 #: In a whole task each piece's average spreads its steps over enough output periods that the largest is this many
 #: times smaller than the largest step of the time-optimal laws (times `time_law.smoothing`), at most
-#: MAX_FILTER_WIDTH: a piece whose steps are already small gets a short average, and loses less time.
+#: MAX_FILTER_WIDTH: a piece whose steps are already small gets a short average, and loses less time. The width is
+#: not rounded to whole periods; rounding the piece's end up to a sample widens the average instead.
 STEP_REDUCTION = 5.5
 MAX_FILTER_WIDTH = 0.008
 #: Where the sampled law exceeds a limit (between grid points, or where the moving average weighs the law's
@@ -43,8 +45,9 @@ MAX_FILTER_WIDTH = 0.008
 #: factor) and the law solved again, at most this many times.
 TIGHTEN_TRIES = 8
 TIGHTEN_SAFETY = 0.995
-#: Attempts at which the grid is refined (doubled) before solving again.
-REFINE_AT = (2, 4, 6)
+#: Attempts at which the grid is refined (doubled) before solving again: only after the corrections on the grid
+#: have had their tries (a refined grid inherits them, interpolated, and over-corrects: up to 2 % slower).
+REFINE_AT = (4, 6)
 #: When the corrections do not settle, the law is slowed down uniformly in steps of this factor, up to MAX_STRETCH.
 STRETCH_STEP, MAX_STRETCH = 1.01, 3.0
 
@@ -135,6 +138,11 @@ def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
     active = cell.robot.active_index
     return np.maximum(np.max(np.abs(part.tau) / torque, axis=1),
                       np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
+
+
+def _whole_periods(duration: float, period: float) -> float:
+    """`duration` rounded up to a whole number of periods [s]."""
+    return math.ceil(duration / period - 1e-9) * period
 
 
 def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
@@ -258,12 +266,16 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         else:
             fallback = time_optimal(tightened, joint_path)
             x, law, duration = fallback.x, f"toppra (IPOPT: {smooth.status})", fallback.duration
-        times, lam_t, lamd, lamdd = sample_law(lam, x, period, width)
+        # The piece ends at rest on an output sample: the law's duration plus the average's width, rounded up to
+        # a whole period. Without moving obstacles (whose windows allow for `width` exactly) the rounding goes into
+        # the average rather than into a wait at the end.
+        spread = width if windows is not None else _whole_periods(duration + width, period) - duration
+        times, lam_t, lamd, lamdd = sample_law(lam, x, period, spread)
         part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
         ratio = _ratios(cell, part)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
         if not len(over):
-            timing = PieceTiming(duration + width, reference.duration, law, len(lam) - 1, reference.solve_time,
+            timing = PieceTiming(duration + spread, reference.duration, law, len(lam) - 1, reference.solve_time,
                                  solve_time, build_time, smooth.iterations, smooth.status)
             return part, timing, smooth.delay
         # The filtered sample at t depends on the law over [t - width, t]: lower the limits at the grid points
@@ -271,7 +283,7 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         t_nodes = node_times(lam, x)
         spacing = float(np.max(np.diff(t_nodes)))
         for k in over:
-            near = (t_nodes >= times[k] - width - spacing) & (t_nodes <= times[k] + spacing)
+            near = (t_nodes >= times[k] - spread - spacing) & (t_nodes <= times[k] + spacing)
             tighten[near] = np.minimum(tighten[near], TIGHTEN_SAFETY / ratio[k])
     # Last resort: slow the whole law down (velocities scale with 1 / stretch, the dynamic part of the torques with
     # 1 / stretch^2, the holding torques not at all, and those are within the limits).

@@ -47,7 +47,9 @@ class _Law:
         rate = roots[k] + u[k] * tau
         acceleration = u[k].copy()
         integral = self.integral_nodes[k] + lam[k] * tau + roots[k] * tau**2 / 2 + u[k] * tau**3 / 6
-        before, after = t < 0.0, t >= self.total
+        # At t = 0 the law is still at rest (acceleration 0, the holding torque) as at its end: a law that starts
+        # with a nonzero acceleration steps its torque between the samples at 0 and one period, not before 0.
+        before, after = t <= 0.0, t >= self.total
         value[before], rate[before], acceleration[before], integral[before] = lam[0], 0.0, 0.0, 0.0
         value[after], rate[after], acceleration[after] = lam[-1], 0.0, 0.0
         integral[after] = self.integral_nodes[-1] + lam[-1] * (t[after] - self.total)
