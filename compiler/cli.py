@@ -202,6 +202,11 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
                    f"{describe_rejections(r.rejections)}")
         if not r.ok:
             click.echo(f"  {r.message}")
+        else:
+            stops = int(r.path.rest[1:-1].sum())
+            found = "" if r.state_time is None or r.state_time is r.path else (
+                f" (the branch found had {int(r.state_time.rest[1:-1].sum())}; shortcut by a forward motion)")
+            click.echo(f"  {stops} stop(s) on the way{found}")
     if loaded.task.cyclic and result.ok:
         click.echo(f"joint-space closure |q(T) - q(0)| = {result.closure:.3g} rad")
     click.echo(f"{result.method} planner, seed {result.seed}: {'plan found' if result.ok else 'no plan'} in "

@@ -97,3 +97,15 @@ def test_explain_matches_the_golden_file_beside_the_example(example):
     assert result.exit_code == 0
     produced = "\n".join(line for line in result.output.splitlines() if not line.startswith("All checks")) + "\n"
     assert produced == golden.read_text(), f"regenerate {golden.name} if the change is intended"
+
+
+def test_plan_reports_each_subproblem_and_its_stops():
+    result = run("plan", str(EXAMPLES / "whiteboard_nonsmooth.yaml"))
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert sum(line.startswith("subproblem ") for line in lines) == 3
+    stops = [line for line in lines if "stop(s) on the way" in line]
+    assert len(stops) == 3
+    # the first subproblem's branch stops to reconfigure before the lamp; its shortcut does not
+    assert stops[0].strip().startswith("0 stop(s)") and "shortcut by a forward motion" in stops[0]
+    assert lines[-1].startswith("dynamic planner, seed 0: plan found")
