@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -11,6 +9,7 @@ from ..forces import smoothstep
 from ..trajectory import TrajectoryPart
 from .coefficients import segment_limits
 from .reference import TimeLawInfeasible
+from .sampling import periods
 
 #: The quintic smoothstep's largest slope is 1.875 times its mean: the build-up lasts 1.875 |df| / force_rate so
 #: that the force never changes faster than `time_law.force_rate`.
@@ -28,7 +27,7 @@ def force_dwell(cell, q: np.ndarray, s: float, segment: int, f_from: np.ndarray,
     change = float(np.linalg.norm(np.asarray(f_to) - np.asarray(f_from)))
     if duration is None:
         duration = _PEAK_SLOPE * change / cell.task.time_law.force_rate
-    n = max(1, int(math.ceil(duration / period - 1e-9)))
+    n = max(1, periods(duration, period))
     times = np.arange(n + 1) * period
     alpha = smoothstep(times / max(n * period, 1e-300))
     force = np.asarray(f_from) + alpha[:, None] * (np.asarray(f_to) - np.asarray(f_from))

@@ -8,7 +8,6 @@ period: approach, force build-up, the pieces with their dwells, force release, r
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,6 +22,7 @@ from .dwell import force_dwell
 from .geometric import Dwell, split_pieces
 from .moves import joint_move
 from .piece import MAX_FILTER_WIDTH, STEP_REDUCTION, PieceTiming, PreparedPiece, prepare_piece, time_piece
+from .sampling import periods
 
 @dataclass(frozen=True)
 class SubproblemTiming:
@@ -58,7 +58,7 @@ class TimedTask:
 
 def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float) -> TrajectoryPart:
     duration = dwell.t1 - dwell.t0
-    n = int(math.ceil(duration / period - 1e-9))
+    n = periods(duration, period)
     segment = int(segments_of(cell.path, sub, np.array([dwell.s]))[0])
     return force_dwell(cell, dwell.q, dwell.s, segment, cell.forces(np.array([dwell.s]), np.array([segment]))[0],
                        cell.forces(np.array([dwell.s]), np.array([segment]))[0], period, "wait", duration=n * period)

@@ -8,8 +8,6 @@ collisions at every sample, and the torques by inverse dynamics.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 from ruckig import InputParameter, Result, Ruckig, Trajectory as RuckigTrajectory
@@ -18,6 +16,7 @@ from ..constants import DEG
 from ..trajectory import TrajectoryPart
 from .. import task as tm
 from .reference import TimeLawInfeasible
+from .sampling import periods
 
 
 def joint_move(cell, q_from: np.ndarray, q_to: np.ndarray, move: tm.Move, period: float, label: str, *,
@@ -45,7 +44,7 @@ def joint_move(cell, q_from: np.ndarray, q_to: np.ndarray, move: tm.Move, period
     if result not in (Result.Working, Result.Finished):
         raise TimeLawInfeasible(f"the {label} move could not be computed (Ruckig: {result})")
     duration = float(trajectory.duration)
-    steps = max(1, int(math.ceil(duration / period - 1e-9)))
+    steps = max(1, periods(duration, period))
     times = np.arange(steps + 1) * period
     q = np.empty((steps + 1, n))
     qd = np.empty((steps + 1, n))

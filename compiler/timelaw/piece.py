@@ -9,7 +9,6 @@ solved again, the grid refined if that does not settle it, and the law slowed do
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -21,7 +20,7 @@ from ..workcell import Workcell
 from .coefficients import path_dynamics, segment_limits, segments_of, static_torque_violation
 from .geometric import JointPath
 from .reference import TimeLawInfeasible, time_optimal
-from .sampling import node_times, sample_at, sample_law
+from .sampling import node_times, periods, sample_at, sample_law
 from .smoothing import TimeWindows, smooth_law
 from .windows import free_windows
 
@@ -138,11 +137,6 @@ def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
     active = cell.robot.active_index
     return np.maximum(np.max(np.abs(part.tau) / torque, axis=1),
                       np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
-
-
-def _whole_periods(duration: float, period: float) -> float:
-    """`duration` rounded up to a whole number of periods [s]."""
-    return math.ceil(duration / period - 1e-9) * period
 
 
 def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
@@ -269,7 +263,7 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         # The piece ends at rest on an output sample: the law's duration plus the average's width, rounded up to
         # a whole period. Without moving obstacles (whose windows allow for `width` exactly) the rounding goes into
         # the average rather than into a wait at the end.
-        spread = width if windows is not None else _whole_periods(duration + width, period) - duration
+        spread = width if windows is not None else periods(duration + width, period) * period - duration
         times, lam_t, lamd, lamdd = sample_law(lam, x, period, spread)
         part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
         ratio = _ratios(cell, part)

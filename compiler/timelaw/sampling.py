@@ -56,6 +56,11 @@ class _Law:
         return np.clip(value, lam[0], lam[-1]), np.maximum(rate, 0.0), acceleration, integral
 
 
+def periods(duration: float, period: float) -> int:
+    """How many whole output periods cover `duration` [s] (a shortfall of round-off size does not add one)."""
+    return int(math.ceil(duration / period - 1e-9))
+
+
 def law_duration(lam: np.ndarray, x: np.ndarray, width: float = 0.0) -> float:
     """Duration of the law, with its moving average of `width` [s]."""
     return float(node_times(lam, x)[-1]) + width
@@ -80,5 +85,5 @@ def sample_law(lam: np.ndarray, x: np.ndarray, period: float,
                width: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The law at t = 0, period, 2 period, ... until its end (with the filter), rounded up to a whole period so
     that it ends at rest on a sample."""
-    n = int(math.ceil(law_duration(lam, x, width) / period - 1e-9))
+    n = periods(law_duration(lam, x, width), period)
     return sample_at(lam, x, np.arange(n + 1) * period, width)
