@@ -210,6 +210,14 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
     goals = Goals()
     frontier = Frontier()
     stalled = np.zeros(n, dtype=int)  # rejected extensions from each leaf
+
+    def reject(leaf: int, key: tuple, rejection: Rejection | None = None) -> None:
+        """Count a rejected extension from `leaf`: by cause, by leaf, and at the frontier when it has a Rejection."""
+        rejections[key] += 1
+        stalled[leaf] += 1
+        if rejection is not None:
+            frontier.record(tree, leaf, rejection)
+
     for tried in range(1, options.max_iterations + 1):
         if goals.done(tried) or (goals.paths and time.perf_counter() - started > options.time_limit):
             break
@@ -222,9 +230,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         if vertex.sdot == 0.0 and moving and rng.random() < WAIT_PROBABILITY:
             result = wait_edge(problem, checker, vertex.q, vertex.t, leaf, float(rng.uniform(*WAIT_DURATION)))
             if isinstance(result, Rejection):
-                rejections[result.key] += 1
-                stalled[leaf] += 1
-                frontier.record(tree, leaf, result)
+                reject(leaf, result.key, result)
                 continue
             result = _wait_as_dynamic(result, kin, problem)
             tree.add(Vertex(vertex.q.copy(), leaf, float(result.t[-1]), parent, result, np.zeros(nq),
@@ -237,9 +243,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
             if not isinstance(geometric, Rejection):
                 geometric = timed_self_motion(problem, kin, checker, geometric)
             if isinstance(geometric, Rejection):
-                rejections[geometric.key] += 1
-                stalled[leaf] += 1
-                frontier.record(tree, leaf, geometric)
+                reject(leaf, geometric.key, geometric)
                 continue
             tree.add(Vertex(geometric.end.copy(), leaf, float(geometric.t[-1]), parent, geometric, np.zeros(nq),
                             None, 0.0))
@@ -247,9 +251,7 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         sddot = choose_sddot(problem, vertex, rng)
         if sddot is None or (sddot == 0.0 and vertex.sdot == 0.0):
             rejection = Rejection("cannot brake", "", int(problem.segment[g]), float(problem.leaves[leaf]))
-            rejections[rejection.key] += 1
-            stalled[leaf] += 1
-            frontier.record(tree, leaf, rejection)
+            reject(leaf, rejection.key, rejection)
             continue
         q_prime = vertex.q_prime
         continues = False
@@ -268,16 +270,13 @@ def plan_dynamic(problem: Problem, rng: np.random.Generator, *, seed: int = 0,
         result = second_order_edge(problem, kin, checker, start, leaf, sddot, _null_input(problem, vertex.q, rng),
                                    _null_input(problem, vertex.q, rng))
         if isinstance(result, Rejection):
-            rejections[result.key] += 1
-            stalled[leaf] += 1
-            frontier.record(tree, leaf, result)
+            reject(leaf, result.key, result)
             continue
         result.extra["continues"] = continues
         end_sdot = float(result.extra["sdot"][-1])
         if result.leaf_to in (0, n - 1) and end_sdot != 0.0:
             # Past the first or the last leaf there is no path: an edge may only land there at rest.
-            rejections[("not at rest at an end", "", int(problem.segment[problem.leaf_index[result.leaf_to]]))] += 1
-            stalled[leaf] += 1
+            reject(leaf, ("not at rest at an end", "", int(problem.segment[problem.leaf_index[result.leaf_to]])))
             continue
         index = tree.add(Vertex(result.end.copy(), result.leaf_to, float(result.t[-1]), parent, result, np.zeros(nq),
                                 result.extra["q_prime"][-1].copy(), end_sdot))
