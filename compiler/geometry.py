@@ -1,4 +1,5 @@
-"""Small rigid-body helpers: rotations from the task file's roll-pitch-yaw in degrees, poses, interpolation."""
+"""Small geometric helpers: rotations from the task file's roll-pitch-yaw in degrees, poses, interpolation, and how
+a sampled path turns between its steps."""
 
 from __future__ import annotations
 
@@ -23,6 +24,15 @@ def interpolate_se3(a: pin.SE3, b: pin.SE3, alpha: float) -> pin.SE3:
     """Linear interpolation of position and geodesic (slerp) interpolation of orientation, alpha in [0, 1]."""
     rotation = a.rotation @ pin.exp3(alpha * pin.log3(a.rotation.T @ b.rotation))
     return pin.SE3(rotation, (1.0 - alpha) * a.translation + alpha * b.translation)
+
+
+def turn_cosines(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For samples of a path (shape (n, d)): the cosine of the angle between each two consecutive steps (n - 2)
+    and the length of every step (n - 1)."""
+    steps = np.diff(points, axis=0)
+    norms = np.linalg.norm(steps, axis=1)
+    cos = np.einsum("ij,ij->i", steps[:-1], steps[1:]) / np.maximum(norms[:-1] * norms[1:], 1e-300)
+    return cos, norms
 
 
 def unit(v: np.ndarray) -> np.ndarray:

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from ..forces import smoothstep
+from ..geometry import turn_cosines
 from .checks import SampleChecker
 from .kinematics import Kinematics
 from .motion import Edge, first_order_edge
@@ -41,9 +42,7 @@ SMOOTHING = 0.05
 
 
 def _largest_turn(q: np.ndarray) -> float:
-    steps = np.diff(q, axis=0)
-    norms = np.linalg.norm(steps, axis=1)
-    cos = np.einsum("ij,ij->i", steps[:-1], steps[1:]) / np.maximum(norms[:-1] * norms[1:], 1e-300)
+    cos, _ = turn_cosines(q)
     return float(np.max(np.arccos(np.clip(cos, -1.0, 1.0)))) if len(cos) else 0.0
 
 
@@ -60,25 +59,29 @@ def _reference(problem: Problem, path: PlannedPath) -> np.ndarray:
     return ref
 
 
-def _anticipating(problem: Problem, path: PlannedPath, reference: np.ndarray, lead: float,
-                  s_from: float) -> np.ndarray:
+def _reconfigurations(path: PlannedPath) -> list[tuple[float, np.ndarray]]:
+    """Each run of the branch's steps at one s (a self-motion, or a wait): its s [m] and q_a - q_b [rad]."""
+    still = np.flatnonzero(np.diff(path.s) == 0.0)
+    if not len(still):
+        return []
+    breaks = np.flatnonzero(np.diff(still) > 1)
+    firsts = np.concatenate([[still[0]], still[breaks + 1]])
+    lasts = np.concatenate([still[breaks], [still[-1]]])
+    return [(float(path.s[a]), path.q[b + 1] - path.q[a]) for a, b in zip(firsts, lasts)]
+
+
+def _anticipating(problem: Problem, reference: np.ndarray, reconfigurations: list[tuple[float, np.ndarray]],
+                  lead: float, s_from: float) -> np.ndarray:
     """The reference with every reconfiguration at rest after s_from [m] spread over `lead` [m] of path before it
     (no further back than s_from, where the shortcut starts on the branch)."""
     if lead <= 0.0:
         return reference
     out = reference.copy()
     grid = problem.grid
-    still = np.flatnonzero(np.diff(path.s) == 0.0)  # steps of a self-motion (or a wait) at one s
-    if not len(still):
-        return out
-    # Runs of consecutive still steps: one reconfiguration each, from q[first] to q[last + 1].
-    breaks = np.flatnonzero(np.diff(still) > 1)
-    for first, last in zip(np.concatenate([[still[0]], still[breaks + 1]]), np.concatenate([still[breaks], [still[-1]]])):
-        s_k = float(path.s[first])
+    for s_k, displacement in reconfigurations:
         if s_k <= s_from:
             continue
         length = min(lead, s_k - s_from)
-        displacement = path.q[last + 1] - path.q[first]
         before = (grid < s_k) & (grid >= s_k - length)
         out[before] += smoothstep((grid[before] - (s_k - length)) / length)[:, None] * displacement
     return out
@@ -90,13 +93,15 @@ def shortcut(problem: Problem, kin: Kinematics, checker: SampleChecker, path: Pl
     if len(stops) <= 1:
         return path
     base = _reference(problem, path)
+    reconfigurations = _reconfigurations(path)
     leaf_of = {float(s): k for k, s in enumerate(problem.leaves)}
     for stop in stops:
         leaf = leaf_of.get(float(path.s[stop]))
         if leaf is None or leaf >= problem.n_leaves - 1:
             continue
         for lead in LEADS:
-            reference = _smoothed(problem, _anticipating(problem, path, base, lead, float(path.s[stop])))
+            reference = _smoothed(problem, _anticipating(problem, base, reconfigurations, lead,
+                                                         float(path.s[stop])))
             edges = _follow(problem, kin, checker, path, stop, leaf, reference)
             if edges is None:
                 continue

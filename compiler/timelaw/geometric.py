@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from ..geometry import turn_cosines
 from ..planner.result import PlannedPath
 
 #: Samples closer than this in joint space are merged [rad] (a wait, a repeated vertex, a snap onto a target):
@@ -64,9 +65,7 @@ class Dwell:
 
 
 def _cusps(q: np.ndarray) -> np.ndarray:
-    steps = np.diff(q, axis=0)
-    norms = np.linalg.norm(steps, axis=1)
-    cos = np.einsum("ij,ij->i", steps[:-1], steps[1:]) / np.maximum(norms[:-1] * norms[1:], 1e-300)
+    cos, norms = turn_cosines(q)
     flags = np.zeros(len(q), dtype=bool)
     # The direction of a step shorter than MIN_CUSP_STEP is round-off, not a turn of the path.
     flags[1:-1] = (cos < np.cos(CUSP_ANGLE)) & (norms[:-1] > MIN_CUSP_STEP) & (norms[1:] > MIN_CUSP_STEP)
