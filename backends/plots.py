@@ -60,28 +60,19 @@ def write_plots(trajectory: Trajectory, folder: Path, *, torque_limits: np.ndarr
         axes[-1].set_xlabel("t [s]")
         _save(plt, fig, out / f"{kind}.png")
         written.append(f"{FOLDER}/{kind}.png")
-    plt, fig, axes = _figure(1)
-    _shade_rest(axes[0], tr)
-    axes[0].plot(tr.t, tr.s, lw=1.2)
-    axes[0].set_ylabel("s [m]")
-    axes[0].set_xlabel("t [s]")
-    axes[0].set_title(f"{title}: time history s(t)")
-    _save(plt, fig, out / "time_history.png")
-    written.append(f"{FOLDER}/time_history.png")
-    plt, fig, axes = _figure(1)
     error = np.where(tr.segment >= 0, np.linalg.norm(tr.tip - tr.tip_d, axis=1), np.nan)
-    axes[0].plot(tr.t, error * 1e6, lw=1.0)
-    axes[0].set_ylabel("|k(q) - y_d(s)| [um]")
-    axes[0].set_xlabel("t [s]")
-    axes[0].set_title(f"{title}: task error")
-    _save(plt, fig, out / "task_error.png")
-    written.append(f"{FOLDER}/task_error.png")
-    plt, fig, axes = _figure(1)
-    _shade_rest(axes[0], tr)
-    axes[0].plot(tr.t, np.linalg.norm(tr.force, axis=1), lw=1.2)
-    axes[0].set_ylabel("|f_d| [N]")
-    axes[0].set_xlabel("t [s]")
-    axes[0].set_title(f"{title}: desired contact force")
-    _save(plt, fig, out / "force.png")
-    written.append(f"{FOLDER}/force.png")
+    # name, values, axis label, title, rest shaded, line width
+    for kind, values, ylabel, what, shade, lw in (
+            ("time_history", tr.s, "s [m]", "time history s(t)", True, 1.2),
+            ("task_error", error * 1e6, "|k(q) - y_d(s)| [um]", "task error", False, 1.0),
+            ("force", np.linalg.norm(tr.force, axis=1), "|f_d| [N]", "desired contact force", True, 1.2)):
+        plt, fig, axes = _figure(1)
+        if shade:
+            _shade_rest(axes[0], tr)
+        axes[0].plot(tr.t, values, lw=lw)
+        axes[0].set_ylabel(ylabel)
+        axes[0].set_xlabel("t [s]")
+        axes[0].set_title(f"{title}: {what}")
+        _save(plt, fig, out / f"{kind}.png")
+        written.append(f"{FOLDER}/{kind}.png")
     return written
