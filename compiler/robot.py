@@ -94,6 +94,16 @@ class Robot:
         values = np.asarray(values_deg, dtype=float)
         return np.where(revolute, values * DEG, values)
 
+    def contact_torques(self, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                        force: np.ndarray) -> np.ndarray:
+        """tau = M(q) a + n(q, v) + J^T(q) f [Nm] on the full model (q, v, a of every joint; `data` its scratch):
+        the torques that move the arm so while the tool tip presses f [N, world frame]."""
+        tau = pin.rnea(self.full_model, data, q, v, a).copy()
+        if force.any():
+            J = pin.computeFrameJacobian(self.full_model, data, q, self.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+            tau += J.T @ force
+        return tau
+
     def tip_position(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
         """k(q): the tool tip in the world frame [m] at active configuration q."""
         data = data or self.model.createData()

@@ -22,10 +22,8 @@ class Kinematics:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
-        self.full = robot.full_model
         self.full_data = robot.full_model.createData()
         self.tip = robot.tip_frame
-        self.full_tip = robot.full_tip_frame
         self.nq = robot.nq
 
     def tip_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -55,12 +53,7 @@ class Kinematics:
     def torques(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, force: np.ndarray) -> np.ndarray:
         """tau = B(q) qdd + n(q, qd) + J^T(q) f_d for every joint of the full model [Nm]; q, qd, qdd active."""
         robot = self.robot
-        qf = robot.q_full(q)
-        tau = pin.rnea(self.full, self.full_data, qf, robot.v_full(qd), robot.v_full(qdd)).copy()
-        if force.any():
-            J = pin.computeFrameJacobian(self.full, self.full_data, qf, self.full_tip, _LWA)[:3]
-            tau += J.T @ force
-        return tau
+        return robot.contact_torques(self.full_data, robot.q_full(q), robot.v_full(qd), robot.v_full(qdd), force)
 
     def holding_torques(self, q: np.ndarray, force: np.ndarray) -> np.ndarray:
         """g(q) + J^T(q) f_d: the torque to stand still at q pressing f_d [Nm], every joint of the full model."""

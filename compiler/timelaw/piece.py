@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pinocchio as pin
 
 from ..split import Subproblem
 from ..trajectory import TrajectoryPart
@@ -98,7 +97,7 @@ def _finer(n: int) -> int | None:
 def _sample(cell: Workcell, sub: Subproblem, joint_path: JointPath, lam_t: np.ndarray, lamd: np.ndarray,
             lamdd: np.ndarray, label: str, times: np.ndarray) -> TrajectoryPart:
     robot = cell.robot
-    model, data = robot.full_model, robot.full_model.createData()
+    data = robot.full_model.createData()
     q = joint_path.q(lam_t)
     q1, q2 = joint_path.q(lam_t, 1), joint_path.q(lam_t, 2)
     s = joint_path.s(lam_t)
@@ -107,12 +106,7 @@ def _sample(cell: Workcell, sub: Subproblem, joint_path: JointPath, lam_t: np.nd
     qdd = q2 * (lamd**2)[:, None] + q1 * lamdd[:, None]
     force = cell.forces(s, segments)
     qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
-    tau = np.empty_like(qf)
-    for k in range(len(times)):
-        tau[k] = pin.rnea(model, data, qf[k], vf[k], af[k])
-        if force[k].any():
-            J = pin.computeFrameJacobian(model, data, qf[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            tau[k] += J.T @ force[k]
+    tau = np.array([robot.contact_torques(data, qf[k], vf[k], af[k], force[k]) for k in range(len(times))])
     rest = lamd == 0.0
     return TrajectoryPart(label, times, s, qf, vf, af, tau, cell.path(s), force, segments, rest)
 
@@ -194,12 +188,8 @@ def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label:
 def _holding(cell: Workcell, part: TrajectoryPart, k: int) -> np.ndarray:
     """The torque that holds the sample's configuration at rest with its force [Nm]."""
     robot = cell.robot
-    model, data = robot.full_model, robot.full_model.createData()
-    tau = pin.rnea(model, data, part.q[k], np.zeros(model.nv), np.zeros(model.nv)).copy()
-    if part.force[k].any():
-        J = pin.computeFrameJacobian(model, data, part.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-        tau += J.T @ part.force[k]
-    return tau
+    zero = np.zeros(robot.full_model.nv)
+    return robot.contact_torques(robot.full_model.createData(), part.q[k], zero, zero, part.force[k])
 
 
 def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
