@@ -64,7 +64,7 @@ def _path_at(problem: Problem, g: int | None, s: float):
                 problem.velocity_limit[g], problem.torque_limit[g])
     y, dy, ddy = problem.path.evaluate(s)
     segment = int(min(problem.path.segment_index(np.array([s]))[0], problem.subproblem.last))
-    force = problem.forces(np.array([s]), np.array([segment]))[0]
+    force = problem.forces(s, segment)
     k = int(np.clip(np.searchsorted(problem.grid, s), 0, len(problem.grid) - 1))
     return y, dy, ddy, force, segment, problem.velocity_limit[k], problem.torque_limit[k]
 

@@ -60,8 +60,8 @@ def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float) ->
     duration = dwell.t1 - dwell.t0
     n = periods(duration, period)
     segment = int(segments_of(cell.path, sub, np.array([dwell.s]))[0])
-    return force_dwell(cell, dwell.q, dwell.s, segment, cell.forces(np.array([dwell.s]), np.array([segment]))[0],
-                       cell.forces(np.array([dwell.s]), np.array([segment]))[0], period, "wait", duration=n * period)
+    force = cell.forces(dwell.s, segment)
+    return force_dwell(cell, dwell.q, dwell.s, segment, force, force, period, "wait", duration=n * period)
 
 
 def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoothing: float | None = None,
@@ -84,7 +84,7 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
     if task.task.approach is not None:
         parts.append(joint_move(cell, robot.to_model_units(task.task.approach.q), q_start, task.task.approach,
                                 period, "approach", s=0.0, segment=first.first))
-    start_force = cell.forces(np.array([0.0]), np.array([first.first]))[0]
+    start_force = cell.forces(0.0, first.first)
     if np.any(start_force):
         parts.append(force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period,
                                  "force build-up at s = 0"))
@@ -121,7 +121,7 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
             if delay >= period / 2:
                 s0 = float(piece.s(np.array([0.0]))[0])
                 segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
-                f0 = cell.forces(np.array([s0]), np.array([segment]))[0]
+                f0 = cell.forces(s0, segment)
                 parts.append(force_dwell(cell, piece.q(np.array([0.0]))[0], s0, segment, f0, f0, period,
                                          f"wait at s = {s0:.4f} m", duration=delay))
                 notes.append(f"{label}: waits {delay:.3f} s at rest for the moving obstacles")
@@ -134,14 +134,14 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
         q_end = result.path.q[-1]
         if sub is not last:
             after = cell.subproblems[sub.index + 1]
-            f_in = cell.forces(np.array([sub.s_end]), np.array([sub.last]))[0]
-            f_out = cell.forces(np.array([sub.s_end]), np.array([after.first]))[0]
+            f_in = cell.forces(sub.s_end, sub.last)
+            f_out = cell.forces(sub.s_end, after.first)
             if np.any(f_in != f_out):
                 parts.append(force_dwell(cell, q_end, sub.s_end, after.first, f_in, f_out, period,
                                          f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at "
                                          f"s = {sub.s_end:.4f} m", segment_before=sub.last))
     q_end = plan.results[-1].path.q[-1]
-    end_force = cell.forces(np.array([last.s_end]), np.array([last.last]))[0]
+    end_force = cell.forces(last.s_end, last.last)
     if np.any(end_force):
         parts.append(force_dwell(cell, q_end, last.s_end, last.last, end_force, np.zeros(3), period,
                                  f"force release at s = {last.s_end:.4f} m"))
