@@ -143,3 +143,24 @@ def test_round_off_does_not_split_a_path():
     pieces = split_pieces(PlannedPath(s, q, s.copy(), rest))
     assert len(pieces) == 1 and isinstance(pieces[0], JointPath)
     assert pieces[0].length == pytest.approx(np.sqrt(6), rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["whiteboard_smooth", "whiteboard_nonsmooth"])
+def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_smaller_steps(name):
+    # The examples as they are built (their own method and seed): the must-show of the time law.
+    task, _ = lint_file(str(EXAMPLES / f"{name}.yaml"))
+    cell = build_workcell(task)
+    plan = plan_task(cell)
+    timed = time_task(cell, plan)
+    reference = time_task(cell, plan, reference_only=True)
+    pieces = [p for sp in timed.subproblems for p in sp.pieces]
+    t_star, t = sum(p.time_optimal for p in pieces), sum(p.duration for p in pieces)
+    assert t_star < t <= 1.03 * t_star  # measured 1.010 (smooth), 1.026 (nonsmooth)
+    step = lambda timing: np.abs(np.diff(timing.trajectory.tau, axis=0)).max()
+    assert step(reference) / step(timed) >= 5.0  # each piece's average is widened until it holds
+    tr = timed.trajectory
+    # A force build-up may start between two samples, where a piece came to rest: wherever the robot moves the
+    # force is still the task's f_d(s); it departs from it only at rest.
+    moving = np.abs(tr.qd).max(axis=1) > 0.0
+    np.testing.assert_allclose(tr.force[moving], cell.forces(tr.s[moving], tr.segment[moving]), atol=1e-12)
+    np.testing.assert_allclose(independent_torques(cell, tr), tr.tau, atol=1e-8)

@@ -17,8 +17,12 @@ _PEAK_SLOPE = 1.875
 
 
 def force_dwell(cell, q: np.ndarray, s: float, segment: int, f_from: np.ndarray, f_to: np.ndarray, period: float,
-                label: str, *, duration: float | None = None, segment_before: int | None = None) -> TrajectoryPart:
+                label: str, *, duration: float | None = None, segment_before: int | None = None,
+                lag: float = 0.0) -> TrajectoryPart:
     """Hold q (active joints) at rest while the desired force goes from f_from to f_to (smoothly, C2) [N].
+
+    `lag` [s] is how long before the part's first sample the robot came to rest (a piece ends between two
+    samples): the build-up starts then, so the first sample already carries its first bit of force.
 
     Raises:
         TimeLawInfeasible: the torque to hold the force exceeds a limit during the build-up.
@@ -27,9 +31,9 @@ def force_dwell(cell, q: np.ndarray, s: float, segment: int, f_from: np.ndarray,
     change = float(np.linalg.norm(np.asarray(f_to) - np.asarray(f_from)))
     if duration is None:
         duration = _PEAK_SLOPE * change / cell.task.time_law.force_rate
-    n = max(1, periods(duration, period))
+    n = max(1, periods(duration - lag, period))
     times = np.arange(n + 1) * period
-    alpha = smoothstep(times / max(n * period, 1e-300))
+    alpha = smoothstep((times + lag) / max(n * period + lag, 1e-300))
     force = np.asarray(f_from) + alpha[:, None] * (np.asarray(f_to) - np.asarray(f_from))
     model, data = robot.full_model, robot.full_model.createData()
     qf = robot.q_full(q)

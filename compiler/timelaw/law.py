@@ -56,12 +56,19 @@ class TimedTask:
         return self.duration - motion + optimal
 
 
-def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float) -> TrajectoryPart:
+def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float, lag: float) -> TrajectoryPart:
     duration = dwell.t1 - dwell.t0
     n = periods(duration, period)
     segment = int(segments_of(cell.path, sub, np.array([dwell.s]))[0])
     force = cell.forces(dwell.s, segment)
-    return force_dwell(cell, dwell.q, dwell.s, segment, force, force, period, "wait", duration=n * period)
+    return force_dwell(cell, dwell.q, dwell.s, segment, force, force, period, "wait", duration=n * period, lag=lag)
+
+
+def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> None:
+    """The piece's last sample, at rest, already belongs to the dwell that began between it and the sample before
+    (same configuration): it takes the dwell's force and holding torque, so the joined samples agree."""
+    piece.force[-1] = dwell.force[0]
+    piece.tau[-1] = dwell.tau[0]
 
 
 def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoothing: float | None = None,
@@ -106,17 +113,41 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
             return 0.0
         return min(max(STEP_REDUCTION * smoothing * p.step / largest, 1.0) * period, MAX_FILTER_WIDTH)
 
+    def force_changes_after(sub: Subproblem) -> bool:
+        if sub is last:
+            return bool(np.any(cell.forces(last.s_end, last.last)))
+        return bool(np.any(cell.forces(sub.s_end, sub.last) != cell.forces(sub.s_end, cell.subproblems[sub.index + 1].first)))
+
+    # A piece followed by a dwell at rest ends when its law does, between two samples; the dwell starts there
+    # (`lag` before its first sample), so the two share one rounding up to a whole period instead of two.
+    lag = 0.0
+
+    def add_dwell(dwell: TrajectoryPart) -> None:
+        nonlocal lag
+        if lag > 0.0:
+            _continue_rest(parts[-1], dwell)
+        parts.append(dwell)
+        lag = 0.0
+
+    largest_step = largest / (STEP_REDUCTION * smoothing) if largest > 0.0 and smoothing > 0.0 else None
     for sub, result, pieces in split:
         piece_timings = []
         for k, piece in enumerate(pieces):
             if isinstance(piece, Dwell):
                 if not cell.scene.moving:
-                    parts.append(_dwell_part(cell, sub, piece, period))
+                    add_dwell(_dwell_part(cell, sub, piece, period, lag))
                 continue  # with moving obstacles the next piece's wait replaces the planner's
             label = f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if len(pieces) > 1 else "")
             ready = prepared[(sub.index, k)]
+            if k + 1 < len(pieces):
+                dwell_after = isinstance(pieces[k + 1], Dwell) and not cell.scene.moving
+            elif sub is last and task.task.retract is None:
+                dwell_after = not cell.scene.moving  # the task ends: its last samples hold the robot at rest
+            else:
+                dwell_after = force_changes_after(sub) and not cell.scene.moving
             part, timing, delay = time_piece(cell, sub, piece, label, smoothing, period, reference_only=reference_only,
-                                             start_time=clock(), prepared=ready, width=width_of(ready))
+                                             start_time=clock(), prepared=ready, width=width_of(ready),
+                                             dwell_after=dwell_after, largest_step=largest_step)
             part.label = label
             if delay >= period / 2:
                 s0 = float(piece.s(np.array([0.0]))[0])
@@ -126,6 +157,7 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
                                          f"wait at s = {s0:.4f} m", duration=delay))
                 notes.append(f"{label}: waits {delay:.3f} s at rest for the moving obstacles")
             parts.append(part)
+            lag = max((len(part.t) - 1) * period - timing.duration, 0.0) if dwell_after else 0.0
             piece_timings.append(timing)
             if not timing.law.startswith("casadi"):
                 notes.append(f"{label}: the smoothed law failed ({timing.status}); toppra's time-optimal law is used")
@@ -137,14 +169,14 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
             f_in = cell.forces(sub.s_end, sub.last)
             f_out = cell.forces(sub.s_end, after.first)
             if np.any(f_in != f_out):
-                parts.append(force_dwell(cell, q_end, sub.s_end, after.first, f_in, f_out, period,
-                                         f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at "
-                                         f"s = {sub.s_end:.4f} m", segment_before=sub.last))
+                add_dwell(force_dwell(cell, q_end, sub.s_end, after.first, f_in, f_out, period,
+                                      f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at "
+                                      f"s = {sub.s_end:.4f} m", segment_before=sub.last, lag=lag))
     q_end = plan.results[-1].path.q[-1]
     end_force = cell.forces(last.s_end, last.last)
     if np.any(end_force):
-        parts.append(force_dwell(cell, q_end, last.s_end, last.last, end_force, np.zeros(3), period,
-                                 f"force release at s = {last.s_end:.4f} m"))
+        add_dwell(force_dwell(cell, q_end, last.s_end, last.last, end_force, np.zeros(3), period,
+                              f"force release at s = {last.s_end:.4f} m", lag=lag))
     if task.task.retract is not None:
         parts.append(joint_move(cell, q_end, robot.to_model_units(task.task.retract.q), task.task.retract, period,
                                 "retract", s=last.s_end, segment=last.last))

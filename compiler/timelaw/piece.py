@@ -36,8 +36,11 @@ FILTER_WIDTH = 0.006
 #: times smaller than the largest step of the time-optimal laws (times `time_law.smoothing`), at most
 #: MAX_FILTER_WIDTH: a piece whose steps are already small gets a short average, and loses less time. The width is
 #: not rounded to whole periods; rounding the piece's end up to a sample widens the average instead.
-STEP_REDUCTION = 5.5
+STEP_REDUCTION = 5.2
 MAX_FILTER_WIDTH = 0.008
+#: Where the smoothed law's own torque steps exceed that target, its average is widened in proportion (times this
+#: safety factor), at most this many times.
+WIDEN_TRIES, WIDEN_SAFETY = 4, 1.01
 #: Where the sampled law exceeds a limit (between grid points, or where the moving average weighs the law's
 #: terms differently), the limits of the grid points that shape it are lowered by the excess (and this safety
 #: factor) and the law solved again, at most this many times.
@@ -194,13 +197,17 @@ def _holding(cell: Workcell, part: TrajectoryPart, k: int) -> np.ndarray:
 
 def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
                period: float, *, reference_only: bool = False, start_time: float = 0.0,
-               prepared: PreparedPiece | None = None,
-               width: float | None = None) -> tuple[TrajectoryPart, PieceTiming, float]:
+               prepared: PreparedPiece | None = None, width: float | None = None, dwell_after: bool = False,
+               largest_step: float | None = None) -> tuple[TrajectoryPart, PieceTiming, float]:
     """Time one joint path between two rests and sample it (with toppra's law alone if `reference_only`).
 
     `width` is the moving average's [s] (default FILTER_WIDTH * smoothing). With moving obstacles the piece may
     start no earlier than `start_time` [s] (absolute), each grid point is passed while its configuration is free of
-    them, and the returned delay [s] is the wait at rest before the piece.
+    them, and the returned delay [s] is the wait at rest before the piece. With `dwell_after` (a dwell at rest
+    follows, which can start between two samples) the piece ends when its law does; otherwise its end is rounded
+    up to a whole output period. The part's samples always run to a whole period, at rest at the last. Where the
+    sampled law steps its torques by more than `largest_step` [Nm] between two samples, the average is widened
+    (up to MAX_FILTER_WIDTH; not with moving obstacles, whose windows were set for `width`).
 
     Raises:
         TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
@@ -250,12 +257,23 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         else:
             fallback = time_optimal(tightened, joint_path)
             x, law, duration = fallback.x, f"toppra (IPOPT: {smooth.status})", fallback.duration
-        # The piece ends at rest on an output sample: the law's duration plus the average's width, rounded up to
-        # a whole period. Without moving obstacles (whose windows allow for `width` exactly) the rounding goes into
-        # the average rather than into a wait at the end.
-        spread = width if windows is not None else periods(duration + width, period) * period - duration
-        times, lam_t, lamd, lamdd = sample_law(lam, x, period, spread)
-        part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
+        # The piece ends at rest after the law's duration plus the average's width. Unless a dwell follows (which
+        # starts where the piece comes to rest, between two samples) or moving obstacles set the times (their
+        # windows allow for `width` exactly), the end is rounded up to a whole period by widening the average
+        # rather than by a wait at the end.
+        rounded = windows is None and not dwell_after
+        for _ in range(WIDEN_TRIES):
+            spread = periods(duration + width, period) * period - duration if rounded else width
+            times, lam_t, lamd, lamdd = sample_law(lam, x, period, spread)
+            part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
+            if largest_step is None or windows is not None or width >= MAX_FILTER_WIDTH:
+                break
+            # The width was chosen for toppra's steps; the smoothed law's own can be larger (its acceleration
+            # steps elsewhere, or the corrections moved them): widen the average until they are not.
+            step = float(np.abs(np.diff(part.tau, axis=0)).max())
+            if step <= largest_step:
+                break
+            width = min(width * WIDEN_SAFETY * step / largest_step, MAX_FILTER_WIDTH)
         ratio = _ratios(cell, part)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
         if not len(over):
@@ -280,7 +298,10 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
             duration = float(node_times(lam, x / stretch**2)[-1])
             if windows is not None:
                 break  # slowing down would move the grid points out of their windows
-            timing = PieceTiming(duration + width, reference.duration, law + f", slowed by {stretch:.3f}", len(lam) - 1,
+            ends = duration + width
+            if not dwell_after:
+                ends = periods(ends, period) * period  # the samples at rest to the next whole period belong to it
+            timing = PieceTiming(ends, reference.duration, law + f", slowed by {stretch:.3f}", len(lam) - 1,
                                  reference.solve_time, solve_time, build_time, smooth.iterations, smooth.status)
             return part, timing, 0.0
     raise TimeLawInfeasible(f"{label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
