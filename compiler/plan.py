@@ -10,8 +10,12 @@ import numpy as np
 from .planner.cyclic import plan_cyclic
 from .planner.dynamic import plan_dynamic
 from .planner.naive import plan_naive
+from .planner.checks import SampleChecker
+from .planner.kinematics import Kinematics
 from .planner.problem import build_problem
+from .planner.relax import relax
 from .planner.result import PlanResult, PlanStatus
+from .planner.shortcut import across_subproblems
 from .planner.tcmp import Progress, plan_kinematic
 from .workcell import Workcell, start_configuration
 
@@ -65,6 +69,7 @@ def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = N
     q_start = q.copy()
     t = 0.0
     results = []
+    problems = []
     for sub in cell.subproblems:
         remaining = options.time_limit - (time.perf_counter() - started)
         if progress is not None:
@@ -90,7 +95,31 @@ def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = N
         else:
             raise ValueError(f"unknown planner method {method!r} (one of {', '.join(METHODS)})")
         results.append(result)
+        problems.append(problem)
         if not result.ok:
             break
         q, t = result.path.q[-1], float(result.path.t[-1])
+    if method in ("kinematic", "dynamic") and not cell.scene.moving and not task.task.cyclic \
+            and all(r.ok for r in results):
+        results = _reconfigured_on_the_way(problems, results, method)
     return TaskPlan(method, seed, q_start, tuple(results), time.perf_counter() - started)
+
+
+def _reconfigured_on_the_way(problems: list, results: list[PlanResult], method: str) -> list[PlanResult]:
+    """The results with every self-motion that starts a subproblem made on the way there, where that gets through
+    (`shortcut.across_subproblems`; static scenes, where the time law re-times the paths anyway)."""
+    kins = [Kinematics(p.robot) for p in problems]
+    checkers = [SampleChecker(p) for p in problems]
+    paths = across_subproblems(problems, kins, checkers, [r.path for r in results])
+    if paths is None:
+        return results
+    out = []
+    for problem, kin, checker, result, path in zip(problems, kins, checkers, results, paths):
+        if path is result.path:
+            out.append(result)
+            continue
+        if method == "kinematic":
+            path = relax(problem, kin, checker, path)
+        out.append(replace(result, path=path, message=result.message + "; followed again from the subproblem "
+                           "before, which now makes the reconfiguration at the start on its way"))
+    return out

@@ -156,6 +156,31 @@ def test_shortcut_removes_the_reconfiguration_stops_of_the_nonsmooth_example(dyn
     assert "replaced by a first-order forward motion" in first.message
 
 
+def test_a_reconfiguration_that_starts_a_subproblem_is_made_on_the_way_there(nonsmooth_cell):
+    # Seed 1: the branch of the contact subproblem starts with a 0.53 rad self-motion at the board (the approach
+    # ended where going on along the board collides); the approach now makes it while it moves.
+    cell = nonsmooth_cell
+    plan = plan_task(cell, 1, method="dynamic")
+    second = plan.results[1]
+    branch = second.state_time
+    assert branch.s[1] == branch.s[0] and np.linalg.norm(branch.q[1] - branch.q[0]) > 0
+    assert "followed again" in second.message
+    for sub, result in zip(cell.subproblems, plan.results):
+        path = result.path
+        assert path.s[1] > path.s[0]  # no subproblem starts with a self-motion
+        assert path.rest.sum() == 2  # nor stops on the way
+        assert task_errors(cell, path).max() <= 1e-5
+        assert_collision_free(cell, path, lambda s, sub=sub: np.clip(cell.path.segment_index(np.array([s]))[0],
+                                                                     sub.first, sub.last))
+    robot = cell.robot
+    data = robot.full_model.createData()
+    zero = np.zeros(robot.full_model.nv)
+    for a, b, sub in zip(plan.results, plan.results[1:], cell.subproblems[1:]):
+        np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
+        holding = robot.contact_torques(data, robot.q_full(b.path.q[0]), zero, zero, cell.forces(sub.s_start, sub.first))
+        assert np.all(np.abs(holding) <= robot.full_limits.torque)
+
+
 def test_dynamic_plan_crosses_smooth_transitions_at_speed(dynamic_plans, smooth_cell):
     path = dynamic_plans["smooth"].results[0].state_time
     for s_transition in smooth_cell.path.offsets[1:-1]:

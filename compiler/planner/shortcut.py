@@ -24,7 +24,7 @@ from ..forces import smoothstep
 from ..geometry import turn_cosines
 from .checks import SampleChecker
 from .kinematics import Kinematics
-from .motion import Edge, first_order_edge
+from .motion import REFERENCE_JUMP, Edge, first_order_edge
 from .problem import Problem
 from .result import PlannedPath
 
@@ -36,6 +36,8 @@ MAX_TURN = 0.1
 #: Path lengths over which a reconfiguration at rest is spread ahead of where the branch made it [m]; 0 follows the
 #: branch as it is (the jump smoothed by the feedback's filter only), math.inf spreads it from the stop on.
 LEADS = (0.0, 0.05, 0.1, 0.2, math.inf)
+#: Path length over which a subproblem followed from where the one before it ended returns to its own path [m].
+RETURN = 0.1
 #: Width (standard deviation) of the Gaussian the reference is smoothed with along s [m]: the branch's corners at
 #: its stops become curves the forward motion can follow at speed without a kink in its curvature (a torque step).
 SMOOTHING = 0.05
@@ -102,16 +104,84 @@ def shortcut(problem: Problem, kin: Kinematics, checker: SampleChecker, path: Pl
         for lead in LEADS:
             reference = _smoothed(problem, _anticipating(problem, base, reconfigurations, lead,
                                                          float(path.s[stop])))
-            edges = _follow(problem, kin, checker, path, stop, leaf, reference)
-            if edges is None:
-                continue
-            s = np.concatenate([path.s[:stop + 1]] + [e.s[1:] for e in edges])
-            qs = np.concatenate([path.q[:stop + 1]] + [e.q[1:] for e in edges])
-            ts = np.concatenate([path.t[:stop + 1]] + [e.t[1:] for e in edges])
-            rest = np.concatenate([path.rest[:stop + 1]] + [np.zeros(len(e.s) - 1, dtype=bool) for e in edges])
-            rest[-1] = True
-            return PlannedPath(s, qs, ts, rest)
+            edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf, reference)
+            if edges is not None:
+                return _joined(path, stop, edges)
     return path
+
+
+def _joined(path: PlannedPath, stop: int, edges: list[Edge]) -> PlannedPath:
+    """The path up to its sample `stop`, then the edges, at rest at the end."""
+    s = np.concatenate([path.s[:stop + 1]] + [e.s[1:] for e in edges])
+    qs = np.concatenate([path.q[:stop + 1]] + [e.q[1:] for e in edges])
+    ts = np.concatenate([path.t[:stop + 1]] + [e.t[1:] for e in edges])
+    rest = np.concatenate([path.rest[:stop + 1]] + [np.zeros(len(e.s) - 1, dtype=bool) for e in edges])
+    rest[-1] = True
+    return PlannedPath(s, qs, ts, rest)
+
+
+def _leading_reconfiguration(path: PlannedPath) -> np.ndarray | None:
+    """q_a - q_b of the self-motion the path starts with at rest (before it moves along s) [rad], or None."""
+    moved = np.flatnonzero(np.diff(path.s) != 0.0)
+    first = int(moved[0]) if len(moved) else len(path.s) - 1
+    return path.q[first] - path.q[0] if first > 0 else None
+
+
+def _ahead_of_the_end(problem: Problem, reference: np.ndarray, displacement: np.ndarray, lead: float,
+                      s_from: float) -> np.ndarray:
+    """The reference reconfigured by `displacement` at its end, spread over `lead` [m] of path before it."""
+    grid = problem.grid
+    length = min(lead, grid[-1] - s_from)
+    before = grid >= grid[-1] - length
+    out = reference.copy()
+    out[before] += smoothstep((grid[before] - (grid[-1] - length)) / max(length, 1e-12))[:, None] * displacement
+    return out
+
+
+def across_subproblems(problems: list[Problem], kins: list[Kinematics], checkers: list[SampleChecker],
+                       paths: list[PlannedPath]) -> list[PlannedPath] | None:
+    """The subproblems' paths with each reconfiguration at rest that starts a subproblem made on the way there.
+
+    A subproblem that starts with a self-motion (the one before it ended where going on collides) costs a stop
+    more than the task's own: the subproblem before it follows its path with that self-motion spread over its
+    end (for each lead of LEADS in turn), and every later one follows its own path from where the one before now
+    ends. None when no subproblem starts with a self-motion, or no lead gets every subproblem through.
+    """
+    starts = [_leading_reconfiguration(p) for p in paths]
+    changed = [k for k in range(1, len(paths)) if starts[k] is not None]
+    if not changed:
+        return None
+    first = changed[0] - 1
+    for lead in LEADS[1:]:
+        out = list(paths[:first])
+        for k in range(first, len(paths)):
+            problem, kin, checker, path = problems[k], kins[k], checkers[k], paths[k]
+            base = _anticipating(problem, _reference(problem, path), _reconfigurations(path), lead, problem.grid[0])
+            if k + 1 < len(paths) and starts[k + 1] is not None:
+                base = _ahead_of_the_end(problem, base, starts[k + 1], lead, problem.grid[0])
+            reference = _smoothed(problem, base)
+            if k == first:
+                q, t = path.q[0], float(path.t[0])
+            else:
+                q, t = out[-1].q[-1], float(out[-1].t[-1])
+                # The subproblem before ends near, not at, this one's configuration after its self-motion (the
+                # feedback lags the reconfiguration): the reference starts where it ended and returns to this
+                # path smoothly, instead of the feedback turning the joint path at once.
+                grid = problem.grid
+                back = 1.0 - smoothstep(np.clip((grid - grid[0]) / RETURN, 0.0, 1.0))
+                reference = reference + back[:, None] * (q - reference[0])
+                # Where the subproblem before now ends, standing still must be possible with this one's force.
+                tau = kin.holding_torques(q, problem.force[0])
+                if checker.holding_torque(tau, problem.torque_limit[0], int(problem.segment[0]),
+                                          float(problem.grid[0])) is not None:
+                    break
+            edges = _follow(problem, kin, checker, q, t, 0, reference)
+            if edges is None:
+                break
+            out.append(_joined(PlannedPath(path.s[:1], q[None, :], np.array([t]), np.ones(1, dtype=bool)), 0, edges))
+        else:
+            return out
+    return None
 
 
 def _smoothed(problem: Problem, reference: np.ndarray) -> np.ndarray:
@@ -122,11 +192,16 @@ def _smoothed(problem: Problem, reference: np.ndarray) -> np.ndarray:
     return gaussian_filter1d(reference, SMOOTHING / spacing, axis=0, mode="nearest")
 
 
-def _follow(problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath, stop: int, leaf: int,
+def _follow(problem: Problem, kin: Kinematics, checker: SampleChecker, q: np.ndarray, t: float, leaf: int,
             reference: np.ndarray) -> list[Edge] | None:
-    """Forward edges from the branch's sample `stop` (on `leaf`) to the last leaf, following `reference`; None
-    where one is rejected or the joint path turns too sharply."""
-    q, t, w = path.q[stop], float(path.t[stop]), np.zeros(kin.nq)
+    """Forward edges from q at time t [s] (at rest on `leaf`) to the last leaf, following `reference`; None where
+    one is rejected or the joint path turns too sharply."""
+    # The filter starts from the reference's own rate (unless the reference jumps there): starting from zero,
+    # the null-space part would build up over the first steps and the joint path turn there.
+    g0 = int(problem.leaf_index[leaf])
+    rate = (reference[g0 + 1] - reference[g0]) / float(problem.grid[g0 + 1] - problem.grid[g0])
+    w = rate if np.linalg.norm(rate) * float(problem.grid[g0 + 1] - problem.grid[g0]) <= REFERENCE_JUMP \
+        else np.zeros(kin.nq)
     edges: list[Edge] = []
     for k in range(leaf, problem.n_leaves - 1):
         edge = first_order_edge(problem, kin, checker, q, t, k, 1, w, w, reference=reference, gain=GAIN,
