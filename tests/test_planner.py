@@ -177,7 +177,8 @@ def test_a_reconfiguration_that_starts_a_subproblem_is_made_on_the_way_there(non
     zero = np.zeros(robot.full_model.nv)
     for a, b, sub in zip(plan.results, plan.results[1:], cell.subproblems[1:]):
         np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
-        holding = robot.contact_torques(data, robot.q_full(b.path.q[0]), zero, zero, cell.forces(sub.s_start, sub.first))
+        force = cell.forces(sub.s_start, sub.first)
+        holding = robot.contact_torques(data, robot.q_full(b.path.q[0]), zero, zero, force)
         assert np.all(np.abs(holding) <= robot.full_limits.torque)
 
 

@@ -164,3 +164,28 @@ def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_
     moving = np.abs(tr.qd).max(axis=1) > 0.0
     np.testing.assert_allclose(tr.force[moving], cell.forces(tr.s[moving], tr.segment[moving]), atol=1e-12)
     np.testing.assert_allclose(independent_torques(cell, tr), tr.tau, atol=1e-8)
+
+
+def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth_plan):
+    from tcmpc.timelaw.piece import prepare_piece
+    from tcmpc.timelaw.smoothing import smooth_law
+
+    piece = split_pieces(smooth_plan.results[0].path)[0]
+    prepared = prepare_piece(smooth_cell, smooth_cell.subproblems[0], piece, "piece", 1e-3)
+    dynamics, reference = prepared.dynamics, prepared.reference
+    limits = smooth_cell.robot.full_limits.torque
+
+    def rates(law) -> np.ndarray:
+        """|change of the torque from one grid point to the next| / the interval's duration [Nm/s]."""
+        x, dlam = law.x, np.diff(dynamics.lam)
+        u = np.diff(x) / (2 * dlam)
+        left = dynamics.A[:-1] * u[:, None] + dynamics.B[:-1] * x[:-1, None] + dynamics.C[:-1]
+        dt = 2 * dlam / (np.sqrt(x[:-1]) + np.sqrt(x[1:]))
+        return np.abs(np.diff(left, axis=0)) / dt[:-1, None]
+
+    free = smooth_law(dynamics, 1.0, reference.duration, limits, reference.x)
+    bound = 0.5 * rates(free).max()
+    ramped = smooth_law(dynamics, 1.0, reference.duration, limits, reference.x, torque_rate=bound)
+    assert free.ok and ramped.ok
+    assert rates(ramped).max() <= bound * (1 + 1e-4)
+    assert free.duration < ramped.duration < 1.03 * free.duration  # measured 1.012 at half the free law's rate

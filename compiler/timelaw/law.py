@@ -99,7 +99,8 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
         return sum((len(p.t) - 1) * period for p in parts)
 
     # First toppra on every piece: the largest torque step of the time-optimal laws sets how much each piece's
-    # moving average must spread its own steps (a piece whose steps are small needs a short one).
+    # moving average must spread its steps at the rests (a piece whose rest steps are small needs a short one; the
+    # steps between the rests the law keeps small itself).
     split = [(sub, result, split_pieces(result.path)) for sub, result in zip(cell.subproblems, plan.results)]
     prepared: dict[tuple[int, int], PreparedPiece] = {}
     for sub, _, pieces in split:
@@ -111,12 +112,13 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
     def width_of(p: PreparedPiece) -> float:
         if largest <= 0.0 or smoothing <= 0.0:
             return 0.0
-        return min(max(STEP_REDUCTION * smoothing * p.step / largest, 1.0) * period, MAX_FILTER_WIDTH)
+        return min(max(STEP_REDUCTION * smoothing * p.rest_step / largest, 1.0) * period, MAX_FILTER_WIDTH)
 
     def force_changes_after(sub: Subproblem) -> bool:
         if sub is last:
             return bool(np.any(cell.forces(last.s_end, last.last)))
-        return bool(np.any(cell.forces(sub.s_end, sub.last) != cell.forces(sub.s_end, cell.subproblems[sub.index + 1].first)))
+        after = cell.subproblems[sub.index + 1]
+        return bool(np.any(cell.forces(sub.s_end, sub.last) != cell.forces(sub.s_end, after.first)))
 
     # A piece followed by a dwell at rest ends when its law does, between two samples; the dwell starts there
     # (`lag` before its first sample), so the two share one rounding up to a whole period instead of two.

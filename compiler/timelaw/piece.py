@@ -41,6 +41,8 @@ MAX_FILTER_WIDTH = 0.008
 #: Where the smoothed law's own torque steps exceed that target, its average is widened in proportion (times this
 #: safety factor), at most this many times.
 WIDEN_TRIES, WIDEN_SAFETY = 4, 1.01
+#: Between the rests the law's torques change by at most this fraction of the step target per output period.
+RATE_SAFETY = 0.9
 #: Where the sampled law exceeds a limit (between grid points, or where the moving average weighs the law's
 #: terms differently), the limits of the grid points that shape it are lowered by the excess (and this safety
 #: factor) and the law solved again, at most this many times.
@@ -146,13 +148,15 @@ def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PreparedPiece:
-    """A joint path's grid, path dynamics and toppra law, and the largest torque step of that law sampled at the
-    output rate (from and to the holding torque at its rest ends included) [Nm]."""
+    """A joint path's grid, path dynamics and toppra law, the largest torque step of that law sampled at the
+    output rate (from and to the holding torque at its rest ends included) [Nm], and the larger of its two steps
+    at the rests [Nm] (the ones the moving average ramps)."""
 
     lam: np.ndarray
     dynamics: object
     reference: object
     step: float
+    rest_step: float
     part: TrajectoryPart
 
 
@@ -182,10 +186,11 @@ def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label:
         reference = time_optimal(dynamics, joint_path)
     times, lam_t, lamd, lamdd = sample_law(lam, reference.x, period)
     part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
-    steps = np.abs(np.diff(part.tau, axis=0))
-    start = np.abs(part.tau[0] - _holding(cell, part, 0))
-    step = float(max(steps.max() if len(steps) else 0.0, start.max()))
-    return PreparedPiece(lam, dynamics, reference, step, part)
+    steps = np.abs(np.diff(part.tau, axis=0)).max(axis=1)
+    start = float(np.abs(part.tau[0] - _holding(cell, part, 0)).max())
+    step = max(float(steps.max()) if len(steps) else 0.0, start)
+    rest_step = max(float(steps[0]), float(steps[-1]), start) if len(steps) else start
+    return PreparedPiece(lam, dynamics, reference, step, rest_step, part)
 
 
 def _holding(cell: Workcell, part: TrajectoryPart, k: int) -> np.ndarray:
@@ -230,6 +235,10 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         delay0 = max(float(joint_path.planned_t[0]) - start_time, 0.0)
     tighten = np.ones(len(lam))
     x = reference.x
+    # Between the rests the law itself keeps its torque rate within the step target (the average then has only
+    # the rest ends to ramp). Not with moving obstacles, whose windows set the times: with both, the moving-obstacle
+    # example's law came out 210 s long instead of 1.8 s.
+    torque_rate = None if largest_step is None or windows is not None else RATE_SAFETY * largest_step / period
     solve_time = build_time = 0.0
     for attempt in range(TIGHTEN_TRIES):
         if attempt in REFINE_AT and task.time_law.grid is None and _finer(len(lam) - 1) is not None:
@@ -243,10 +252,10 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         tightened = replace(dynamics, tau_max=dynamics.tau_max * tighten[:, None], xmax=dynamics.xmax * tighten**2)
         warm = np.minimum(reference.x if windows is None else _planned_speed(joint_path, lam), tightened.xmax)
         smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, warm, period,
-                            width / period, windows, delay0)
+                            width / period, windows, delay0, torque_rate)
         if not smooth.ok:  # IPOPT sometimes stalls from toppra's extreme law; a slower start usually converges
             smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, 0.25 * warm,
-                                period, width / period, windows, delay0)
+                                period, width / period, windows, delay0, torque_rate)
         if windows is not None and not smooth.ok:
             raise TimeLawInfeasible(f"{label}: no timing keeps the planned path clear of the moving obstacles within "
                                     f"the limits (IPOPT: {smooth.status})")

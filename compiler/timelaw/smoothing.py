@@ -10,9 +10,11 @@ the duration in units of toppra's T* on the same path, plus the torque steps whe
 grid point and from and to the holding torque at the rest ends) as the sampled law shows them after its moving
 average (`sampling`, which spreads each over `spread` output periods), relative to the limits; the factor N makes
 the penalty a discretisation of an integral, so its weight does not depend on the grid. Torques are bounded at
-both ends of every interval (as toppra's Interpolation scheme). IPOPT solves it, warm started from toppra's answer;
-one solver is built per grid size and reused. With moving obstacles each grid point must also be passed inside
-its free time window, and the piece may wait at rest before it starts.
+both ends of every interval (as toppra's Interpolation scheme); with a torque-rate bound R, the torque changes by
+at most R times the interval's duration from one grid point to the next, so the law ramps its torques between
+the rests by itself (the moving average then ramps the steps from and to the holding torque). IPOPT solves it,
+warm started from toppra's answer; one solver is built per grid size (and kind) and reused. With moving obstacles
+each grid point must also be passed inside its free time window, and the piece may wait at rest before it starts.
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ class SmoothLaw:
 
 
 class _Solver:
-    def __init__(self, n: int, m: int, windows: bool = False) -> None:
+    def __init__(self, n: int, m: int, windows: bool = False, rated: bool = False) -> None:
         started = time.perf_counter()
         opti = ca.Opti()
         x = opti.variable(n + 1)
@@ -75,6 +77,7 @@ class _Solver:
         tau_scale = opti.parameter(1, m)
         period = opti.parameter()
         spread = opti.parameter()
+        rate_max = opti.parameter()
         u = (x[1:] - x[:-1]) / (2 * dlam)
         left = A[:-1, :] * ca.repmat(u, 1, m) + B[:-1, :] * ca.repmat(x[:-1], 1, m) + C[:-1, :]
         right = A[1:, :] * ca.repmat(u, 1, m) + B[1:, :] * ca.repmat(x[1:], 1, m) + C[1:, :]
@@ -84,6 +87,14 @@ class _Solver:
         opti.subject_to(opti.bounded(ca.vec(-tau_max[:-1, :]), ca.vec(left), ca.vec(tau_max[:-1, :])))
         opti.subject_to(opti.bounded(ca.vec(-tau_max[1:, :]), ca.vec(right), ca.vec(tau_max[1:, :])))
         roots = ca.sqrt(ca.fmax(x, 0) + _EPS)  # IPOPT may try x slightly below 0: keep the roots real
+        # Between the rests, the torque may change by at most rate_max per second from one grid point to the
+        # next (the interval's own change and the step at its end): a torque swung across its range at speed is
+        # ramped by the law, which costs next to no time there, rather than by a wider moving average, which
+        # would cost its width at the end. The steps from and to the holding torque are the average's.
+        if rated:
+            change = (left[1:, :] - left[:-1, :]) * ca.repmat(roots[:-2] + roots[1:-1], 1, m)
+            allowed = ca.repmat(2 * rate_max * dlam[:-1], 1, m)
+            opti.subject_to(opti.bounded(ca.vec(-allowed), ca.vec(change), ca.vec(allowed)))
         duration = ca.sum1(2 * dlam / (roots[:-1] + roots[1:]))
         # The torque steps where the acceleration steps (at each grid point, and from and to the holding torque at
         # the rest ends), as the sampled law will show them per output period after its moving average (which
@@ -108,19 +119,20 @@ class _Solver:
                     {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500,
                      "bound_relax_factor": 0.0})
         self.opti, self.x = opti, x
-        self.params = (A, B, C, tau_max, xmax, dlam, weight, t_ref, tau_scale, period, spread)
+        self.params = (A, B, C, tau_max, xmax, dlam, weight, t_ref, tau_scale, period, spread, rate_max)
         self.build_time = time.perf_counter() - started
         self._fresh = True
 
     def solve(self, dynamics: PathDynamics, weight: float, t_ref: float, tau_scale: np.ndarray,
               x0: np.ndarray, output_period: float, spread_periods: float, windows: TimeWindows | None = None,
-              delay0: float = 0.0) -> SmoothLaw:
-        A, B, C, tau_max, xmax, dlam, w, t, scale, period, spread = self.params
+              delay0: float = 0.0, torque_rate: float | None = None) -> SmoothLaw:
+        A, B, C, tau_max, xmax, dlam, w, t, scale, period, spread, rate = self.params
         opti = self.opti
         for parameter, value in ((A, dynamics.A), (B, dynamics.B), (C, dynamics.C), (tau_max, dynamics.tau_max),
                                  (xmax, np.minimum(dynamics.xmax, 1e8)), (dlam, np.diff(dynamics.lam)),
                                  (w, weight), (t, t_ref), (scale, tau_scale.reshape(1, -1)),
-                                 (period, output_period), (spread, max(spread_periods, 1.0))):
+                                 (period, output_period), (spread, max(spread_periods, 1.0)),
+                                 (rate, 0.0 if torque_rate is None else torque_rate)):
             opti.set_value(parameter, value)
         opti.set_initial(self.x, x0)
         if self.windows is not None:
@@ -148,20 +160,22 @@ class _Solver:
                          int(stats.get("iter_count", -1)), elapsed, build_time, delay_value)
 
 
-@lru_cache(maxsize=8)
-def solver(n: int, m: int, windows: bool = False) -> _Solver:
-    """The solver for grids of n intervals and m joints (built on first use, then reused)."""
-    return _Solver(n, m, windows)
+@lru_cache(maxsize=16)
+def solver(n: int, m: int, windows: bool = False, rated: bool = False) -> _Solver:
+    """The solver for grids of n intervals and m joints, with time windows and a torque-rate bound or not (built on
+    first use, then reused)."""
+    return _Solver(n, m, windows, rated)
 
 
 def smooth_law(dynamics: PathDynamics, smoothing: float, t_ref: float, tau_scale: np.ndarray, x_warm: np.ndarray,
                period: float = 1e-3, spread: float = 1.0, windows: TimeWindows | None = None,
-               delay0: float = 0.0) -> SmoothLaw:
+               delay0: float = 0.0, torque_rate: float | None = None) -> SmoothLaw:
     """Solve the smoothed law on one joint path's grid, warm started from `x_warm` (toppra's, or the planner's).
 
     `period` is the output period [s] the steps are measured on, `spread` how many periods the sampler spreads an
-    acceleration step over; `windows` keeps each grid point inside the times its configuration is free.
+    acceleration step over; `windows` keeps each grid point inside the times its configuration is free;
+    `torque_rate` [Nm/s] bounds how fast any torque changes between the rests (None: unbounded).
     """
     warm = x_warm if windows is not None else 0.95**2 * x_warm
-    return solver(dynamics.n, dynamics.A.shape[1], windows is not None).solve(
-        dynamics, smoothing, t_ref, tau_scale, warm, period, spread, windows, delay0)
+    return solver(dynamics.n, dynamics.A.shape[1], windows is not None, torque_rate is not None).solve(
+        dynamics, smoothing, t_ref, tau_scale, warm, period, spread, windows, delay0, torque_rate)
