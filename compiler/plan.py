@@ -7,12 +7,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .planner.checks import SampleChecker
 from .planner.cyclic import plan_cyclic
 from .planner.dynamic import plan_dynamic
-from .planner.naive import plan_naive
-from .planner.checks import SampleChecker
 from .planner.kinematics import Kinematics
-from .planner.problem import build_problem
+from .planner.naive import plan_naive
+from .planner.problem import Problem, build_problem
 from .planner.relax import relax
 from .planner.result import PlanResult, PlanStatus
 from .planner.shortcut import across_subproblems
@@ -105,7 +105,7 @@ def plan_task(cell: Workcell, seed: int | None = None, *, method: str | None = N
     return TaskPlan(method, seed, q_start, tuple(results), time.perf_counter() - started)
 
 
-def _reconfigured_on_the_way(problems: list, results: list[PlanResult], method: str) -> list[PlanResult]:
+def _reconfigured_on_the_way(problems: list[Problem], results: list[PlanResult], method: str) -> list[PlanResult]:
     """The results with every self-motion that starts a subproblem made on the way there, where that gets through
     (`shortcut.across_subproblems`; static scenes, where the time law re-times the paths anyway)."""
     kins = [Kinematics(p.robot) for p in problems]
@@ -120,6 +120,6 @@ def _reconfigured_on_the_way(problems: list, results: list[PlanResult], method: 
             continue
         if method == "kinematic":
             path = relax(problem, kin, checker, path)
-        out.append(replace(result, path=path, message=result.message + "; followed again from the subproblem "
-                           "before, which now makes the reconfiguration at the start on its way"))
+        out.append(replace(result, path=path, message=result.message + "; followed again (a reconfiguration a "
+                           "subproblem started with is now made on the way there)"))
     return out

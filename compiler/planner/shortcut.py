@@ -11,6 +11,10 @@ corners at the stops become curves. A reconfiguration the branch made at rest
 smoothstep((s - s_k + L) / L) (q_a - q_b), so the forward motion is already reconfigured where the branch needed
 it, for each lead L of LEADS in turn. The result is checked like any planned subpath, and it still tracks the task
 path exactly; only its stops go.
+
+Across subproblems (`across_subproblems`): a subproblem that starts with a self-motion at rest has the one before
+it make that reconfiguration on its way (spread over the end of its reference the same way), and the later ones
+are followed again from where the one before now ends.
 """
 
 from __future__ import annotations
