@@ -271,11 +271,11 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         # windows allow for `width` exactly), the end is rounded up to a whole period by widening the average
         # rather than by a wait at the end.
         rounded = windows is None and not dwell_after
-        for _ in range(WIDEN_TRIES):
+        for widened in range(WIDEN_TRIES + 1):
             spread = periods(duration + width, period) * period - duration if rounded else width
             times, lam_t, lamd, lamdd = sample_law(lam, x, period, spread)
             part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
-            if largest_step is None or windows is not None or width >= MAX_FILTER_WIDTH:
+            if largest_step is None or windows is not None or width >= MAX_FILTER_WIDTH or widened == WIDEN_TRIES:
                 break
             # The width was chosen for toppra's steps; the smoothed law's own can be larger (its acceleration
             # steps elsewhere, or the corrections moved them): widen the average until they are not.
