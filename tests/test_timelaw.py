@@ -163,7 +163,11 @@ def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_
     # force is still the task's f_d(s); it departs from it only at rest.
     moving = np.abs(tr.qd).max(axis=1) > 0.0
     np.testing.assert_allclose(tr.force[moving], cell.forces(tr.s[moving], tr.segment[moving]), atol=1e-12)
-    np.testing.assert_allclose(independent_torques(cell, tr), tr.tau, atol=1e-8)
+    tau = independent_torques(cell, tr)
+    np.testing.assert_allclose(tau, tr.tau, atol=1e-8)
+    assert np.all(np.abs(tau) <= cell.robot.full_limits.torque * (1 + 1e-9))
+    assert np.all(np.abs(tr.qd) <= cell.robot.full_limits.velocity * (1 + 1e-9))
+    assert np.all(tr.qd[tr.rest] == 0)
 
 
 def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth_plan):
