@@ -156,16 +156,25 @@ def across_subproblems(problems: list[Problem], kins: list[Kinematics], checkers
     if not changed:
         return None
     first = changed[0] - 1
+    # The subproblem before the first such start is followed from its last stop (its own stops before that are
+    # what its shortcut left), the later ones from their starts.
+    stop = int(np.flatnonzero(paths[first].rest[:-1])[-1])
+    leaf_of = {float(s): k for k, s in enumerate(problems[first].leaves)}
+    if float(paths[first].s[stop]) not in leaf_of:
+        return None
     for lead in LEADS[1:]:
         out = list(paths[:first])
         for k in range(first, len(paths)):
             problem, kin, checker, path = problems[k], kins[k], checkers[k], paths[k]
-            base = _anticipating(problem, _reference(problem, path), _reconfigurations(path), lead, problem.grid[0])
+            s_from = float(path.s[stop]) if k == first else float(problem.grid[0])
+            base = _anticipating(problem, _reference(problem, path), _reconfigurations(path), lead, s_from)
             if k + 1 < len(paths) and starts[k + 1] is not None:
-                base = _ahead_of_the_end(problem, base, starts[k + 1], lead, problem.grid[0])
+                base = _ahead_of_the_end(problem, base, starts[k + 1], lead, s_from)
             reference = _smoothed(problem, base)
             if k == first:
-                q, t = path.q[0], float(path.t[0])
+                edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf_of[s_from],
+                                reference)
+                followed = None if edges is None else _joined(path, stop, edges)
             else:
                 q, t = out[-1].q[-1], float(out[-1].t[-1])
                 # The subproblem before ends near, not at, this one's configuration after its self-motion (the
@@ -179,10 +188,12 @@ def across_subproblems(problems: list[Problem], kins: list[Kinematics], checkers
                 if checker.holding_torque(tau, problem.torque_limit[0], int(problem.segment[0]),
                                           float(problem.grid[0])) is not None:
                     break
-            edges = _follow(problem, kin, checker, q, t, 0, reference)
-            if edges is None:
+                edges = _follow(problem, kin, checker, q, t, 0, reference)
+                start = PlannedPath(path.s[:1], q[None, :], np.array([t]), np.ones(1, dtype=bool))
+                followed = None if edges is None else _joined(start, 0, edges)
+            if followed is None:
                 break
-            out.append(_joined(PlannedPath(path.s[:1], q[None, :], np.array([t]), np.ones(1, dtype=bool)), 0, edges))
+            out.append(followed)
         else:
             return out
     return None
