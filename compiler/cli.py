@@ -205,7 +205,7 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
         else:
             stops = int(r.path.rest[1:-1].sum())
             found = "" if r.state_time is None or r.state_time is r.path else (
-                f" (the branch found had {int(r.state_time.rest[1:-1].sum())}; shortcut by a forward motion)")
+                f" (the branch found had {int(r.state_time.rest[1:-1].sum())}; the path follows it forward)")
             click.echo(f"  {stops} stop(s) on the way{found}")
     if loaded.task.cyclic and result.ok:
         click.echo(f"joint-space closure |q(T) - q(0)| = {result.closure:.3g} rad")

@@ -107,5 +107,5 @@ def test_plan_reports_each_subproblem_and_its_stops():
     stops = [line for line in lines if "stop(s) on the way" in line]
     assert len(stops) == 3
     # the first subproblem's branch stops to reconfigure before the lamp; its shortcut does not
-    assert stops[0].strip().startswith("0 stop(s)") and "shortcut by a forward motion" in stops[0]
+    assert stops[0].strip().startswith("0 stop(s)") and "the path follows it forward" in stops[0]
     assert lines[-1].startswith("dynamic planner, seed 0: plan found")
