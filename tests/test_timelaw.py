@@ -88,9 +88,13 @@ def test_the_time_law_says_which_joint_and_where_no_timing_exists(smooth_cell, s
 
 
 @pytest.fixture(scope="module")
-def nonsmooth_timed(nonsmooth_cell):
-    plan = plan_task(nonsmooth_cell, 0, method="kinematic")
-    return time_task(nonsmooth_cell, plan)
+def nonsmooth_plan(nonsmooth_cell):
+    return plan_task(nonsmooth_cell, 0, method="kinematic")
+
+
+@pytest.fixture(scope="module")
+def nonsmooth_timed(nonsmooth_cell, nonsmooth_plan):
+    return time_task(nonsmooth_cell, nonsmooth_plan)
 
 
 def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed):
@@ -193,3 +197,24 @@ def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth
     assert free.ok and ramped.ok
     assert rates(ramped).max() <= bound * (1 + 1e-4)
     assert free.duration < ramped.duration < 1.03 * free.duration  # measured 1.012 at half the free law's rate
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.4e-3, 0.999e-3])
+def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmooth_plan, lag):
+    from tcmpc.forces import smoothstep
+    from tcmpc.timelaw.dwell import force_dwell
+
+    cell = nonsmooth_cell
+    sub = cell.subproblems[1]
+    q = nonsmooth_plan.results[1].path.q[0]
+    f_to = cell.forces(sub.s_start, sub.first)
+    period, rate = 1e-3, cell.task.time_law.force_rate
+    part = force_dwell(cell, q, sub.s_start, sub.first, np.zeros(3), f_to, period, "build-up", lag=lag)
+    force = np.linalg.norm(part.force, axis=1)
+    total = (len(part.t) - 1) * period + lag  # from where the robot came to rest
+    assert total >= 1.875 * np.linalg.norm(f_to) / rate - 1e-12  # never faster than force_rate
+    assert total < 1.875 * np.linalg.norm(f_to) / rate + period
+    assert force[0] == pytest.approx(np.linalg.norm(f_to) * smoothstep(np.array([lag / total]))[0], abs=1e-12)
+    assert force[-1] == pytest.approx(np.linalg.norm(f_to))
+    assert np.abs(np.diff(force)).max() / period <= rate * 1.0001
+    assert np.all(part.qd == 0) and np.all(part.rest)
