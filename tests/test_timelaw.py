@@ -218,3 +218,15 @@ def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmoo
     assert force[-1] == pytest.approx(np.linalg.norm(f_to))
     assert np.abs(np.diff(force)).max() / period <= rate * 1.0001
     assert np.all(part.qd == 0) and np.all(part.rest)
+
+
+def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_plan):
+    reference = time_task(nonsmooth_cell, nonsmooth_plan, reference_only=True)
+    step = lambda timing: np.abs(np.diff(timing.trajectory.tau, axis=0)).max()
+    durations, ratios = [], []
+    for smoothing in (0.0, 0.5, 1.0, 2.0):
+        timed = time_task(nonsmooth_cell, nonsmooth_plan, smoothing=smoothing)
+        durations.append(sum(p.duration for sp in timed.subproblems for p in sp.pieces))
+        ratios.append(step(reference) / step(timed))
+    assert durations == sorted(durations) and ratios == sorted(ratios), (durations, ratios)
+    assert ratios[2] >= 5.0 and ratios[3] >= 7.5  # measured 2.6, 5.2, 7.9 (durations 0.705, 0.712, 0.726 s)

@@ -147,56 +147,61 @@ def across_subproblems(problems: list[Problem], kins: list[Kinematics], checkers
     """The subproblems' paths with each reconfiguration at rest that starts a subproblem made on the way there.
 
     A subproblem that starts with a self-motion (the one before it ended where going on collides) costs a stop
-    more than the task's own: the subproblem before it follows its path with that self-motion spread over its
-    end (for each lead of LEADS in turn), and every later one follows its own path from where the one before now
-    ends. None when no subproblem starts with a self-motion, or no lead gets every subproblem through.
+    more than the task's own: the subproblem before it follows its path, from one of its stops (the earliest that
+    gets through), with that self-motion spread over its end (for each lead of LEADS in turn), and every later one
+    follows its own path from where the one before now ends. None when no subproblem starts with a self-motion, or
+    nothing gets every subproblem through.
     """
     starts = [_leading_reconfiguration(p) for p in paths]
     changed = [k for k in range(1, len(paths)) if starts[k] is not None]
     if not changed:
         return None
     first = changed[0] - 1
-    # The subproblem before the first such start is followed from its last stop (its own stops before that are
-    # what its shortcut left), the later ones from their starts.
-    stop = int(np.flatnonzero(paths[first].rest[:-1])[-1])
     leaf_of = {float(s): k for k, s in enumerate(problems[first].leaves)}
-    if float(paths[first].s[stop]) not in leaf_of:
-        return None
-    for lead in LEADS[1:]:
-        out = list(paths[:first])
-        for k in range(first, len(paths)):
-            problem, kin, checker, path = problems[k], kins[k], checkers[k], paths[k]
-            s_from = float(path.s[stop]) if k == first else float(problem.grid[0])
-            base = _anticipating(problem, _reference(problem, path), _reconfigurations(path), lead, s_from)
-            if k + 1 < len(paths) and starts[k + 1] is not None:
-                base = _ahead_of_the_end(problem, base, starts[k + 1], lead, s_from)
-            reference = _smoothed(problem, base)
-            if k == first:
-                edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf_of[s_from],
-                                reference)
-                followed = None if edges is None else _joined(path, stop, edges)
-            else:
-                q, t = out[-1].q[-1], float(out[-1].t[-1])
-                # The subproblem before ends near, not at, this one's configuration after its self-motion (the
-                # feedback lags the reconfiguration): the reference starts where it ended and returns to this
-                # path smoothly, instead of the feedback turning the joint path at once.
-                grid = problem.grid
-                back = 1.0 - smoothstep(np.clip((grid - grid[0]) / RETURN, 0.0, 1.0))
-                reference = reference + back[:, None] * (q - reference[0])
-                # Where the subproblem before now ends, standing still must be possible with this one's force.
-                tau = kin.holding_torques(q, problem.force[0])
-                if checker.holding_torque(tau, problem.torque_limit[0], int(problem.segment[0]),
-                                          float(problem.grid[0])) is not None:
-                    break
-                edges = _follow(problem, kin, checker, q, t, 0, reference)
-                start = PlannedPath(path.s[:1], q[None, :], np.array([t]), np.ones(1, dtype=bool))
-                followed = None if edges is None else _joined(start, 0, edges)
-            if followed is None:
-                break
-            out.append(followed)
-        else:
-            return out
+    stops = [int(i) for i in np.flatnonzero(paths[first].rest[:-1]) if float(paths[first].s[i]) in leaf_of]
+    for stop in stops:
+        for lead in LEADS[1:]:
+            followed = _follow_on(problems, kins, checkers, paths, starts, first, stop, leaf_of, lead)
+            if followed is not None:
+                return followed
     return None
+
+
+def _follow_on(problems: list[Problem], kins: list[Kinematics], checkers: list[SampleChecker],
+               paths: list[PlannedPath], starts: list[np.ndarray | None], first: int, stop: int,
+               leaf_of: dict[float, int], lead: float) -> list[PlannedPath] | None:
+    """Subproblem `first` followed from its sample `stop`, every later one from where the one before ends."""
+    out = list(paths[:first])
+    for k in range(first, len(paths)):
+        problem, kin, checker, path = problems[k], kins[k], checkers[k], paths[k]
+        s_from = float(path.s[stop]) if k == first else float(problem.grid[0])
+        base = _anticipating(problem, _reference(problem, path), _reconfigurations(path), lead, s_from)
+        if k + 1 < len(paths) and starts[k + 1] is not None:
+            base = _ahead_of_the_end(problem, base, starts[k + 1], lead, s_from)
+        reference = _smoothed(problem, base)
+        if k == first:
+            edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf_of[s_from], reference)
+            followed = None if edges is None else _joined(path, stop, edges)
+        else:
+            q, t = out[-1].q[-1], float(out[-1].t[-1])
+            # The subproblem before ends near, not at, this one's configuration after its self-motion (the
+            # feedback lags the reconfiguration): the reference starts where it ended and returns to this path
+            # smoothly, instead of the feedback turning the joint path at once.
+            grid = problem.grid
+            back = 1.0 - smoothstep(np.clip((grid - grid[0]) / RETURN, 0.0, 1.0))
+            reference = reference + back[:, None] * (q - reference[0])
+            # Where the subproblem before now ends, standing still must be possible with this one's force.
+            tau = kin.holding_torques(q, problem.force[0])
+            if checker.holding_torque(tau, problem.torque_limit[0], int(problem.segment[0]),
+                                      float(problem.grid[0])) is not None:
+                return None
+            edges = _follow(problem, kin, checker, q, t, 0, reference)
+            start = PlannedPath(path.s[:1], q[None, :], np.array([t]), np.ones(1, dtype=bool))
+            followed = None if edges is None else _joined(start, 0, edges)
+        if followed is None:
+            return None
+        out.append(followed)
+    return out
 
 
 def _smoothed(problem: Problem, reference: np.ndarray) -> np.ndarray:

@@ -251,11 +251,13 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
             reference = time_optimal(dynamics, joint_path)
         tightened = replace(dynamics, tau_max=dynamics.tau_max * tighten[:, None], xmax=dynamics.xmax * tighten**2)
         warm = np.minimum(reference.x if windows is None else _planned_speed(joint_path, lam), tightened.xmax)
+        # The penalty counts the steps as an average of FILTER_WIDTH would spread them, whatever this piece's own
+        # width: with the piece's (which grows with `smoothing`) the penalty's weight would fall as smoothing rises.
         smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, warm, period,
-                            width / period, windows, delay0, torque_rate)
+                            FILTER_WIDTH / period, windows, delay0, torque_rate)
         if not smooth.ok:  # IPOPT sometimes stalls from toppra's extreme law; a slower start usually converges
             smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, 0.25 * warm,
-                                period, width / period, windows, delay0, torque_rate)
+                                period, FILTER_WIDTH / period, windows, delay0, torque_rate)
         if windows is not None and not smooth.ok:
             raise TimeLawInfeasible(f"{label}: no timing keeps the planned path clear of the moving obstacles within "
                                     f"the limits (IPOPT: {smooth.status})")
