@@ -149,8 +149,9 @@ def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class PreparedPiece:
     """A joint path's grid, path dynamics and toppra law, the largest torque step of that law sampled at the
-    output rate (from and to the holding torque at its rest ends included) [Nm], and the larger of its two steps
-    at the rests [Nm] (the ones the moving average ramps)."""
+    output rate [Nm], and the larger of its two steps at the rests [Nm] (the ones the moving average ramps). The
+    sampled law starts and ends at rest on a sample, so its first and last steps are those from and to the
+    holding torque."""
 
     lam: np.ndarray
     dynamics: object
@@ -187,17 +188,9 @@ def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label:
     times, lam_t, lamd, lamdd = sample_law(lam, reference.x, period)
     part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
     steps = np.abs(np.diff(part.tau, axis=0)).max(axis=1)
-    start = float(np.abs(part.tau[0] - _holding(cell, part, 0)).max())
-    step = max(float(steps.max()) if len(steps) else 0.0, start)
-    rest_step = max(float(steps[0]), float(steps[-1]), start) if len(steps) else start
+    step = float(steps.max()) if len(steps) else 0.0
+    rest_step = max(float(steps[0]), float(steps[-1])) if len(steps) else 0.0
     return PreparedPiece(lam, dynamics, reference, step, rest_step, part)
-
-
-def _holding(cell: Workcell, part: TrajectoryPart, k: int) -> np.ndarray:
-    """The torque that holds the sample's configuration at rest with its force [Nm]."""
-    robot = cell.robot
-    zero = np.zeros(robot.full_model.nv)
-    return robot.contact_torques(robot.full_model.createData(), part.q[k], zero, zero, part.force[k])
 
 
 def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
