@@ -103,6 +103,14 @@ def _time_step(dq: np.ndarray, velocity_limit: np.ndarray, speed: float) -> floa
     return float(np.max(np.abs(dq) / (speed * velocity_limit)))
 
 
+def reference_rate(problem: Problem, reference: np.ndarray, g: int, g_next: int) -> np.ndarray:
+    """d(reference)/ds between grid points g and g_next [rad/m], or zero where the reference jumps there (moves by
+    more than REFERENCE_JUMP)."""
+    ds = abs(float(problem.grid[g_next] - problem.grid[g]))
+    rate = (reference[g_next] - reference[g]) / ds
+    return np.zeros_like(rate) if np.linalg.norm(rate) * ds > REFERENCE_JUMP else rate
+
+
 def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, q0: np.ndarray, t0: float,
                      leaf: int, direction: int, w_start: np.ndarray, w_target: np.ndarray,
                      speed: float = 1.0, reference: np.ndarray | None = None,
@@ -138,9 +146,7 @@ def first_order_edge(problem: Problem, kin: Kinematics, checker: SampleChecker, 
             w_prev = w_start if j == 0 else w
             # The reference's own rate is fed forward (a smooth reference is followed without lag), except across
             # a jump in it, which the feedback smooths; the filter rounds the corners where the rate jumps.
-            rate = (reference[g_next] - reference[g]) / ds
-            if np.linalg.norm(rate) * ds > REFERENCE_JUMP:
-                rate = np.zeros_like(rate)
+            rate = reference_rate(problem, reference, g, g_next)
             w = w_prev + (ds / (ds + REFERENCE_FILTER)) * (gain * (reference[g] - state.q) + rate - w_prev)
         e = problem.y[g] - state.tip
         range_term = state.J_pinv @ (direction * problem.dy[g] + options.kt * e)

@@ -28,7 +28,7 @@ from ..forces import smoothstep
 from ..geometry import turn_cosines
 from .checks import SampleChecker
 from .kinematics import Kinematics
-from .motion import REFERENCE_JUMP, Edge, first_order_edge
+from .motion import Edge, first_order_edge, reference_rate
 from .problem import Problem
 from .result import PlannedPath
 
@@ -219,9 +219,7 @@ def _follow(problem: Problem, kin: Kinematics, checker: SampleChecker, q: np.nda
     # The filter starts from the reference's own rate (unless the reference jumps there): starting from zero,
     # the null-space part would build up over the first steps and the joint path turn there.
     g0 = int(problem.leaf_index[leaf])
-    rate = (reference[g0 + 1] - reference[g0]) / float(problem.grid[g0 + 1] - problem.grid[g0])
-    w = rate if np.linalg.norm(rate) * float(problem.grid[g0 + 1] - problem.grid[g0]) <= REFERENCE_JUMP \
-        else np.zeros(kin.nq)
+    w = reference_rate(problem, reference, g0, g0 + 1)
     edges: list[Edge] = []
     for k in range(leaf, problem.n_leaves - 1):
         edge = first_order_edge(problem, kin, checker, q, t, k, 1, w, w, reference=reference, gain=GAIN,
