@@ -64,6 +64,14 @@ def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float, la
     return force_dwell(cell, dwell.q, dwell.s, segment, force, force, period, "wait", duration=n * period, lag=lag)
 
 
+def _forces_at_end(cell: Workcell, sub: Subproblem) -> tuple[np.ndarray, np.ndarray]:
+    """The desired force just before and just after the end of `sub` [N]; after the task's last subproblem, none."""
+    f_in = cell.forces(sub.s_end, sub.last)
+    if sub is cell.subproblems[-1]:
+        return f_in, np.zeros(3)
+    return f_in, cell.forces(sub.s_end, cell.subproblems[sub.index + 1].first)
+
+
 def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> None:
     """The piece's last sample, at rest, already belongs to the dwell that began between it and the sample before
     (same configuration): it takes the dwell's force and holding torque, so the joined samples agree."""
@@ -114,12 +122,6 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
             return 0.0
         return min(max(STEP_REDUCTION * smoothing * p.rest_step / largest, 1.0) * period, MAX_FILTER_WIDTH)
 
-    def force_changes_after(sub: Subproblem) -> bool:
-        if sub is last:
-            return bool(np.any(cell.forces(last.s_end, last.last)))
-        after = cell.subproblems[sub.index + 1]
-        return bool(np.any(cell.forces(sub.s_end, sub.last) != cell.forces(sub.s_end, after.first)))
-
     # A piece followed by a dwell at rest ends when its law does, between two samples; the dwell starts there
     # (`lag` before its first sample), so the two share one rounding up to a whole period instead of two.
     lag = 0.0
@@ -146,7 +148,8 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
             elif sub is last and task.task.retract is None:
                 dwell_after = not cell.scene.moving  # the task ends: its last samples hold the robot at rest
             else:
-                dwell_after = force_changes_after(sub) and not cell.scene.moving
+                f_in, f_out = _forces_at_end(cell, sub)
+                dwell_after = bool(np.any(f_in != f_out)) and not cell.scene.moving
             part, timing, delay = time_piece(cell, sub, piece, label, smoothing, period, reference_only=reference_only,
                                              start_time=clock(), prepared=ready, width=width_of(ready),
                                              dwell_after=dwell_after, largest_step=largest_step)
@@ -168,14 +171,13 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
         q_end = result.path.q[-1]
         if sub is not last:
             after = cell.subproblems[sub.index + 1]
-            f_in = cell.forces(sub.s_end, sub.last)
-            f_out = cell.forces(sub.s_end, after.first)
+            f_in, f_out = _forces_at_end(cell, sub)
             if np.any(f_in != f_out):
                 add_dwell(force_dwell(cell, q_end, sub.s_end, after.first, f_in, f_out, period,
                                       f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at "
                                       f"s = {sub.s_end:.4f} m", segment_before=sub.last, lag=lag))
     q_end = plan.results[-1].path.q[-1]
-    end_force = cell.forces(last.s_end, last.last)
+    end_force, _ = _forces_at_end(cell, last)
     if np.any(end_force):
         add_dwell(force_dwell(cell, q_end, last.s_end, last.last, end_force, np.zeros(3), period,
                               f"force release at s = {last.s_end:.4f} m", lag=lag))
