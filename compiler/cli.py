@@ -74,6 +74,11 @@ def _read(path: str) -> str | None:
         return None
 
 
+#: The build's log line that ends a stage, and what the status line says while the next one runs.
+_NEXT_STAGE = {"planned": "timing the path", "time law": "checking the certificate",
+               "certificate": "writing the plan folder"}
+
+
 class _Reporter:
     """What a build tells its user: plain lines, and on a terminal a live status line under them."""
 
@@ -92,9 +97,7 @@ class _Reporter:
             return
         if self.status is not None:
             self.console.print(line, highlight=False)
-            stage = {"planned": "timing the path", "time law": "checking the certificate",
-                     "certificate": "writing the plan folder"}
-            for prefix, text in stage.items():
+            for prefix, text in _NEXT_STAGE.items():
                 if line.startswith(prefix):
                     self.status.update(text)
         else:

@@ -22,6 +22,7 @@ from .scene import SceneObstacle
 from .trajectory import Trajectory
 from .workcell import Workcell
 
+
 class CertificateUnsupported(TcmpcError):
     """The certificate cannot check this task (a collision body it does not handle)."""
 
