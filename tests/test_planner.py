@@ -22,8 +22,10 @@ def task_errors(cell, path) -> np.ndarray:
     return np.linalg.norm(tips - cell.path(path.s), axis=1)
 
 
-def assert_collision_free(cell, path, segment_of) -> None:
-    """Independent check (python-fcl) at every sample and between samples, finer than the clearance."""
+def assert_collision_free(cell, path, sub) -> None:
+    """Independent check (python-fcl) at every sample and between samples, finer than the clearance; each sample on
+    its segment within subproblem `sub`."""
+    segments = np.clip(cell.path.segment_index(path.s), sub.first, sub.last)
     checker = _Clearance(cell)
     step = cell.scene.clearance / 2
     reach = 1.5
@@ -31,7 +33,7 @@ def assert_collision_free(cell, path, segment_of) -> None:
         n = max(1, int(np.ceil(reach * np.abs(path.q[k + 1] - path.q[k]).sum() / step)))
         for i in range(n):
             q = path.q[k] + i / n * (path.q[k + 1] - path.q[k])
-            margin, pair = checker.worst(q, float(path.t[k]), int(segment_of(path.s[k])))
+            margin, pair = checker.worst(q, float(path.t[k]), int(segments[k]))
             assert margin > -1e-6, (k, pair, margin)
 
 
@@ -54,8 +56,7 @@ def test_kinematic_planner_tracks_the_path_exactly_and_avoids_everything(name, k
             limits = cell.robot.limits
             assert np.all(path.q >= limits.lower) and np.all(path.q <= limits.upper)
             assert path.rest[0] and path.rest[-1]
-            assert_collision_free(cell, path, lambda s: np.clip(cell.path.segment_index(np.array([s]))[0],
-                                                               sub.first, sub.last))
+            assert_collision_free(cell, path, sub)
         # consecutive subproblems meet: each starts where the previous one stopped
         for a, b in zip(plan.results, plan.results[1:]):
             np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
@@ -141,8 +142,7 @@ def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_every
         limits = cell.robot.limits
         assert np.all(path.q >= limits.lower) and np.all(path.q <= limits.upper)
         assert path.rest.sum() <= result.state_time.rest.sum()
-        assert_collision_free(cell, path, lambda s: np.clip(cell.path.segment_index(np.array([s]))[0],
-                                                           sub.first, sub.last))
+        assert_collision_free(cell, path, sub)
     for a, b in zip(plan.results, plan.results[1:]):
         np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
 
@@ -170,8 +170,7 @@ def test_a_reconfiguration_that_starts_a_subproblem_is_made_on_the_way_there(non
         assert path.s[1] > path.s[0]  # no subproblem starts with a self-motion
         assert path.rest.sum() == 2  # nor stops on the way
         assert task_errors(cell, path).max() <= 1e-5
-        assert_collision_free(cell, path, lambda s, sub=sub: np.clip(cell.path.segment_index(np.array([s]))[0],
-                                                                     sub.first, sub.last))
+        assert_collision_free(cell, path, sub)
     robot = cell.robot
     data = robot.full_model.createData()
     zero = np.zeros(robot.full_model.nv)

@@ -27,6 +27,11 @@ def timed(smooth_cell, smooth_plan):
     return time_task(smooth_cell, smooth_plan)
 
 
+def largest_step(timed) -> float:
+    """The largest torque step between two consecutive output samples of a timed task [Nm]."""
+    return float(np.abs(np.diff(timed.trajectory.tau, axis=0)).max())
+
+
 def independent_torques(cell, tr) -> np.ndarray:
     robot = cell.robot
     model, data = robot.full_model, robot.full_model.createData()
@@ -70,8 +75,7 @@ def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
     t_zero = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
     assert t_zero <= 1.005 * t_star and t_zero >= 0.999 * t_star  # smoothing 0: time-optimal
     assert t_star <= t_smooth <= 1.08 * t_star  # measured ~1.05; see benchmarks/bench_timelaw.py
-    step = lambda t: np.abs(np.diff(t.trajectory.tau, axis=0)).max()
-    assert step(reference) / step(timed) >= 2.0  # measured 2.6-6.6 across seeds
+    assert largest_step(reference) / largest_step(timed) >= 2.0  # measured 2.6-6.6 across seeds
     assert all(p.law == "casadi" for p in pieces)
 
 
@@ -159,9 +163,8 @@ def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_
     reference = time_task(cell, plan, reference_only=True)
     pieces = [p for sp in timed.subproblems for p in sp.pieces]
     t_star, t = sum(p.time_optimal for p in pieces), sum(p.duration for p in pieces)
-    assert t_star < t <= 1.03 * t_star  # measured 1.010 (smooth), 1.026 (nonsmooth)
-    step = lambda timing: np.abs(np.diff(timing.trajectory.tau, axis=0)).max()
-    assert step(reference) / step(timed) >= 5.0  # each piece's average is widened until it holds
+    assert t_star < t <= 1.03 * t_star  # measured 1.009 (smooth), 1.027 (nonsmooth)
+    assert largest_step(reference) / largest_step(timed) >= 5.0  # each piece's average is widened until it holds
     tr = timed.trajectory
     # A force build-up may start between two samples, where a piece came to rest: wherever the robot moves the
     # force is still the task's f_d(s); it departs from it only at rest.
@@ -222,11 +225,10 @@ def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmoo
 
 def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_plan):
     reference = time_task(nonsmooth_cell, nonsmooth_plan, reference_only=True)
-    step = lambda timing: np.abs(np.diff(timing.trajectory.tau, axis=0)).max()
     durations, ratios = [], []
     for smoothing in (0.0, 0.5, 1.0, 2.0):
         timed = time_task(nonsmooth_cell, nonsmooth_plan, smoothing=smoothing)
         durations.append(sum(p.duration for sp in timed.subproblems for p in sp.pieces))
-        ratios.append(step(reference) / step(timed))
+        ratios.append(largest_step(reference) / largest_step(timed))
     assert durations == sorted(durations) and ratios == sorted(ratios), (durations, ratios)
     assert ratios[2] >= 5.0 and ratios[3] >= 7.5  # measured 2.6, 5.2, 7.9 (durations 0.705, 0.712, 0.726 s)
