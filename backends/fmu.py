@@ -27,8 +27,15 @@ from .table import columns, matrix
 
 FILE = "references.fmu"
 MODEL_IDENTIFIER = "tcmpc_references"
-_UNITS = {"rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2},
-          "N.m": {"kg": 1, "m": 2, "s": -2}, "m": {"m": 1}, "N": {"kg": 1, "m": 1, "s": -2}, "s": {"s": 1}}
+_UNITS = {
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "m": {"m": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "s": {"s": 1},
+}
 _EPOCH = (1980, 1, 1, 0, 0, 0)
 
 
@@ -64,28 +71,39 @@ def model_description(trajectory: Trajectory, guid: str, name: str) -> str:
     cols = columns(trajectory)[1:]
     stop = float(trajectory.t[-1])
     units = sorted({c.unit for c in cols})
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(name)} guid="{guid}" '
-           f'description="Reference trajectory from tcmpc (linear interpolation of its table)" '
-           f'generationTool="tcmpc {__version__}" variableNamingConvention="flat" numberOfEventIndicators="0">',
-           f'  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" '
-           'canGetAndSetFMUstate="false" canSerializeFMUstate="false">',
-           '    <SourceFiles>', '      <File name="model.c"/>', '    </SourceFiles>', '  </CoSimulation>',
-           '  <UnitDefinitions>']
+    out = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(name)} guid="{guid}" '
+        f'description="Reference trajectory from tcmpc (linear interpolation of its table)" '
+        f'generationTool="tcmpc {__version__}" variableNamingConvention="flat" numberOfEventIndicators="0">',
+        f'  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" '
+        'canGetAndSetFMUstate="false" canSerializeFMUstate="false">',
+        "    <SourceFiles>",
+        '      <File name="model.c"/>',
+        "    </SourceFiles>",
+        "  </CoSimulation>",
+        "  <UnitDefinitions>",
+    ]
     for unit in units:
         base = " ".join(f'{k}="{v}"' for k, v in _UNITS[unit].items())
-        out += [f'    <Unit name="{unit}">', f'      <BaseUnit {base}/>', '    </Unit>']
-    out += ['  </UnitDefinitions>', f'  <DefaultExperiment startTime="0.0" stopTime="{stop!r}" '
-            f'stepSize="{float(trajectory.period)!r}"/>', '  <ModelVariables>']
+        out += [f'    <Unit name="{unit}">', f"      <BaseUnit {base}/>", "    </Unit>"]
+    out += [
+        "  </UnitDefinitions>",
+        f'  <DefaultExperiment startTime="0.0" stopTime="{stop!r}" stepSize="{float(trajectory.period)!r}"/>',
+        "  <ModelVariables>",
+    ]
     for k, c in enumerate(cols):
-        out += [f'    <ScalarVariable name="{c.name}" valueReference="{k}" causality="output" variability="continuous" '
-                f'initial="calculated" description={quoteattr(c.description)}>',
-                f'      <Real unit="{c.unit}"/>', '    </ScalarVariable>']
-    out += ['  </ModelVariables>', '  <ModelStructure>', '    <Outputs>']
+        out += [
+            f'    <ScalarVariable name="{c.name}" valueReference="{k}" causality="output" variability="continuous" '
+            f'initial="calculated" description={quoteattr(c.description)}>',
+            f'      <Real unit="{c.unit}"/>',
+            "    </ScalarVariable>",
+        ]
+    out += ["  </ModelVariables>", "  <ModelStructure>", "    <Outputs>"]
     out += [f'      <Unknown index="{k + 1}" dependencies=""/>' for k in range(len(cols))]
-    out += ['    </Outputs>', '    <InitialUnknowns>']
+    out += ["    </Outputs>", "    <InitialUnknowns>"]
     out += [f'      <Unknown index="{k + 1}" dependencies=""/>' for k in range(len(cols))]
-    out += ['    </InitialUnknowns>', '  </ModelStructure>', '</fmiModelDescription>', '']
+    out += ["    </InitialUnknowns>", "  </ModelStructure>", "</fmiModelDescription>", ""]
     return "\n".join(out)
 
 
@@ -101,8 +119,21 @@ def compile_binary(sources: Path, output: Path) -> bool:
     compiler = shutil.which("gcc") or shutil.which("cc")
     if compiler is None:
         return False
-    command = [compiler, "-std=c99", "-O2", "-shared", "-fPIC", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}",
-               f"-I{sources}", str(sources / "model.c"), "-o", str(output)]
+    command = [
+        compiler,
+        "-std=c99",
+        "-O2",
+        "-shared",
+        "-fPIC",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        f"-I{fmi_headers()}",
+        f"-I{sources}",
+        str(sources / "model.c"),
+        "-o",
+        str(output),
+    ]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"compiling the FMU failed: {done.stderr.strip()}")
@@ -116,8 +147,11 @@ def write_fmu(trajectory: Trajectory, folder: Path, *, name: str, compile: bool 
         raise ValueError("the trajectory holds a non-finite value; refusing to export it")
     guid = "{" + str(uuid.UUID(hashlib.sha256(table.tobytes()).hexdigest()[:32])) + "}"
     model_c = resources.files("tcmpc.backends").joinpath("templates/fmu_model.c").read_text()
-    files = {"modelDescription.xml": model_description(trajectory, guid, name).encode(),
-             "sources/model.c": model_c.encode(), "sources/table.h": table_header(trajectory, guid).encode()}
+    files = {
+        "modelDescription.xml": model_description(trajectory, guid, name).encode(),
+        "sources/model.c": model_c.encode(),
+        "sources/table.h": table_header(trajectory, guid).encode(),
+    }
     if compile:
         with tempfile.TemporaryDirectory() as scratch:
             sources = Path(scratch) / "sources"

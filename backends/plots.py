@@ -39,16 +39,19 @@ def _save(plt, fig, path: Path) -> None:
     plt.close(fig)
 
 
-def write_plots(trajectory: Trajectory, folder: Path, *, torque_limits: np.ndarray, velocity_limits: np.ndarray,
-                title: str) -> list[str]:
+def write_plots(
+    trajectory: Trajectory, folder: Path, *, torque_limits: np.ndarray, velocity_limits: np.ndarray, title: str
+) -> list[str]:
     """Write the figures into folder/plots; returns the file names written (relative to `folder`)."""
     out = folder / FOLDER
     out.mkdir(exist_ok=True)
     tr = trajectory
     names = tr.joint_names
     written = []
-    for kind, values, limits, unit in (("torques", tr.tau, torque_limits, "Nm"),
-                                       ("velocities", tr.qd, velocity_limits, "rad/s")):
+    for kind, values, limits, unit in (
+        ("torques", tr.tau, torque_limits, "Nm"),
+        ("velocities", tr.qd, velocity_limits, "rad/s"),
+    ):
         plt, fig, axes = _figure(len(names))
         for ax, j in zip(axes, range(len(names))):
             _shade_rest(ax, tr)
@@ -63,9 +66,10 @@ def write_plots(trajectory: Trajectory, folder: Path, *, torque_limits: np.ndarr
     error = np.where(tr.segment >= 0, np.linalg.norm(tr.tip - tr.tip_d, axis=1), np.nan)
     # name, values, axis label, title, rest shaded, line width
     for kind, values, ylabel, what, shade, lw in (
-            ("time_history", tr.s, "s [m]", "time history s(t)", True, 1.2),
-            ("task_error", error * 1e6, "|k(q) - y_d(s)| [um]", "task error", False, 1.0),
-            ("force", np.linalg.norm(tr.force, axis=1), "|f_d| [N]", "desired contact force", True, 1.2)):
+        ("time_history", tr.s, "s [m]", "time history s(t)", True, 1.2),
+        ("task_error", error * 1e6, "|k(q) - y_d(s)| [um]", "task error", False, 1.0),
+        ("force", np.linalg.norm(tr.force, axis=1), "|f_d| [N]", "desired contact force", True, 1.2),
+    ):
         plt, fig, axes = _figure(1)
         if shade:
             _shade_rest(axes[0], tr)

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from tcmpc.lint import lint_file
-from tcmpc.plan import plan_task
-from tcmpc.workcell import build_workcell
+from tcmpc.lint.driver import lint_file
+from tcmpc.model.workcell import build_workcell
+from tcmpc.plan.driver import plan_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -48,12 +48,20 @@ def main(argv: list[str] | None = None) -> int:
                     failures.append((seed, plan.failed.message))
             ok = args.seeds - len(failures)
             p90 = float(np.percentile(times, 90))
-            print(f"  {method:<9} {ok}/{args.seeds} solved, planning time median {statistics.median(times):.2f} s, "
-                  f"p90 {p90:.2f} s, max {max(times):.2f} s, vertices median {statistics.median(vertices):.0f}")
+            print(
+                f"  {method:<9} {ok}/{args.seeds} solved, planning time median {statistics.median(times):.2f} s, "
+                f"p90 {p90:.2f} s, max {max(times):.2f} s, vertices median {statistics.median(vertices):.0f}"
+            )
             for seed, message in failures:
                 print(f"    seed {seed}: {message}")
-            report[name][method] = {"solved": ok, "seeds": args.seeds, "median_s": statistics.median(times),
-                                    "p90_s": p90, "max_s": max(times), "times_s": times}
+            report[name][method] = {
+                "solved": ok,
+                "seeds": args.seeds,
+                "median_s": statistics.median(times),
+                "p90_s": p90,
+                "max_s": max(times),
+                "times_s": times,
+            }
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
     return 0

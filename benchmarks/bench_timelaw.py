@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tcmpc.lint import lint_file
-from tcmpc.plan import plan_task
+from tcmpc.lint.driver import lint_file
+from tcmpc.model.workcell import build_workcell
+from tcmpc.plan.driver import plan_task
 from tcmpc.timelaw.law import time_task
-from tcmpc.workcell import build_workcell
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -40,8 +40,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
     rows = []
-    print(f"{'example':<22}{'method':<10}{'seed':>4}{'pieces':>7}{'T* [s]':>9}{'T [s]':>9}{'T/T*':>8}{'T0/T*':>8}"
-          f"{'toppra [s]':>11}{'casadi [s]':>11}{'step ratio':>11}")
+    print(
+        f"{'example':<22}{'method':<10}{'seed':>4}{'pieces':>7}{'T* [s]':>9}{'T [s]':>9}{'T/T*':>8}{'T0/T*':>8}"
+        f"{'toppra [s]':>11}{'casadi [s]':>11}{'step ratio':>11}"
+    )
     for name in args.examples:
         task, diagnostics = lint_file(str(EXAMPLES / f"{name}.yaml"))
         cell = build_workcell(task)
@@ -60,15 +62,26 @@ def main(argv: list[str] | None = None) -> int:
                 t_star = sum(p.time_optimal for p in pieces)
                 t = sum(p.duration for p in pieces)
                 t0 = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
-                row = {"example": name, "method": method, "seed": seed, "pieces": len(pieces), "T_star": t_star,
-                       "T": t, "ratio": t / t_star, "ratio_smoothing_0": t0 / t_star,
-                       "toppra_time": sum(p.toppra_time for p in pieces),
-                       "casadi_time": sum(p.casadi_time for p in pieces), "time_law_time": elapsed,
-                       "step_ratio": largest_step(reference) / largest_step(smooth)}
+                row = {
+                    "example": name,
+                    "method": method,
+                    "seed": seed,
+                    "pieces": len(pieces),
+                    "T_star": t_star,
+                    "T": t,
+                    "ratio": t / t_star,
+                    "ratio_smoothing_0": t0 / t_star,
+                    "toppra_time": sum(p.toppra_time for p in pieces),
+                    "casadi_time": sum(p.casadi_time for p in pieces),
+                    "time_law_time": elapsed,
+                    "step_ratio": largest_step(reference) / largest_step(smooth),
+                }
                 rows.append(row)
-                print(f"{name:<22}{method:<10}{seed:>4}{row['pieces']:>7}{t_star:>9.3f}{t:>9.3f}{row['ratio']:>8.4f}"
-                      f"{row['ratio_smoothing_0']:>8.4f}{row['toppra_time']:>11.3f}{row['casadi_time']:>11.3f}"
-                      f"{row['step_ratio']:>11.1f}")
+                print(
+                    f"{name:<22}{method:<10}{seed:>4}{row['pieces']:>7}{t_star:>9.3f}{t:>9.3f}{row['ratio']:>8.4f}"
+                    f"{row['ratio_smoothing_0']:>8.4f}{row['toppra_time']:>11.3f}{row['casadi_time']:>11.3f}"
+                    f"{row['step_ratio']:>11.1f}"
+                )
     for key in ("ratio", "ratio_smoothing_0", "step_ratio", "toppra_time", "casadi_time"):
         values = [r[key] for r in rows]
         print(f"median {key}: {statistics.median(values):.4f} (min {min(values):.4f}, max {max(values):.4f})")

@@ -1,5 +1,5 @@
 """`python -m tcmpc` runs the command line."""
 
-from .cli import main
+from tcmpc.cli import main
 
 main()

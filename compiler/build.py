@@ -10,20 +10,20 @@ from __future__ import annotations
 import os
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
-from .diagnostics import Diagnostic, has_errors
-from .errors import TcmpcError, UsageError
-from .lint import lint_file
-from .manifest import TASK_COPY, manifest, sha256, write_manifest
-from .plan import TaskPlan, plan_task
-from .task import OUTPUT_FORMATS
-from .timelaw.law import TimedTask, time_task
-from .timelaw.reference import TimeLawInfeasible
-from .verify import Certificate, CertificateUnsupported, certify
-from .workcell import NoStartConfiguration, Workcell, build_workcell
+from tcmpc.errors import TcmpcError, UsageError
+from tcmpc.lint.driver import lint_file
+from tcmpc.manifest import TASK_COPY, manifest, sha256, write_manifest
+from tcmpc.model.workcell import NoStartConfiguration, Workcell, build_workcell
+from tcmpc.plan.driver import TaskPlan, plan_task
+from tcmpc.task.diagnostics import Diagnostic, has_errors
+from tcmpc.task.model import OUTPUT_FORMATS
+from tcmpc.timelaw.law import TimedTask, time_task
+from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.verify import Certificate, CertificateUnsupported, certify
 
 
 class LintFailed(TcmpcError):
@@ -66,15 +66,23 @@ class BuildResult:
 Log = Callable[[str], None]
 
 
-def export(cell: Workcell, plan: TaskPlan, timed: TimedTask, certificate: Certificate, folder: Path,
-           formats: tuple[str, ...], task_text: bytes, planning_time: float | None) -> list[str]:
+def export(
+    cell: Workcell,
+    plan: TaskPlan,
+    timed: TimedTask,
+    certificate: Certificate,
+    folder: Path,
+    formats: tuple[str, ...],
+    task_text: bytes,
+    planning_time: float | None,
+) -> list[str]:
     """Write every requested file and plan.json into an existing empty folder."""
-    from .backends.c_arrays import write_c
-    from .backends.csv_ import write_csv
-    from .backends.fmu import write_fmu
-    from .backends.modelica import write_modelica
-    from .backends.plots import write_plots
-    from .backends.table import columns
+    from tcmpc.backends.c_arrays import write_c
+    from tcmpc.backends.csv_ import write_csv
+    from tcmpc.backends.fmu import write_fmu
+    from tcmpc.backends.modelica import write_modelica
+    from tcmpc.backends.plots import write_plots
+    from tcmpc.backends.table import columns
 
     tr = timed.trajectory
     written: list[str] = []
@@ -94,8 +102,13 @@ def export(cell: Workcell, plan: TaskPlan, timed: TimedTask, certificate: Certif
         written += write_fmu(tr, folder, name=cell.task.title)
     if "plots" in formats:
         robot = cell.robot
-        written += write_plots(tr, folder, torque_limits=robot.full_limits.torque,
-                               velocity_limits=robot.full_limits.velocity, title=cell.task.title)
+        written += write_plots(
+            tr,
+            folder,
+            torque_limits=robot.full_limits.torque,
+            velocity_limits=robot.full_limits.velocity,
+            title=cell.task.title,
+        )
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
     content = manifest(cell, plan, timed, certificate, columns(tr), files, sha256_text(task_text), planning_time)
     write_manifest(folder, content)
@@ -118,9 +131,18 @@ def _replace_folder(built: Path, target: Path) -> None:
         built.rename(target)
 
 
-def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, time_limit: float | None = None,
-          formats: tuple[str, ...] | None = None, rate: float | None = None, record_times: bool = False,
-          log: Log = lambda _: None, progress=None) -> BuildResult:
+def build(  # noqa: C901, PLR0915 -- to be split up
+    task_path: str | Path,
+    out: str | Path,
+    *,
+    seed: int | None = None,
+    time_limit: float | None = None,
+    formats: tuple[str, ...] | None = None,
+    rate: float | None = None,
+    record_times: bool = False,
+    log: Log = lambda _: None,
+    progress=None,
+) -> BuildResult:
     """Compile a task file into a plan folder.
 
     Raises:
@@ -147,8 +169,10 @@ def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, ti
         raise UsageError(f"unknown format(s) {', '.join(unknown)} (known: {', '.join(OUTPUT_FORMATS)})")
     started = time.perf_counter()
     cell = build_workcell(task)
-    log(f"{task.title}: {len(cell.subproblems)} subproblem(s), planner {cell.method}, seed "
-        f"{task.planner.seed if seed is None else seed}")
+    log(
+        f"{task.title}: {len(cell.subproblems)} subproblem(s), planner {cell.method}, seed "
+        f"{task.planner.seed if seed is None else seed}"
+    )
     try:
         plan = plan_task(cell, seed, time_limit=time_limit, progress=progress)
     except NoStartConfiguration as exc:
@@ -157,8 +181,9 @@ def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, ti
     if not plan.ok:
         failed = plan.failed
         sub = cell.subproblems[len(plan.results) - 1]
-        raise NoPlanFound(f"no plan for subproblem {sub.index + 1} (s {sub.s_start:.4f} .. {sub.s_end:.4f} m): "
-                          f"{failed.message}")
+        raise NoPlanFound(
+            f"no plan for subproblem {sub.index + 1} (s {sub.s_start:.4f} .. {sub.s_end:.4f} m): {failed.message}"
+        )
     log(f"planned in {planning_time:.2f} s ({plan.vertices} vertices)")
     try:
         timed = time_task(cell, plan, rate=rate)
@@ -171,8 +196,10 @@ def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, ti
         raise NoCertificate(str(exc)) from None
     if not certificate.passed:
         raise CertificateFailed(certificate)
-    log(f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
-        f"{certificate.clearance_min.value * 1000:.1f} mm")
+    log(
+        f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
+        f"{certificate.clearance_min.value * 1000:.1f} mm"
+    )
     staging = out.parent / f".{out.name}.tmp-{os.getpid()}"
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -183,12 +210,15 @@ def build(task_path: str | Path, out: str | Path, *, seed: int | None = None, ti
         raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
     try:
         task_text = Path(task_path).read_bytes()
-        written = export(cell, plan, timed, certificate, staging, formats, task_text,
-                         planning_time if record_times else None)
+        written = export(
+            cell, plan, timed, certificate, staging, formats, task_text, planning_time if record_times else None
+        )
         _replace_folder(staging, out)
     except OSError as exc:
         shutil.rmtree(staging, ignore_errors=True)
-        raise UsageError(f"{out}: writing the plan folder failed ({exc.strerror or exc}); nothing was changed") from None
+        raise UsageError(
+            f"{out}: writing the plan folder failed ({exc.strerror or exc}); nothing was changed"
+        ) from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
@@ -207,10 +237,11 @@ def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
 
     import numpy as np
 
-    from .backends.csv_ import FILE as CSV, read_csv
-    from .backends.table import from_matrix
-    from .loader import parse_task
-    from .manifest import expand_runs, read_manifest
+    from tcmpc.backends.csv_ import FILE as CSV
+    from tcmpc.backends.csv_ import read_csv
+    from tcmpc.backends.table import from_matrix
+    from tcmpc.manifest import expand_runs, read_manifest
+    from tcmpc.task.loader import parse_task
 
     folder = Path(folder)
     for needed in ("plan.json", TASK_COPY, CSV):
@@ -234,12 +265,22 @@ def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
     phases = tuple(p["label"] for p in content["phases"])
     phase = np.zeros(n, dtype=int)
     for k, p in enumerate(content["phases"]):
-        phase[p["first_row"]:p["last_row"] + 1] = k
-    trajectory = from_matrix(names, values, tuple(content["robot"]["joints"]), float(content["rate"]),
-                             expand_runs(content["segments"], n), phase, phases,
-                             expand_runs(content["rest"], n).astype(bool))
-    notes = [f"{name} differs from the file the build wrote (sha256)" for name, entry in content["files"].items()
-             if (folder / name).is_file() and sha256(folder / name) != entry["sha256"]]
+        phase[p["first_row"] : p["last_row"] + 1] = k
+    trajectory = from_matrix(
+        names,
+        values,
+        tuple(content["robot"]["joints"]),
+        float(content["rate"]),
+        expand_runs(content["segments"], n),
+        phase,
+        phases,
+        expand_runs(content["rest"], n).astype(bool),
+    )
+    notes = [
+        f"{name} differs from the file the build wrote (sha256)"
+        for name, entry in content["files"].items()
+        if (folder / name).is_file() and sha256(folder / name) != entry["sha256"]
+    ]
     try:
         return certify(cell, trajectory), notes
     except CertificateUnsupported as exc:

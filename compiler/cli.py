@@ -12,9 +12,9 @@ import traceback
 
 import click
 
-from . import __version__
-from .errors import UsageError
-from .report import FORMATS
+from tcmpc import __version__
+from tcmpc.errors import UsageError
+from tcmpc.lint.report import FORMATS
 
 EXIT_OK, EXIT_LINT, EXIT_USAGE, EXIT_NO_PLAN, EXIT_CERTIFICATE, EXIT_INTERNAL = 0, 1, 2, 3, 4, 101
 REPORT_URL = "https://github.com/tcmpc/tcmpc/issues"
@@ -28,14 +28,19 @@ def cli() -> None:
 
 @cli.command()
 @click.argument("tasks", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("--format", "fmt", type=click.Choice(list(FORMATS)), default=None,
-              help="Output format (default: github under GitHub Actions, else full).")
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(list(FORMATS)),
+    default=None,
+    help="Output format (default: github under GitHub Actions, else full).",
+)
 @click.option("--explain", is_flag=True, help="Also print the segments, transition points and subproblems.")
 def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
     """Check task files without planning."""
-    from . import report
-    from .diagnostics import has_errors
-    from .lint import LintContext, lint_file
+    from tcmpc.lint import report
+    from tcmpc.lint.driver import LintContext, lint_file
+    from tcmpc.task.diagnostics import has_errors
 
     fmt = fmt or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "full")
     everything = []
@@ -53,7 +58,7 @@ def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
             for d in diagnostics:
                 click.echo(report.github(d))
         if explain and task is not None and not has_errors(diagnostics):
-            from .explain import explain as explain_task
+            from tcmpc.lint.explain import explain as explain_task
 
             explained.append(explain_task(LintContext(task)))
     if fmt == "json":
@@ -75,8 +80,11 @@ def _read(path: str) -> str | None:
 
 
 #: The build's log line that ends a stage, and what the status line says while the next one runs.
-_NEXT_STAGE = {"planned": "timing the path", "time law": "checking the certificate",
-               "certificate": "writing the plan folder"}
+_NEXT_STAGE = {
+    "planned": "timing the path",
+    "time law": "checking the certificate",
+    "certificate": "writing the plan folder",
+}
 
 
 class _Reporter:
@@ -103,10 +111,14 @@ class _Reporter:
         else:
             click.echo(line)
 
-    def progress(self, leaf: int, leaves: int, vertices: int, elapsed: float, subproblem: int, subproblems: int) -> None:
+    def progress(
+        self, leaf: int, leaves: int, vertices: int, elapsed: float, subproblem: int, subproblems: int
+    ) -> None:
         if self.status is not None:
-            self.status.update(f"planning subproblem {subproblem + 1}/{subproblems}: leaf {leaf + 1}/{leaves}, "
-                               f"{vertices} vertices, {elapsed:.1f} s")
+            self.status.update(
+                f"planning subproblem {subproblem + 1}/{subproblems}: leaf {leaf + 1}/{leaves}, "
+                f"{vertices} vertices, {elapsed:.1f} s"
+            )
 
     def stop(self) -> None:
         if self.status is not None:
@@ -115,24 +127,48 @@ class _Reporter:
 
 @cli.command()
 @click.argument("task", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "out", required=True, type=click.Path(file_okay=False), help="The plan folder to write.")
+@click.option(
+    "-o", "--output", "out", required=True, type=click.Path(file_okay=False), help="The plan folder to write."
+)
 @click.option("--seed", type=int, default=None, help="Seed of the planner (default: planner.seed of the task).")
 @click.option("--time-limit", type=float, default=None, help="Seconds of planning before giving up.")
-@click.option("--formats", default=None, help="Comma-separated: csv, fmu, modelica, c, plots (default: output.formats).")
+@click.option(
+    "--formats", default=None, help="Comma-separated: csv, fmu, modelica, c, plots (default: output.formats)."
+)
 @click.option("--rate", type=float, default=None, help="Samples per second of the exported tables.")
-@click.option("--record-times", is_flag=True, help="Record wall-clock planning times in plan.json (then two builds "
-              "differ in that field).")
+@click.option(
+    "--record-times",
+    is_flag=True,
+    help="Record wall-clock planning times in plan.json (then two builds differ in that field).",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
-def build(task: str, out: str, seed: int | None, time_limit: float | None, formats: str | None, rate: float | None,
-          record_times: bool, quiet: bool) -> None:
+def build(
+    task: str,
+    out: str,
+    seed: int | None,
+    time_limit: float | None,
+    formats: str | None,
+    rate: float | None,
+    record_times: bool,
+    quiet: bool,
+) -> None:
     """Compile a task file into a plan folder (CSV, FMU, Modelica table, C arrays, plots, plan.json)."""
-    from .build import CertificateFailed, LintFailed, NoCertificate, NoPlanFound, build as run_build
+    from tcmpc.build import CertificateFailed, LintFailed, NoCertificate, NoPlanFound
+    from tcmpc.build import build as run_build
 
     reporter = _Reporter(quiet)
     try:
-        result = run_build(task, out, seed=seed, time_limit=time_limit,
-                           formats=tuple(f.strip() for f in formats.split(",")) if formats else None, rate=rate,
-                           record_times=record_times, log=reporter.log, progress=reporter.progress)
+        result = run_build(
+            task,
+            out,
+            seed=seed,
+            time_limit=time_limit,
+            formats=tuple(f.strip() for f in formats.split(",")) if formats else None,
+            rate=rate,
+            record_times=record_times,
+            log=reporter.log,
+            progress=reporter.progress,
+        )
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
     except LintFailed as exc:
@@ -159,7 +195,7 @@ def build(task: str, out: str, seed: int | None, time_limit: float | None, forma
 @click.argument("folder", type=click.Path(file_okay=False))
 def verify(folder: str) -> None:
     """Re-run the certificate on an exported plan folder."""
-    from .build import verify_folder
+    from tcmpc.build import verify_folder
 
     try:
         certificate, notes = verify_folder(folder)
@@ -171,23 +207,29 @@ def verify(folder: str) -> None:
         for failure in certificate.failures:
             click.echo(f"certificate failed: {failure.message}")
         sys.exit(EXIT_CERTIFICATE)
-    click.echo(f"certificate passed: {len(certificate.checks)} checks, task error {certificate.task_error_max.value:.2e} m, "
-               f"clearance margin {certificate.clearance_min.value * 1000:.1f} mm, duration {certificate.duration:.3f} s")
+    click.echo(
+        f"certificate passed: {len(certificate.checks)} checks, task error {certificate.task_error_max.value:.2e} m, "
+        f"clearance margin {certificate.clearance_min.value * 1000:.1f} mm, duration {certificate.duration:.3f} s"
+    )
 
 
 @cli.command()
 @click.argument("task", type=click.Path(dir_okay=False))
 @click.option("--seed", type=int, default=None, help="Seed of the planner (default: planner.seed of the task).")
-@click.option("--method", type=click.Choice(["kinematic", "dynamic", "naive"]), default=None,
-              help="Planner (default: planner.method of the task; naive is the pure pseudoinverse baseline).")
+@click.option(
+    "--method",
+    type=click.Choice(["kinematic", "dynamic", "naive"]),
+    default=None,
+    help="Planner (default: planner.method of the task; naive is the pure pseudoinverse baseline).",
+)
 @click.option("--time-limit", type=float, default=None, help="Seconds of planning before giving up.")
 def plan(task: str, seed: int | None, method: str | None, time_limit: float | None) -> None:
     """Run the planner alone and report what it found (no time law, no export)."""
-    from .diagnostics import has_errors
-    from .lint import lint_file
-    from .plan import plan_task
-    from .planner.result import describe_rejections
-    from .workcell import build_workcell
+    from tcmpc.lint.driver import lint_file
+    from tcmpc.model.workcell import build_workcell
+    from tcmpc.plan.driver import plan_task
+    from tcmpc.plan.result import describe_rejections
+    from tcmpc.task.diagnostics import has_errors
 
     try:
         loaded, diagnostics = lint_file(task)
@@ -200,27 +242,34 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
     cell = build_workcell(loaded)
     result = plan_task(cell, seed, method=method, time_limit=time_limit)
     for sub, r in zip(cell.subproblems, result.results):
-        click.echo(f"subproblem {sub.index + 1} (s {sub.s_start:.4f} .. {sub.s_end:.4f} m): {r.status.value}, "
-                   f"{r.vertices} vertices, {r.edges_tried} extensions, {r.planning_time:.2f} s; rejections: "
-                   f"{describe_rejections(r.rejections)}")
+        click.echo(
+            f"subproblem {sub.index + 1} (s {sub.s_start:.4f} .. {sub.s_end:.4f} m): {r.status.value}, "
+            f"{r.vertices} vertices, {r.edges_tried} extensions, {r.planning_time:.2f} s; rejections: "
+            f"{describe_rejections(r.rejections)}"
+        )
         if not r.ok:
             click.echo(f"  {r.message}")
         else:
             stops = int(r.path.rest[1:-1].sum())
-            found = "" if r.state_time is None or r.state_time is r.path else (
-                f" (the branch found had {int(r.state_time.rest[1:-1].sum())}; the path follows it forward)")
+            found = (
+                ""
+                if r.state_time is None or r.state_time is r.path
+                else (f" (the branch found had {int(r.state_time.rest[1:-1].sum())}; the path follows it forward)")
+            )
             click.echo(f"  {stops} stop(s) on the way{found}")
     if loaded.task.cyclic and result.ok:
         click.echo(f"joint-space closure |q(T) - q(0)| = {result.closure:.3g} rad")
-    click.echo(f"{result.method} planner, seed {result.seed}: {'plan found' if result.ok else 'no plan'} in "
-               f"{result.planning_time:.2f} s")
+    click.echo(
+        f"{result.method} planner, seed {result.seed}: {'plan found' if result.ok else 'no plan'} in "
+        f"{result.planning_time:.2f} s"
+    )
     sys.exit(EXIT_OK if result.ok else EXIT_NO_PLAN)
 
 
 @cli.command()
 def schema() -> None:
     """Print the task file's JSON Schema."""
-    from .schema import task_schema_text
+    from tcmpc.task.schema import task_schema_text
 
     click.echo(task_schema_text(), nl=False)
 
@@ -236,8 +285,11 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(130)
     except Exception:  # a bug in tcmpc: say so, and how to report it
         click.echo(traceback.format_exc(), err=True)
-        click.echo(f"tcmpc {__version__}: internal error (this is a bug in tcmpc, not in your task file). Please "
-                   f"report it at {REPORT_URL} with the task file and the text above.", err=True)
+        click.echo(
+            f"tcmpc {__version__}: internal error (this is a bug in tcmpc, not in your task file). Please "
+            f"report it at {REPORT_URL} with the task file and the text above.",
+            err=True,
+        )
         sys.exit(EXIT_INTERNAL)
 
 

@@ -8,13 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .plan import TaskPlan
-from .planner.result import describe_rejections
-from .timelaw.law import TimedTask
-from .trajectory import Trajectory
-from .verify import Certificate
-from .workcell import Workcell
+from tcmpc import __version__
+from tcmpc.model.workcell import Workcell
+from tcmpc.plan.driver import TaskPlan
+from tcmpc.plan.result import describe_rejections
+from tcmpc.timelaw.law import TimedTask
+from tcmpc.trajectory import Trajectory
+from tcmpc.verify import Certificate
 
 FORMAT = 1
 FILE = "plan.json"
@@ -39,46 +39,89 @@ def _runs(values: np.ndarray) -> list[list[int]]:
 def expand_runs(runs: list[list[int]], n: int) -> np.ndarray:
     out = np.zeros(n, dtype=int)
     for first, last, value in runs:
-        out[first:last + 1] = value
+        out[first : last + 1] = value
     return out
 
 
-def manifest(cell: Workcell, plan: TaskPlan, timed: TimedTask, certificate: Certificate, columns: list,
-             files: dict[str, str], task_sha256: str, planning_time: float | None) -> dict:
+def manifest(
+    cell: Workcell,
+    plan: TaskPlan,
+    timed: TimedTask,
+    certificate: Certificate,
+    columns: list,
+    files: dict[str, str],
+    task_sha256: str,
+    planning_time: float | None,
+) -> dict:
     """The manifest's content (deterministic unless a planning time is recorded)."""
     task, robot = cell.task, cell.robot
     tr: Trajectory = timed.trajectory
     subproblems = []
     for sub, result, timing in zip(cell.subproblems, plan.results, timed.subproblems):
-        subproblems.append({
-            "index": sub.index + 1, "segments": [sub.first + 1, sub.last + 1], "s_start": sub.s_start,
-            "s_end": sub.s_end, "duration": timing.duration, "time_optimal_duration": timing.time_optimal,
-            "vertices": result.vertices, "edges_tried": result.edges_tried,
-            "rejections": describe_rejections(result.rejections, 5),
-            "pieces": [{"duration": p.duration, "time_optimal_duration": p.time_optimal, "law": p.law, "grid": p.grid,
-                        "ipopt_status": p.status} for p in timing.pieces],
-        })
+        subproblems.append(
+            {
+                "index": sub.index + 1,
+                "segments": [sub.first + 1, sub.last + 1],
+                "s_start": sub.s_start,
+                "s_end": sub.s_end,
+                "duration": timing.duration,
+                "time_optimal_duration": timing.time_optimal,
+                "vertices": result.vertices,
+                "edges_tried": result.edges_tried,
+                "rejections": describe_rejections(result.rejections, 5),
+                "pieces": [
+                    {
+                        "duration": p.duration,
+                        "time_optimal_duration": p.time_optimal,
+                        "law": p.law,
+                        "grid": p.grid,
+                        "ipopt_status": p.status,
+                    }
+                    for p in timing.pieces
+                ],
+            }
+        )
     phases = []
     for k, label in enumerate(tr.phases):
         rows = np.flatnonzero(tr.phase == k)
-        phases.append({"label": label, "first_row": int(rows[0]), "last_row": int(rows[-1]),
-                       "start": float(tr.t[rows[0]]), "end": float(tr.t[rows[-1]])})
+        phases.append(
+            {
+                "label": label,
+                "first_row": int(rows[0]),
+                "last_row": int(rows[-1]),
+                "start": float(tr.t[rows[0]]),
+                "end": float(tr.t[rows[-1]]),
+            }
+        )
     return {
         "format": FORMAT,
         "tcmpc": __version__,
         "task": {"name": task.title, "file": TASK_COPY, "sha256": task_sha256},
         "seed": plan.seed,
-        "robot": {"name": robot.name, "joints": list(robot.joint_names), "active_joints": list(robot.active_joints),
-                  "frozen": {name: float(robot.frozen_q[robot.joint_names.index(name)]) for name in task.robot.frozen}},
+        "robot": {
+            "name": robot.name,
+            "joints": list(robot.joint_names),
+            "active_joints": list(robot.active_joints),
+            "frozen": {name: float(robot.frozen_q[robot.joint_names.index(name)]) for name in task.robot.frozen},
+        },
         "rate": tr.rate,
         "period": tr.period,
         "samples": len(tr),
         "duration": tr.duration,
         "time_optimal_duration": timed.time_optimal_duration,
-        "planner": {"method": plan.method, "seed": plan.seed, "planning_time": planning_time,
-                    "vertices": plan.vertices, "start_configuration": [float(x) for x in plan.q_start]},
-        "time_law": {"smoothing": task.time_law.smoothing, "torque_margin": task.time_law.torque_margin,
-                     "force_rate": task.time_law.force_rate, "notes": list(timed.notes)},
+        "planner": {
+            "method": plan.method,
+            "seed": plan.seed,
+            "planning_time": planning_time,
+            "vertices": plan.vertices,
+            "start_configuration": [float(x) for x in plan.q_start],
+        },
+        "time_law": {
+            "smoothing": task.time_law.smoothing,
+            "torque_margin": task.time_law.torque_margin,
+            "force_rate": task.time_law.force_rate,
+            "notes": list(timed.notes),
+        },
         "subproblems": subproblems,
         "certificate": certificate.as_dict(),
         "columns": [{"name": c.name, "unit": c.unit, "description": c.description} for c in columns],

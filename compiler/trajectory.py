@@ -80,6 +80,20 @@ def join_parts(parts: list[TrajectoryPart], joint_names: tuple[str, ...], rate: 
             columns[k].append(getattr(part, k)[start:])
         offset += n - 1
     arrays = {k: np.concatenate(v) for k, v in columns.items()}
-    return Trajectory(joint_names, rate, np.concatenate(times), arrays["s"], arrays["q"], arrays["qd"], arrays["qdd"],
-                      arrays["tau"], tip, arrays["tip_d"], arrays["force"], arrays["segment"].astype(int),
-                      np.concatenate(phase), tuple(p.label for p in parts), arrays["rest"].astype(bool))
+    return Trajectory(
+        joint_names,
+        rate,
+        np.concatenate(times),
+        arrays["s"],
+        arrays["q"],
+        arrays["qd"],
+        arrays["qdd"],
+        arrays["tau"],
+        tip,
+        arrays["tip_d"],
+        arrays["force"],
+        arrays["segment"].astype(int),
+        np.concatenate(phase),
+        tuple(p.label for p in parts),
+        arrays["rest"].astype(bool),
+    )

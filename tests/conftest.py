@@ -21,7 +21,7 @@ def examples_dir() -> Path:
 
 @pytest.fixture(scope="session")
 def smooth_task():
-    from tcmpc.loader import load_task
+    from tcmpc.task.loader import load_task
 
     task, diagnostics = load_task(EXAMPLES / "whiteboard_smooth.yaml")
     assert task is not None, diagnostics
@@ -30,7 +30,7 @@ def smooth_task():
 
 @pytest.fixture(scope="session")
 def nonsmooth_task():
-    from tcmpc.loader import load_task
+    from tcmpc.task.loader import load_task
 
     task, diagnostics = load_task(EXAMPLES / "whiteboard_nonsmooth.yaml")
     assert task is not None, diagnostics
@@ -40,7 +40,7 @@ def nonsmooth_task():
 @pytest.fixture(scope="session")
 def lwr(smooth_task):
     """The LWR-IV with the whiteboard tool and A6 frozen."""
-    from tcmpc.robot import load_robot
+    from tcmpc.model.robot import load_robot
 
     return load_robot(smooth_task.robot, EXAMPLES)
 
@@ -48,22 +48,22 @@ def lwr(smooth_task):
 @pytest.fixture(scope="session")
 def lwr_full():
     """The LWR-IV with every joint active and no tool."""
-    from tcmpc.robot import load_robot
-    from tcmpc.task import Robot
+    from tcmpc.model.robot import load_robot
+    from tcmpc.task.model import Robot
 
     return load_robot(Robot(model="kuka_lwr4"))
 
 
 @pytest.fixture(scope="session")
 def smooth_cell(smooth_task):
-    from tcmpc.workcell import build_workcell
+    from tcmpc.model.workcell import build_workcell
 
     return build_workcell(smooth_task)
 
 
 @pytest.fixture(scope="session")
 def nonsmooth_cell(nonsmooth_task):
-    from tcmpc.workcell import build_workcell
+    from tcmpc.model.workcell import build_workcell
 
     return build_workcell(nonsmooth_task)
 

@@ -53,8 +53,9 @@ def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
         assert np.abs(simulated[name] - expected).max() <= 1e-9, name
     # between the rows: linear interpolation
     half = simulate_fmu(str(fmu), stop_time=0.0105, output_interval=0.0005, output=["q_A1"])
-    np.testing.assert_allclose(half["q_A1"], np.interp(half["time"], values[:, 0], values[:, names.index("q_A1")]),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        half["q_A1"], np.interp(half["time"], values[:, 0], values[:, names.index("q_A1")]), atol=1e-12
+    )
 
 
 def test_fmu_ships_its_sources_and_units(plan):
@@ -76,7 +77,7 @@ def test_modelica_table(plan):
     assert lines[0] == "#1"
     header = next(k for k, line in enumerate(lines) if line.startswith("double "))
     assert lines[header] == f"double tcmpc({len(tr)},{len(columns(tr))})"
-    rows = np.array([[float(x) for x in line.split()] for line in lines[header + 1:]])
+    rows = np.array([[float(x) for x in line.split()] for line in lines[header + 1 :]])
     np.testing.assert_array_equal(rows, matrix(tr))
 
 
@@ -109,8 +110,9 @@ def test_c_arrays_compile_warning_free_and_print_the_csv(plan, tmp_path, c_type)
         write_c(tr, tmp_path, c_type="double")
     (tmp_path / "reader.c").write_text(READER)
     flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wdouble-promotion"]
-    done = subprocess.run(["gcc", *flags, "-o", "reader", "reader.c", "plan.c"], cwd=tmp_path, capture_output=True,
-                          text=True)
+    done = subprocess.run(
+        ["gcc", *flags, "-o", "reader", "reader.c", "plan.c"], cwd=tmp_path, capture_output=True, text=True
+    )
     assert done.returncode == 0, done.stderr
     output = subprocess.run(["./reader"], cwd=tmp_path, capture_output=True, text=True, check=True).stdout.splitlines()
     values = matrix(tr)
@@ -128,9 +130,27 @@ def test_c_arrays_compile_for_a_cortex_m4(plan, tmp_path):
     _, folder = plan
     shutil.copy(folder / "plan.h", tmp_path)
     shutil.copy(folder / "plan.c", tmp_path)
-    done = subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16",
-                           "-std=c99", "-O2", "-ffreestanding", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-c", "plan.c"],
-                          cwd=tmp_path, capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            "arm-none-eabi-gcc",
+            "-mcpu=cortex-m4",
+            "-mthumb",
+            "-mfloat-abi=hard",
+            "-mfpu=fpv4-sp-d16",
+            "-std=c99",
+            "-O2",
+            "-ffreestanding",
+            "-Wall",
+            "-Wextra",
+            "-Wpedantic",
+            "-Werror",
+            "-c",
+            "plan.c",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
 
 

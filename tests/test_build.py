@@ -8,14 +8,24 @@ import shutil
 
 import pytest
 from click.testing import CliRunner
+from conftest import EXAMPLES, TASKS, task_variant
 
 from tcmpc.cli import cli
 
-from conftest import EXAMPLES, TASKS, task_variant
-
-EXPECTED_FILES = {"plan.json", "task.yaml", "trajectory.csv", "references.fmu", "references.txt", "plan.h", "plan.c",
-                  "plots/torques.png", "plots/velocities.png", "plots/time_history.png", "plots/task_error.png",
-                  "plots/force.png"}
+EXPECTED_FILES = {
+    "plan.json",
+    "task.yaml",
+    "trajectory.csv",
+    "references.fmu",
+    "references.txt",
+    "plan.h",
+    "plan.c",
+    "plots/torques.png",
+    "plots/velocities.png",
+    "plots/time_history.png",
+    "plots/task_error.png",
+    "plots/force.png",
+}
 
 
 def run(*args):
@@ -23,8 +33,11 @@ def run(*args):
 
 
 def digests(folder) -> dict[str, str]:
-    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.mark.parametrize("fixture", ["built_smooth", "built_nonsmooth"])
@@ -77,8 +90,13 @@ def test_an_infeasible_task_exits_3_and_leaves_an_older_plan_untouched(built_smo
     out = tmp_path / "plan"
     shutil.copytree(folder, out)
     before = digests(out)
-    infeasible = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path, {
-        "      force: {normal: 10, ramp: 0.05}": "      force: {normal: 10, ramp: 0.05}\n      limits: {torque_scale: 0.02}"})
+    infeasible = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {
+            "      force: {normal: 10, ramp: 0.05}": "      force: {normal: 10, ramp: 0.05}\n      limits: {torque_scale: 0.02}"
+        },
+    )
     result = run("build", infeasible, "-o", out)
     assert result.exit_code == 3
     assert "infeasible" in result.output and "(segment 2)" in result.output and "above its limit" in result.output
@@ -87,8 +105,8 @@ def test_an_infeasible_task_exits_3_and_leaves_an_older_plan_untouched(built_smo
 
 
 def test_an_interrupted_build_leaves_no_trace(built_smooth, tmp_path, monkeypatch):
-    from tcmpc import build as build_module
     import tcmpc.backends.csv_ as csv_backend
+    from tcmpc import build as build_module
 
     _, folder = built_smooth
     out = tmp_path / "plan"
@@ -114,8 +132,19 @@ def test_two_builds_with_the_same_seed_are_byte_identical(built_nonsmooth, tmp_p
 
 def test_build_options(tmp_path):
     out = tmp_path / "plan"
-    result = run("build", EXAMPLES / "whiteboard_smooth.yaml", "-o", out, "--formats", "csv,c", "--rate", "500",
-                 "--seed", "3", "--record-times")
+    result = run(
+        "build",
+        EXAMPLES / "whiteboard_smooth.yaml",
+        "-o",
+        out,
+        "--formats",
+        "csv,c",
+        "--rate",
+        "500",
+        "--seed",
+        "3",
+        "--record-times",
+    )
     assert result.exit_code == 0, result.output
     assert set(digests(out)) == {"plan.json", "task.yaml", "trajectory.csv", "plan.h", "plan.c"}
     manifest = json.loads((out / "plan.json").read_text())

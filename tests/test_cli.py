@@ -9,10 +9,9 @@ import sys
 
 import pytest
 from click.testing import CliRunner
+from conftest import EXAMPLES, ROOT, TASKS
 
 from tcmpc.cli import cli
-
-from conftest import EXAMPLES, ROOT, TASKS
 
 BAD = TASKS / "bad" / "TC104_q_init_mismatch.yaml"
 
@@ -83,8 +82,13 @@ def test_schema_command_prints_the_committed_schema():
 def test_console_script_never_shows_a_traceback(tmp_path, content):
     path = tmp_path / "t.yaml"
     path.write_text(content)
-    done = subprocess.run([sys.executable, "-m", "tcmpc", "lint", str(path)], capture_output=True, text=True,
-                          env={**os.environ, "PYTHONWARNINGS": "ignore"}, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-m", "tcmpc", "lint", str(path)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+        timeout=60,
+    )
     assert done.returncode == 1, done.stderr
     assert "Traceback" not in done.stdout + done.stderr
     assert ":1:" in done.stdout

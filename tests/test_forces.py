@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tcmpc.forces import ForceProfile, force_magnitude, smoothstep
-from tcmpc.task import Force
+from tcmpc.model.forces import ForceProfile, force_magnitude, smoothstep
+from tcmpc.task.model import Force
 
 
 def test_smoothstep_is_c2_with_flat_ends():
@@ -34,7 +34,7 @@ def test_profile_is_piecewise_linear():
 
 
 def test_direction_is_the_inward_normal(smooth_task):
-    from tcmpc.paths import build_path
+    from tcmpc.model.paths import build_path
 
     path = build_path(smooth_task.task)
     forces = ForceProfile(smooth_task, path)

@@ -6,12 +6,11 @@ from __future__ import annotations
 import re
 
 import pytest
+from conftest import EXAMPLES, TASKS
 
 from tcmpc.constants import CORNER_ANGLE_TOLERANCE, TRANSITION_FORCE_TOLERANCE, TRANSITION_TANGENT_TOLERANCE
-from tcmpc.diagnostics import CODES
-from tcmpc.lint import lint_file, lint_text
-
-from conftest import EXAMPLES, TASKS
+from tcmpc.lint.driver import lint_file, lint_text
+from tcmpc.task.diagnostics import CODES
 
 BAD = sorted((TASKS / "bad").glob("*.yaml"))
 
@@ -72,11 +71,14 @@ def _approach(angle: float) -> str:
 
     length = 0.2
     start = (0.70 - length * math.sin(angle), -0.05 - length * math.cos(angle), 0.5)
-    return """    - line: {to: [0.70, -0.05, 0.50]}
+    return (
+        """    - line: {to: [0.70, -0.05, 0.50]}
     - line: {to: [0.70, 0.20, 0.50]}
       contact: board
       force: {normal: 10, ramp: 0.05}
-""", start
+""",
+        start,
+    )
 
 
 @pytest.mark.parametrize("factor, fires", [(0.9, False), (1.1, True)])

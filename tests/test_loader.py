@@ -5,11 +5,10 @@ from __future__ import annotations
 import time
 
 import pytest
-
-from tcmpc.loader import load_task, parse_task
-from tcmpc.task import Task
-
 from conftest import ROOT
+
+from tcmpc.task.loader import load_task, parse_task
+from tcmpc.task.model import Task
 
 MINIMAL = """tcmpc: 1
 robot: {model: kuka_lwr4}
@@ -87,16 +86,21 @@ def test_wrong_types_missing_fields_and_ranges_are_all_reported():
 
 
 def test_exactly_one_segment_kind():
-    _, diagnostics = parse_task(MINIMAL.replace("- line: {to: [0.6, 0, 0.5]}",
-                                                "- {line: {to: [0.6, 0, 0.5]}, arc: {to: [1, 0, 0], center: [0, 0, 0]}}"),
-                                "m.yaml")
+    _, diagnostics = parse_task(
+        MINIMAL.replace(
+            "- line: {to: [0.6, 0, 0.5]}", "- {line: {to: [0.6, 0, 0.5]}, arc: {to: [1, 0, 0], center: [0, 0, 0]}}"
+        ),
+        "m.yaml",
+    )
     [d] = diagnostics
     assert d.code == "TC002" and "only one of" in d.message and d.column == 35
 
 
 def test_ramp_needs_normal():
-    text = MINIMAL.replace("- line: {to: [0.6, 0, 0.5]}",
-                           "- {line: {to: [0.6, 0, 0.5]}, contact: c, force: {profile: [[0, 1]], ramp: 0.1}}")
+    text = MINIMAL.replace(
+        "- line: {to: [0.6, 0, 0.5]}",
+        "- {line: {to: [0.6, 0, 0.5]}, contact: c, force: {profile: [[0, 1]], ramp: 0.1}}",
+    )
     _, diagnostics = parse_task(text, "m.yaml")
     assert [d.code for d in diagnostics] == ["TC002"] and "only meaningful with `normal`" in diagnostics[0].message
 
@@ -136,17 +140,20 @@ task:
     assert task.task.path[1].line.to == (0.5, 0.0, 0.5)
 
 
-@pytest.mark.parametrize("text, code", [
-    ("tcmpc: [1\n", "TC001"),
-    ("\x00\x01binary", "TC001"),
-    ("{{{{", "TC001"),
-    ("", "TC002"),
-    ("# only a comment\n", "TC002"),
-    ("- a\n- b\n", "TC002"),
-    ("tcmpc: 1\n---\ntcmpc: 1\n", "TC001"),
-    ("tcmpc: 1\nrobot: !!python/object:os.system {}\n", "TC002"),
-    ("[" * 5000 + "]" * 5000, "TC001"),
-])
+@pytest.mark.parametrize(
+    "text, code",
+    [
+        ("tcmpc: [1\n", "TC001"),
+        ("\x00\x01binary", "TC001"),
+        ("{{{{", "TC001"),
+        ("", "TC002"),
+        ("# only a comment\n", "TC002"),
+        ("- a\n- b\n", "TC002"),
+        ("tcmpc: 1\n---\ntcmpc: 1\n", "TC001"),
+        ("tcmpc: 1\nrobot: !!python/object:os.system {}\n", "TC002"),
+        ("[" * 5000 + "]" * 5000, "TC001"),
+    ],
+)
 def test_garbage_gets_a_diagnostic(text, code):
     started = time.perf_counter()
     task, diagnostics = parse_task(text, "g.yaml")

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import EXAMPLES, task_variant
 
 from tcmpc.build import build
-from tcmpc.lint import lint_file
-from tcmpc.plan import plan_task
-from tcmpc.planner.result import PlanStatus
-from tcmpc.workcell import build_workcell
-
-from conftest import EXAMPLES, task_variant
+from tcmpc.lint.driver import lint_file
+from tcmpc.model.workcell import build_workcell
+from tcmpc.plan.driver import plan_task
+from tcmpc.plan.result import PlanStatus
 
 CROSSING = 0.3  # s where the path crosses the part's line [m]
 
@@ -39,10 +38,14 @@ def test_the_robot_lets_the_part_pass(moving_cell, method):
 
 
 def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
-    frozen = task_variant(EXAMPLES / "moving_obstacle.yaml", tmp_path, {
-        "        - {t: 1.5, xyz: [0.52, 0.0, 0.50]}\n        - {t: 2.5, xyz: [0.95, 0.0, 0.50]}":
-            "        - {t: 1.5, xyz: [0.45, 0.0, 0.50]}",
-        "  seed: 0": "  seed: 0\n  time_limit: 8\n  max_iterations: 2500"})
+    frozen = task_variant(
+        EXAMPLES / "moving_obstacle.yaml",
+        tmp_path,
+        {
+            "        - {t: 1.5, xyz: [0.52, 0.0, 0.50]}\n        - {t: 2.5, xyz: [0.95, 0.0, 0.50]}": "        - {t: 1.5, xyz: [0.45, 0.0, 0.50]}",
+            "  seed: 0": "  seed: 0\n  time_limit: 8\n  max_iterations: 2500",
+        },
+    )
     task, diagnostics = lint_file(str(frozen))
     assert not diagnostics
     plan = plan_task(build_workcell(task), 0)

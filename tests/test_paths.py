@@ -6,11 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tcmpc.errors import PathGeometryError
-from tcmpc.paths import build_path
-from tcmpc.task import ArcSegment, CircleSegment, LineSegment, PathTask, Segment, SplineSegment
+from tcmpc.model.paths import build_path
+from tcmpc.task.model import ArcSegment, CircleSegment, LineSegment, PathTask, Segment, SplineSegment
 
 
 def make(start, *segments) -> PathTask:
@@ -20,13 +21,22 @@ def make(start, *segments) -> PathTask:
 CASES = {
     "line": make((0.4, -0.2, 0.5), Segment(line=LineSegment(to=(0.7, 0.1, 0.4)))),
     "arc": make((0.45, -0.3, 0.5), Segment(arc=ArcSegment(to=(0.7, -0.05, 0.5), center=(0.45, -0.05, 0.5)))),
-    "arc-long-way": make((0.45, -0.3, 0.5), Segment(arc=ArcSegment(to=(0.7, -0.05, 0.5), center=(0.45, -0.05, 0.5),
-                                                                  normal=(0, 0, -1)))),
-    "half-circle": make((0.5, 0.0, 0.5), Segment(arc=ArcSegment(to=(0.7, 0.0, 0.5), center=(0.6, 0, 0.5), normal=(0, 1, 0)))),
+    "arc-long-way": make(
+        (0.45, -0.3, 0.5), Segment(arc=ArcSegment(to=(0.7, -0.05, 0.5), center=(0.45, -0.05, 0.5), normal=(0, 0, -1)))
+    ),
+    "half-circle": make(
+        (0.5, 0.0, 0.5), Segment(arc=ArcSegment(to=(0.7, 0.0, 0.5), center=(0.6, 0, 0.5), normal=(0, 1, 0)))
+    ),
     "circle": make((0.7, 0.1, 0.5), Segment(circle=CircleSegment(center=(0.7, 0.0, 0.5), normal=(1, 0, 0), turns=2))),
-    "spline": make((0.4, 0.0, 0.5), Segment(line=LineSegment(to=(0.5, 0.0, 0.5))),
-                   Segment(spline=SplineSegment(through=((0.6, 0.1, 0.55), (0.65, 0.25, 0.5), (0.5, 0.3, 0.45)),
-                                                end_tangent=(-1, 0, 0)))),
+    "spline": make(
+        (0.4, 0.0, 0.5),
+        Segment(line=LineSegment(to=(0.5, 0.0, 0.5))),
+        Segment(
+            spline=SplineSegment(
+                through=((0.6, 0.1, 0.55), (0.65, 0.25, 0.5), (0.5, 0.3, 0.45)), end_tangent=(-1, 0, 0)
+            )
+        ),
+    ),
 }
 
 
@@ -81,15 +91,18 @@ def test_spline_is_tangent_continuous_and_ends_as_told():
         np.testing.assert_allclose(spline.evaluate(np.array([d]))[0][0], point, atol=1e-12)
 
 
-@pytest.mark.parametrize("segment, field", [
-    (Segment(line=LineSegment(to=(0.5, 0.0, 0.5))), "line"),
-    (Segment(arc=ArcSegment(to=(0.8, 0.0, 0.5), center=(0.6, 0.0, 0.5))), "to"),
-    (Segment(arc=ArcSegment(to=(0.7, 0.0, 0.5), center=(0.6, 0.0, 0.5))), "to"),
-    (Segment(arc=ArcSegment(to=(0.5, 0.0, 0.5), center=(0.6, 0.0, 0.5))), "to"),
-    (Segment(arc=ArcSegment(to=(0.7, 0.0, 0.5), center=(0.6, 0.0, 0.5), normal=(1, 0, 0))), "normal"),
-    (Segment(circle=CircleSegment(center=(0.6, 0.0, 0.5), normal=(1, 0, 0))), "normal"),
-    (Segment(spline=SplineSegment(through=((0.5, 0.0, 0.5),))), "through"),
-])
+@pytest.mark.parametrize(
+    "segment, field",
+    [
+        (Segment(line=LineSegment(to=(0.5, 0.0, 0.5))), "line"),
+        (Segment(arc=ArcSegment(to=(0.8, 0.0, 0.5), center=(0.6, 0.0, 0.5))), "to"),
+        (Segment(arc=ArcSegment(to=(0.7, 0.0, 0.5), center=(0.6, 0.0, 0.5))), "to"),
+        (Segment(arc=ArcSegment(to=(0.5, 0.0, 0.5), center=(0.6, 0.0, 0.5))), "to"),
+        (Segment(arc=ArcSegment(to=(0.7, 0.0, 0.5), center=(0.6, 0.0, 0.5), normal=(1, 0, 0))), "normal"),
+        (Segment(circle=CircleSegment(center=(0.6, 0.0, 0.5), normal=(1, 0, 0))), "normal"),
+        (Segment(spline=SplineSegment(through=((0.5, 0.0, 0.5),))), "through"),
+    ],
+)
 def test_degenerate_segments(segment, field):
     with pytest.raises(PathGeometryError) as info:
         build_path(make((0.5, 0.0, 0.5), segment))

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-
-from tcmpc.lint import lint_file
-from tcmpc.plan import plan_task
-from tcmpc.planner.result import PlanStatus
-from tcmpc.verify import _Clearance
-from tcmpc.workcell import build_workcell
-
 from conftest import EXAMPLES, task_variant
+
+from tcmpc.lint.driver import lint_file
+from tcmpc.model.workcell import build_workcell
+from tcmpc.plan.driver import plan_task
+from tcmpc.plan.result import PlanStatus
+from tcmpc.verify.certificate import _Clearance
 
 
 def task_errors(cell, path) -> np.ndarray:
@@ -39,13 +38,16 @@ def assert_collision_free(cell, path, sub) -> None:
 
 @pytest.fixture(scope="module")
 def kinematic_plans(smooth_cell, nonsmooth_cell):
-    return {name: [plan_task(cell, seed, method="kinematic") for seed in (0, 1)]
-            for name, cell in (("smooth", smooth_cell), ("nonsmooth", nonsmooth_cell))}
+    return {
+        name: [plan_task(cell, seed, method="kinematic") for seed in (0, 1)]
+        for name, cell in (("smooth", smooth_cell), ("nonsmooth", nonsmooth_cell))
+    }
 
 
 @pytest.mark.parametrize("name", ["smooth", "nonsmooth"])
-def test_kinematic_planner_tracks_the_path_exactly_and_avoids_everything(name, kinematic_plans, smooth_cell,
-                                                                        nonsmooth_cell):
+def test_kinematic_planner_tracks_the_path_exactly_and_avoids_everything(
+    name, kinematic_plans, smooth_cell, nonsmooth_cell
+):
     cell = smooth_cell if name == "smooth" else nonsmooth_cell
     for plan in kinematic_plans[name]:
         assert plan.ok, plan.failed.message
@@ -91,8 +93,10 @@ def test_rejections_are_counted_by_cause(kinematic_plans):
 
 @pytest.fixture(scope="module")
 def dynamic_plans(smooth_cell, nonsmooth_cell):
-    return {"smooth": plan_task(smooth_cell, 0, method="dynamic"),
-            "nonsmooth": plan_task(nonsmooth_cell, 0, method="dynamic")}
+    return {
+        "smooth": plan_task(smooth_cell, 0, method="dynamic"),
+        "nonsmooth": plan_task(nonsmooth_cell, 0, method="dynamic"),
+    }
 
 
 def recomputed_torques(cell, path) -> np.ndarray:
@@ -116,7 +120,7 @@ def test_dynamic_planner_respects_every_limit_recomputed(name, dynamic_plans, sm
     plan = dynamic_plans[name]
     assert plan.ok, plan.failed.message
     robot = cell.robot
-    for sub, result in zip(cell.subproblems, plan.results):
+    for result in plan.results:
         assert task_errors(cell, result.path).max() <= 1e-5
         path = result.state_time  # the planner's own timing, before its stops were shortcut
         assert task_errors(cell, path).max() <= 1e-5
@@ -132,8 +136,9 @@ def test_dynamic_planner_respects_every_limit_recomputed(name, dynamic_plans, sm
 
 
 @pytest.mark.parametrize("name", ["smooth", "nonsmooth"])
-def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_everything(name, dynamic_plans,
-                                                                                     smooth_cell, nonsmooth_cell):
+def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_everything(
+    name, dynamic_plans, smooth_cell, nonsmooth_cell
+):
     cell = smooth_cell if name == "smooth" else nonsmooth_cell
     plan = dynamic_plans[name]
     for sub, result in zip(cell.subproblems, plan.results):
@@ -206,8 +211,11 @@ def test_dynamic_same_seed_same_result(smooth_cell, dynamic_plans):
 
 
 def test_lower_torque_limits_still_plan_more_slowly(tmp_path, dynamic_plans):
-    path = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path,
-                        {"  frozen: {A6: 0}": "  frozen: {A6: 0}\n  limits: {torque_scale: 0.5}"})
+    path = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {"  frozen: {A6: 0}": "  frozen: {A6: 0}\n  limits: {torque_scale: 0.5}"},
+    )
     task, diagnostics = lint_file(str(path))
     assert not diagnostics
     cell = build_workcell(task)
@@ -221,8 +229,13 @@ def test_lower_torque_limits_still_plan_more_slowly(tmp_path, dynamic_plans):
 
 def test_holding_torque_above_a_limit_fails_naming_joint_and_segment(tmp_path):
     # On the contact segment the torques drop to 2 % of the limits: below what holding the arm and the 10 N needs.
-    path = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path, {
-        "      force: {normal: 10, ramp: 0.05}": "      force: {normal: 10, ramp: 0.05}\n      limits: {torque_scale: 0.02}"})
+    path = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {
+            "      force: {normal: 10, ramp: 0.05}": "      force: {normal: 10, ramp: 0.05}\n      limits: {torque_scale: 0.02}"
+        },
+    )
     task, diagnostics = lint_file(str(path))
     assert not diagnostics
     cell = build_workcell(task)

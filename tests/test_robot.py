@@ -10,8 +10,8 @@ import pinocchio as pin
 import pytest
 
 from tcmpc.errors import RobotModelError, UnknownJointError
-from tcmpc.robot import load_robot
-from tcmpc.task import JointLimit, Pose, Robot, RobotLimits, Tool
+from tcmpc.model.robot import load_robot
+from tcmpc.task.model import JointLimit, Pose, Robot, RobotLimits, Tool
 
 DH_ALPHA = [math.pi / 2, -math.pi / 2, -math.pi / 2, math.pi / 2, math.pi / 2, -math.pi / 2, 0.0]
 DH_D = [0.3105, 0.0, 0.400, 0.0, 0.390, 0.0, 0.078]
@@ -58,14 +58,15 @@ def test_forward_kinematics_matches_the_dh_table(lwr_full):
 
 
 def test_tip_jacobian_matches_finite_differences(lwr):
-    from tcmpc.planner.kinematics import Kinematics
+    from tcmpc.model.kinematics import Kinematics
 
     kin = Kinematics(lwr)
     h = 1e-6
     for q in random_q(lwr, np.random.default_rng(2), 20):
         _, J = kin.tip_jacobian(q)
-        numeric = np.column_stack([(lwr.tip_position(q + h * e) - lwr.tip_position(q - h * e)) / (2 * h)
-                                   for e in np.eye(lwr.nq)])
+        numeric = np.column_stack(
+            [(lwr.tip_position(q + h * e) - lwr.tip_position(q - h * e)) / (2 * h) for e in np.eye(lwr.nq)]
+        )
         assert np.abs(J - numeric).max() < 1e-8
 
 
@@ -102,13 +103,15 @@ def test_collision_model_uses_capsules(lwr_full):
 
 
 def test_self_collision_free_candle_and_folded_poses():
-    from tcmpc.collision import CollisionWorld
-    from tcmpc.scene import build_scene
-    from tcmpc.task import Cylinder, LineSegment, PathTask, Scene, Segment, Task, ToolShape
+    from tcmpc.model.collision import CollisionWorld
+    from tcmpc.model.scene import build_scene
+    from tcmpc.task.model import Cylinder, LineSegment, PathTask, Scene, Segment, Task, ToolShape
 
     spec = Robot(model="kuka_lwr4", tool=Tool(tip=(0, 0, 0.1), shape=ToolShape(cylinder=Cylinder(0.01, 0.1))))
     robot = load_robot(spec)
-    task = Task(version=1, robot=spec, task=PathTask(start=(0, 0, 1), path=(Segment(line=LineSegment(to=(0, 0, 1.1))),)))
+    task = Task(
+        version=1, robot=spec, task=PathTask(start=(0, 0, 1), path=(Segment(line=LineSegment(to=(0, 0, 1.1))),))
+    )
     world = CollisionWorld(robot, build_scene(Scene()), task)
     assert world.first_collision(np.zeros(7), 0) is None
     assert world.first_collision(np.radians([-132, 118, -163, 118, -69, -9, 15]), 0) == "base_link / link_5"
@@ -134,8 +137,12 @@ def test_tool_tip_and_base_pose(lwr_full):
 
 
 def test_limit_overrides_and_scales():
-    spec = Robot(model="kuka_lwr4", limits=RobotLimits(velocity_scale=0.5, torque_scale=0.8,
-                                                       joints={"A2": JointLimit(torque=150.0, position=(-90.0, 45.0))}))
+    spec = Robot(
+        model="kuka_lwr4",
+        limits=RobotLimits(
+            velocity_scale=0.5, torque_scale=0.8, joints={"A2": JointLimit(torque=150.0, position=(-90.0, 45.0))}
+        ),
+    )
     robot = load_robot(spec)
     np.testing.assert_allclose(robot.full_limits.torque, [176 * 0.8, 150, 80, 80, 80, 38 * 0.8, 38 * 0.8])
     np.testing.assert_allclose(np.degrees(robot.full_limits.velocity[0]), 55)

@@ -7,15 +7,16 @@ import json
 import jsonschema
 import pytest
 import yaml
-
-from tcmpc.schema import task_schema, task_schema_text
-
 from conftest import EXAMPLES, ROOT, TASKS
+
+from tcmpc.task.schema import task_schema, task_schema_text
 
 
 def test_committed_schema_is_current():
     committed = (ROOT / "schemas" / "task.schema.json").read_text()
-    assert committed == task_schema_text(), "schemas/task.schema.json is stale: run `tcmpc schema > schemas/task.schema.json`"
+    assert committed == task_schema_text(), (
+        "schemas/task.schema.json is stale: run `tcmpc schema > schemas/task.schema.json`"
+    )
 
 
 def test_schema_is_a_valid_json_schema():
@@ -37,17 +38,23 @@ def test_examples_validate_and_point_editors_to_the_schema(path):
         assert text.startswith("# yaml-language-server: $schema=../schemas/task.schema.json")
 
 
-@pytest.mark.parametrize("fragment", [
-    {"robot": {"model": "kuka_lwr4", "speed": 1}},
-    {"planner": {"samples": 1}},
-    {"planner": {"method": "fast"}},
-    {"scene": {"clearance": -1}},
-])
+@pytest.mark.parametrize(
+    "fragment",
+    [
+        {"robot": {"model": "kuka_lwr4", "speed": 1}},
+        {"planner": {"samples": 1}},
+        {"planner": {"method": "fast"}},
+        {"scene": {"clearance": -1}},
+    ],
+)
 def test_schema_rejects_what_the_loader_rejects(fragment):
-    from tcmpc.loader import parse_task
+    from tcmpc.task.loader import parse_task
 
-    document = {"tcmpc": 1, "robot": {"model": "kuka_lwr4"},
-                "task": {"start": [0.5, 0, 0.5], "path": [{"line": {"to": [0.6, 0, 0.5]}}]}}
+    document = {
+        "tcmpc": 1,
+        "robot": {"model": "kuka_lwr4"},
+        "task": {"start": [0.5, 0, 0.5], "path": [{"line": {"to": [0.6, 0, 0.5]}}]},
+    }
     document.update(fragment)
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(document, task_schema())

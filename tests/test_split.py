@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from tcmpc.forces import ForceProfile
-from tcmpc.paths import build_path
-from tcmpc.scene import build_scene
-from tcmpc.split import split
-from tcmpc.transitions import junctions
+from tcmpc.model.forces import ForceProfile
+from tcmpc.model.paths import build_path
+from tcmpc.model.scene import build_scene
+from tcmpc.model.split import split
+from tcmpc.model.transitions import junctions
 
 
 def test_smooth_example_is_one_subproblem_with_two_smooth_transitions(smooth_task):

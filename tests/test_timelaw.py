@@ -5,16 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import EXAMPLES, task_variant
 
-from tcmpc.lint import lint_file
-from tcmpc.plan import plan_task
+from tcmpc.lint.driver import lint_file
+from tcmpc.model.workcell import build_workcell
+from tcmpc.plan.driver import plan_task
 from tcmpc.timelaw.geometric import split_pieces
 from tcmpc.timelaw.law import time_task
 from tcmpc.timelaw.piece import time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
-from tcmpc.workcell import build_workcell
-
-from conftest import EXAMPLES, task_variant
 
 
 @pytest.fixture(scope="module")
@@ -80,8 +79,11 @@ def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
 
 
 def test_the_time_law_says_which_joint_and_where_no_timing_exists(smooth_cell, smooth_plan, tmp_path):
-    path = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path,
-                        {"  frozen: {A6: 0}": "  frozen: {A6: 0}\n  limits: {joints: {A2: {torque: 5}}}"})
+    path = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {"  frozen: {A6: 0}": "  frozen: {A6: 0}\n  limits: {joints: {A2: {torque: 5}}}"},
+    )
     task, _ = lint_file(str(path))
     weak = build_workcell(task)
     piece = split_pieces(smooth_plan.results[0].path)[0]
@@ -118,10 +120,15 @@ def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed)
 
 
 def test_approach_and_retract_moves(tmp_path):
-    path = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path, {
-        "  start: [0.45, -0.30, 0.50]": "  start: [0.45, -0.30, 0.50]\n"
-                                        "  approach: {q: [-40, -10, 0, 90, 0, -60]}\n"
-                                        "  retract: {q: [40, -10, 0, 90, 0, -60], acceleration: 60}"})
+    path = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {
+            "  start: [0.45, -0.30, 0.50]": "  start: [0.45, -0.30, 0.50]\n"
+            "  approach: {q: [-40, -10, 0, 90, 0, -60]}\n"
+            "  retract: {q: [40, -10, 0, 90, 0, -60], acceleration: 60}"
+        },
+    )
     task, diagnostics = lint_file(str(path))
     assert not diagnostics, diagnostics
     cell = build_workcell(task)
@@ -139,7 +146,7 @@ def test_approach_and_retract_moves(tmp_path):
 
 
 def test_round_off_does_not_split_a_path():
-    from tcmpc.planner.result import PlannedPath
+    from tcmpc.plan.result import PlannedPath
     from tcmpc.timelaw.geometric import JointPath
 
     q = np.linspace(0.0, 1.0, 101)[:, None] * np.ones((1, 6))
@@ -204,7 +211,7 @@ def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth
 
 @pytest.mark.parametrize("lag", [0.0, 0.4e-3, 0.999e-3])
 def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmooth_plan, lag):
-    from tcmpc.forces import smoothstep
+    from tcmpc.model.forces import smoothstep
     from tcmpc.timelaw.dwell import force_dwell
 
     cell = nonsmooth_cell

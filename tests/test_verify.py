@@ -5,12 +5,11 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-
-from tcmpc.lint import lint_file
-from tcmpc.verify import certify
-from tcmpc.workcell import build_workcell
-
 from conftest import EXAMPLES, task_variant
+
+from tcmpc.lint.driver import lint_file
+from tcmpc.model.workcell import build_workcell
+from tcmpc.verify import certify
 
 
 def test_built_plan_passes_with_its_figures(built_smooth):
@@ -61,9 +60,14 @@ def test_an_obstacle_in_the_way_is_named(built_smooth, tmp_path):
 
     pin.forwardKinematics(robot.model, data, tr.q[k, robot.active_index])
     x, y, z = (float(v) for v in data.oMi[elbow].translation)
-    path = task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path, {
-        "  surfaces:": f"    - name: intruder\n      sphere: {{radius: 0.05}}\n      pose: {{xyz: [{x!r}, {y!r}, {z!r}]}}\n"
-                       "  surfaces:"})
+    path = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {
+            "  surfaces:": f"    - name: intruder\n      sphere: {{radius: 0.05}}\n      pose: {{xyz: [{x!r}, {y!r}, {z!r}]}}\n"
+            "  surfaces:"
+        },
+    )
     task, _ = lint_file(str(path))
     certificate = certify(build_workcell(task), tr)
     failure = next(f for f in certificate.failures if f.requirement == "clearance")

@@ -13,11 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..forces import ForceProfile
-from ..paths import Path
-from ..robot import Robot
-from ..split import Subproblem
-from .. import task as tm
+from tcmpc.model.forces import ForceProfile
+from tcmpc.model.paths import Path
+from tcmpc.model.robot import Robot
+from tcmpc.model.split import Subproblem
+from tcmpc.task import model as tm
+
 from .geometric import JointPath
 
 #: Fraction of each velocity limit kept in reserve by the time laws: they bound the velocity at grid points only,
@@ -65,8 +66,15 @@ def segments_of(path: Path, sub: Subproblem, s: np.ndarray) -> np.ndarray:
     return np.clip(path.segment_index(s), sub.first, sub.last)
 
 
-def path_dynamics(robot: Robot, task: tm.Task, path: Path, forces: ForceProfile, sub: Subproblem, joint_path: JointPath,
-                  lam: np.ndarray) -> PathDynamics:
+def path_dynamics(
+    robot: Robot,
+    task: tm.Task,
+    path: Path,
+    forces: ForceProfile,
+    sub: Subproblem,
+    joint_path: JointPath,
+    lam: np.ndarray,
+) -> PathDynamics:
     """The coefficients of a joint path at the grid points `lam` [rad]."""
     model, data = robot.full_model, robot.full_model.createData()
     q = joint_path.q(lam)

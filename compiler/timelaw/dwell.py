@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..forces import smoothstep
-from ..trajectory import TrajectoryPart
+from tcmpc.model.forces import smoothstep
+from tcmpc.trajectory import TrajectoryPart
+
 from .coefficients import segment_limits
 from .reference import TimeLawInfeasible
 from .sampling import periods
@@ -16,9 +17,20 @@ from .sampling import periods
 _PEAK_SLOPE = 1.875
 
 
-def force_dwell(cell, q: np.ndarray, s: float, segment: int, f_from: np.ndarray, f_to: np.ndarray, period: float,
-                label: str, *, duration: float | None = None, segment_before: int | None = None,
-                lag: float = 0.0) -> TrajectoryPart:
+def force_dwell(
+    cell,
+    q: np.ndarray,
+    s: float,
+    segment: int,
+    f_from: np.ndarray,
+    f_to: np.ndarray,
+    period: float,
+    label: str,
+    *,
+    duration: float | None = None,
+    segment_before: int | None = None,
+    lag: float = 0.0,
+) -> TrajectoryPart:
     """Hold q (active joints) at rest while the desired force goes from f_from to f_to (smoothly, C2) [N].
 
     `lag` [s] is how long before the part's first sample the robot came to rest (a piece ends between two
@@ -50,8 +62,22 @@ def force_dwell(cell, q: np.ndarray, s: float, segment: int, f_from: np.ndarray,
         k, j = np.argwhere(over)[0]
         raise TimeLawInfeasible(
             f"holding {np.linalg.norm(force[k]):.1f} N at s = {s:.4f} m needs {abs(tau[k, j]):.1f} Nm on "
-            f"{robot.joint_names[j]}, above its limit {limit[k, j]:.1f} Nm", joint=robot.joint_names[j], s=s)
+            f"{robot.joint_names[j]}, above its limit {limit[k, j]:.1f} Nm",
+            joint=robot.joint_names[j],
+            s=s,
+        )
     zeros = np.zeros((n + 1, model.nv))
     tip_d = np.tile(cell.path(s), (n + 1, 1))
-    return TrajectoryPart(label, times, np.full(n + 1, s), np.tile(qf, (n + 1, 1)), zeros, zeros.copy(), tau, tip_d,
-                          force, segments, np.ones(n + 1, dtype=bool))
+    return TrajectoryPart(
+        label,
+        times,
+        np.full(n + 1, s),
+        np.tile(qf, (n + 1, 1)),
+        zeros,
+        zeros.copy(),
+        tau,
+        tip_d,
+        force,
+        segments,
+        np.ones(n + 1, dtype=bool),
+    )

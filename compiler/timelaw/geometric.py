@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..geometry import turn_cosines
-from ..planner.result import PlannedPath
+from tcmpc.model.geometry import turn_cosines
+from tcmpc.plan.result import PlannedPath
 
 #: Samples closer than this in joint space are merged [rad] (a wait, a repeated vertex, a snap onto a target):
 #: a spline through two nearly equal samples turns sharply between them.
@@ -79,7 +79,7 @@ def split_pieces(path: PlannedPath) -> list[JointPath | Dwell]:
     out: list[JointPath | Dwell] = []
     ends = np.flatnonzero(rest)
     for a, b in zip(ends[:-1], ends[1:]):
-        q, s, t = path.q[a:b + 1], path.s[a:b + 1], path.t[a:b + 1]
+        q, s, t = path.q[a : b + 1], path.s[a : b + 1], path.t[a : b + 1]
         steps = np.linalg.norm(np.diff(q, axis=0), axis=1)
         keep = np.concatenate([[True], steps > MIN_STEP])
         if keep.sum() < 2:

@@ -13,16 +13,18 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..plan import TaskPlan
-from ..split import Subproblem
-from ..trajectory import Trajectory, TrajectoryPart, join_parts
-from ..workcell import Workcell
+from tcmpc.model.split import Subproblem
+from tcmpc.model.workcell import Workcell
+from tcmpc.plan.driver import TaskPlan
+from tcmpc.trajectory import Trajectory, TrajectoryPart, join_parts
+
 from .coefficients import segments_of
 from .dwell import force_dwell
 from .geometric import Dwell, split_pieces
 from .moves import joint_move
 from .piece import MAX_FILTER_WIDTH, STEP_REDUCTION, PieceTiming, PreparedPiece, prepare_piece, time_piece
 from .sampling import periods
+
 
 @dataclass(frozen=True)
 class SubproblemTiming:
@@ -79,8 +81,14 @@ def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> None:
     piece.tau[-1] = dwell.tau[0]
 
 
-def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoothing: float | None = None,
-              reference_only: bool = False) -> TimedTask:
+def time_task(  # noqa: C901, PLR0915 -- to be split up
+    cell: Workcell,
+    plan: TaskPlan,
+    *,
+    rate: float | None = None,
+    smoothing: float | None = None,
+    reference_only: bool = False,
+) -> TimedTask:
     """Time every subproblem of a planned task and join them, with force build-ups at rest and the moves.
 
     With `reference_only`, every piece gets toppra's time-optimal law as it is (the baseline the smoothed law is
@@ -97,12 +105,24 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
     first, last = cell.subproblems[0], cell.subproblems[-1]
     q_start = plan.results[0].path.q[0]
     if task.task.approach is not None:
-        parts.append(joint_move(cell, robot.to_model_units(task.task.approach.q), q_start, task.task.approach,
-                                period, "approach", s=0.0, segment=first.first))
+        parts.append(
+            joint_move(
+                cell,
+                robot.to_model_units(task.task.approach.q),
+                q_start,
+                task.task.approach,
+                period,
+                "approach",
+                s=0.0,
+                segment=first.first,
+            )
+        )
     start_force = cell.forces(0.0, first.first)
     if np.any(start_force):
-        parts.append(force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period,
-                                 "force build-up at s = 0"))
+        parts.append(
+            force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period, "force build-up at s = 0")
+        )
+
     def clock() -> float:
         return sum((len(p.t) - 1) * period for p in parts)
 
@@ -150,40 +170,102 @@ def time_task(cell: Workcell, plan: TaskPlan, *, rate: float | None = None, smoo
             else:
                 f_in, f_out = _forces_at_end(cell, sub)
                 dwell_after = bool(np.any(f_in != f_out)) and not cell.scene.moving
-            part, timing, delay = time_piece(cell, sub, piece, label, smoothing, period, reference_only=reference_only,
-                                             start_time=clock(), prepared=ready, width=width_of(ready),
-                                             dwell_after=dwell_after, largest_step=largest_step)
+            part, timing, delay = time_piece(
+                cell,
+                sub,
+                piece,
+                label,
+                smoothing,
+                period,
+                reference_only=reference_only,
+                start_time=clock(),
+                prepared=ready,
+                width=width_of(ready),
+                dwell_after=dwell_after,
+                largest_step=largest_step,
+            )
             part.label = label
             if delay >= period / 2:
                 s0 = float(piece.s(np.array([0.0]))[0])
                 segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
                 f0 = cell.forces(s0, segment)
-                parts.append(force_dwell(cell, piece.q(np.array([0.0]))[0], s0, segment, f0, f0, period,
-                                         f"wait at s = {s0:.4f} m", duration=delay))
+                parts.append(
+                    force_dwell(
+                        cell,
+                        piece.q(np.array([0.0]))[0],
+                        s0,
+                        segment,
+                        f0,
+                        f0,
+                        period,
+                        f"wait at s = {s0:.4f} m",
+                        duration=delay,
+                    )
+                )
                 notes.append(f"{label}: waits {delay:.3f} s at rest for the moving obstacles")
             parts.append(part)
             lag = max((len(part.t) - 1) * period - timing.duration, 0.0) if dwell_after else 0.0
             piece_timings.append(timing)
             if not timing.law.startswith("casadi"):
                 notes.append(f"{label}: the smoothed law failed ({timing.status}); toppra's time-optimal law is used")
-        timings.append(SubproblemTiming(sub.index, sub.s_start, sub.s_end, sum(p.duration for p in piece_timings),
-                                        sum(p.time_optimal for p in piece_timings), tuple(piece_timings)))
+        timings.append(
+            SubproblemTiming(
+                sub.index,
+                sub.s_start,
+                sub.s_end,
+                sum(p.duration for p in piece_timings),
+                sum(p.time_optimal for p in piece_timings),
+                tuple(piece_timings),
+            )
+        )
         q_end = result.path.q[-1]
         if sub is not last:
             after = cell.subproblems[sub.index + 1]
             f_in, f_out = _forces_at_end(cell, sub)
             if np.any(f_in != f_out):
-                add_dwell(force_dwell(cell, q_end, sub.s_end, after.first, f_in, f_out, period,
-                                      f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at "
-                                      f"s = {sub.s_end:.4f} m", segment_before=sub.last, lag=lag))
+                add_dwell(
+                    force_dwell(
+                        cell,
+                        q_end,
+                        sub.s_end,
+                        after.first,
+                        f_in,
+                        f_out,
+                        period,
+                        f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at s = {sub.s_end:.4f} m",
+                        segment_before=sub.last,
+                        lag=lag,
+                    )
+                )
     q_end = plan.results[-1].path.q[-1]
     end_force, _ = _forces_at_end(cell, last)
     if np.any(end_force):
-        add_dwell(force_dwell(cell, q_end, last.s_end, last.last, end_force, np.zeros(3), period,
-                              f"force release at s = {last.s_end:.4f} m", lag=lag))
+        add_dwell(
+            force_dwell(
+                cell,
+                q_end,
+                last.s_end,
+                last.last,
+                end_force,
+                np.zeros(3),
+                period,
+                f"force release at s = {last.s_end:.4f} m",
+                lag=lag,
+            )
+        )
     if task.task.retract is not None:
-        parts.append(joint_move(cell, q_end, robot.to_model_units(task.task.retract.q), task.task.retract, period,
-                                "retract", s=last.s_end, segment=last.last))
+        parts.append(
+            joint_move(
+                cell,
+                q_end,
+                robot.to_model_units(task.task.retract.q),
+                task.task.retract,
+                period,
+                "retract",
+                s=last.s_end,
+                segment=last.last,
+            )
+        )
     data = robot.full_model.createData()
     q_all = np.concatenate([p.q if i == 0 else p.q[1:] for i, p in enumerate(parts)])
     tip = np.empty((len(q_all), 3))

@@ -10,17 +10,29 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from ruckig import InputParameter, Result, Ruckig, Trajectory as RuckigTrajectory
+from ruckig import InputParameter, Result, Ruckig
+from ruckig import Trajectory as RuckigTrajectory
 
-from ..constants import DEG
-from ..trajectory import TrajectoryPart
-from .. import task as tm
+from tcmpc.constants import DEG
+from tcmpc.task import model as tm
+from tcmpc.trajectory import TrajectoryPart
+
 from .reference import TimeLawInfeasible
 from .sampling import periods
 
 
-def joint_move(cell, q_from: np.ndarray, q_to: np.ndarray, move: tm.Move, period: float, label: str, *,
-               s: float, segment: int, t_offset: float = 0.0) -> TrajectoryPart:
+def joint_move(
+    cell,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    move: tm.Move,
+    period: float,
+    label: str,
+    *,
+    s: float,
+    segment: int,
+    t_offset: float = 0.0,
+) -> TrajectoryPart:
     """A rest-to-rest move between two active-joint configurations [rad], sampled every `period` [s].
 
     Raises:
@@ -57,8 +69,9 @@ def joint_move(cell, q_from: np.ndarray, q_to: np.ndarray, move: tm.Move, period
     for k in range(steps + 1):
         hit = cell.world.first_collision(q[k], segment, t_offset + float(times[k]), data)
         if hit is not None:
-            raise TimeLawInfeasible(f"the {label} move collides ({hit}) at t = {times[k]:.3f} s; choose another "
-                                    f"home configuration")
+            raise TimeLawInfeasible(
+                f"the {label} move collides ({hit}) at t = {times[k]:.3f} s; choose another home configuration"
+            )
     model, fdata = robot.full_model, robot.full_model.createData()
     qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
     tau = np.array([pin.rnea(model, fdata, qf[k], vf[k], af[k]) for k in range(steps + 1)])
@@ -66,9 +79,23 @@ def joint_move(cell, q_from: np.ndarray, q_to: np.ndarray, move: tm.Move, period
     over = np.abs(tau) > limit
     if over.any():
         k, j = np.argwhere(over)[0]
-        raise TimeLawInfeasible(f"the {label} move needs {abs(tau[k, j]):.1f} Nm on {robot.joint_names[j]} (limit "
-                                f"{limit[j]:.1f} Nm); lower task.{label}.acceleration or .jerk", joint=robot.joint_names[j])
+        raise TimeLawInfeasible(
+            f"the {label} move needs {abs(tau[k, j]):.1f} Nm on {robot.joint_names[j]} (limit "
+            f"{limit[j]:.1f} Nm); lower task.{label}.acceleration or .jerk",
+            joint=robot.joint_names[j],
+        )
     rest = np.zeros(steps + 1, dtype=bool)
     rest[0] = rest[-1] = True
-    return TrajectoryPart(label, times, np.full(steps + 1, s), qf, vf, af, tau, np.tile(cell.path(s), (steps + 1, 1)),
-                          np.zeros((steps + 1, 3)), np.full(steps + 1, -1), rest)
+    return TrajectoryPart(
+        label,
+        times,
+        np.full(steps + 1, s),
+        qf,
+        vf,
+        af,
+        tau,
+        np.tile(cell.path(s), (steps + 1, 1)),
+        np.zeros((steps + 1, 3)),
+        np.full(steps + 1, -1),
+        rest,
+    )

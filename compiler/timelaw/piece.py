@@ -13,9 +13,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..split import Subproblem
-from ..trajectory import TrajectoryPart
-from ..workcell import Workcell
+from tcmpc.model.split import Subproblem
+from tcmpc.model.workcell import Workcell
+from tcmpc.trajectory import TrajectoryPart
+
 from .coefficients import path_dynamics, segment_limits, segments_of, static_torque_violation
 from .geometric import JointPath
 from .reference import TimeLawInfeasible, time_optimal
@@ -99,8 +100,16 @@ def _finer(n: int) -> int | None:
     return larger[0] if larger else None
 
 
-def _sample(cell: Workcell, sub: Subproblem, joint_path: JointPath, lam_t: np.ndarray, lamd: np.ndarray,
-            lamdd: np.ndarray, label: str, times: np.ndarray) -> TrajectoryPart:
+def _sample(
+    cell: Workcell,
+    sub: Subproblem,
+    joint_path: JointPath,
+    lam_t: np.ndarray,
+    lamd: np.ndarray,
+    lamdd: np.ndarray,
+    label: str,
+    times: np.ndarray,
+) -> TrajectoryPart:
     robot = cell.robot
     data = robot.full_model.createData()
     q = joint_path.q(lam_t)
@@ -123,7 +132,10 @@ def _violation(cell: Workcell, part: TrajectoryPart) -> str | None:
     over_t = np.abs(part.tau) > torque * (1 + CHECK_SLACK)
     if over_t.any():
         k, j = np.argwhere(over_t)[0]
-        return f"torque of {cell.robot.joint_names[j]} {abs(part.tau[k, j]):.2f} Nm > {torque[k, j]:.2f} Nm at s = {part.s[k]:.4f} m"
+        return (
+            f"torque of {cell.robot.joint_names[j]} {abs(part.tau[k, j]):.2f} Nm > {torque[k, j]:.2f} Nm "
+            f"at s = {part.s[k]:.4f} m"
+        )
     if over_v.any():
         k, j = np.argwhere(over_v)[0]
         return f"velocity of {cell.robot.active_joints[j]} at s = {part.s[k]:.4f} m"
@@ -134,8 +146,7 @@ def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
     """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints."""
     velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
     active = cell.robot.active_index
-    return np.maximum(np.max(np.abs(part.tau) / torque, axis=1),
-                      np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
+    return np.maximum(np.max(np.abs(part.tau) / torque, axis=1), np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
 
 
 def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
@@ -178,7 +189,9 @@ def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label:
         raise TimeLawInfeasible(
             f"holding the path needs {value:.1f} Nm on {robot.joint_names[j]} at s = {s:.4f} m, above its limit "
             f"{limit:.1f} Nm (|g + J^T f_d| with the torque margin): no timing can be feasible",
-            joint=robot.joint_names[j], s=s)
+            joint=robot.joint_names[j],
+            s=s,
+        )
     reference = time_optimal(dynamics, joint_path)
     if task.time_law.grid is None:
         # Re-grid evenly in time along the time-optimal law, and solve again on that grid.
@@ -193,10 +206,21 @@ def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label:
     return PreparedPiece(lam, dynamics, reference, step, rest_step, part)
 
 
-def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: str, smoothing: float,
-               period: float, *, reference_only: bool = False, start_time: float = 0.0,
-               prepared: PreparedPiece | None = None, width: float | None = None, dwell_after: bool = False,
-               largest_step: float | None = None) -> tuple[TrajectoryPart, PieceTiming, float]:
+def time_piece(  # noqa: C901, PLR0915 -- to be split up
+    cell: Workcell,
+    sub: Subproblem,
+    joint_path: JointPath,
+    label: str,
+    smoothing: float,
+    period: float,
+    *,
+    reference_only: bool = False,
+    start_time: float = 0.0,
+    prepared: PreparedPiece | None = None,
+    width: float | None = None,
+    dwell_after: bool = False,
+    largest_step: float | None = None,
+) -> tuple[TrajectoryPart, PieceTiming, float]:
     """Time one joint path between two rests and sample it (with toppra's law alone if `reference_only`).
 
     `width` is the moving average's [s] (default FILTER_WIDTH * smoothing). With moving obstacles the piece may
@@ -215,8 +239,21 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
     prepared = prepared or prepare_piece(cell, sub, joint_path, label, period)
     lam, dynamics, reference = prepared.lam, prepared.dynamics, prepared.reference
     if reference_only:
-        return prepared.part, PieceTiming(reference.duration, reference.duration, "toppra", len(lam) - 1,
-                                          reference.solve_time, 0.0, 0.0, 0, "not run"), 0.0
+        return (
+            prepared.part,
+            PieceTiming(
+                reference.duration,
+                reference.duration,
+                "toppra",
+                len(lam) - 1,
+                reference.solve_time,
+                0.0,
+                0.0,
+                0,
+                "not run",
+            ),
+            0.0,
+        )
     width = FILTER_WIDTH * smoothing if width is None else width
     windows, delay0 = None, 0.0
     if cell.scene.moving:
@@ -246,14 +283,36 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         warm = np.minimum(reference.x if windows is None else _planned_speed(joint_path, lam), tightened.xmax)
         # The penalty counts the steps as an average of FILTER_WIDTH would spread them, whatever this piece's own
         # width: with the piece's (which grows with `smoothing`) the penalty's weight would fall as smoothing rises.
-        smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, warm, period,
-                            FILTER_WIDTH / period, windows, delay0, torque_rate)
+        smooth = smooth_law(
+            tightened,
+            smoothing,
+            reference.duration,
+            robot.full_limits.torque,
+            warm,
+            period,
+            FILTER_WIDTH / period,
+            windows,
+            delay0,
+            torque_rate,
+        )
         if not smooth.ok:  # IPOPT sometimes stalls from toppra's extreme law; a slower start usually converges
-            smooth = smooth_law(tightened, smoothing, reference.duration, robot.full_limits.torque, 0.25 * warm,
-                                period, FILTER_WIDTH / period, windows, delay0, torque_rate)
+            smooth = smooth_law(
+                tightened,
+                smoothing,
+                reference.duration,
+                robot.full_limits.torque,
+                0.25 * warm,
+                period,
+                FILTER_WIDTH / period,
+                windows,
+                delay0,
+                torque_rate,
+            )
         if windows is not None and not smooth.ok:
-            raise TimeLawInfeasible(f"{label}: no timing keeps the planned path clear of the moving obstacles within "
-                                    f"the limits (IPOPT: {smooth.status})")
+            raise TimeLawInfeasible(
+                f"{label}: no timing keeps the planned path clear of the moving obstacles within "
+                f"the limits (IPOPT: {smooth.status})"
+            )
         solve_time += smooth.solve_time
         build_time += smooth.build_time
         if smooth.ok:
@@ -281,8 +340,17 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
         ratio = _ratios(cell, part)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
         if not len(over):
-            timing = PieceTiming(duration + spread, reference.duration, law, len(lam) - 1, reference.solve_time,
-                                 solve_time, build_time, smooth.iterations, smooth.status)
+            timing = PieceTiming(
+                duration + spread,
+                reference.duration,
+                law,
+                len(lam) - 1,
+                reference.solve_time,
+                solve_time,
+                build_time,
+                smooth.iterations,
+                smooth.status,
+            )
             return part, timing, smooth.delay
         # The filtered sample at t depends on the law over [t - width, t]: lower the limits at the grid points
         # there (and one beyond on each side) by the excess, and solve again.
@@ -305,8 +373,19 @@ def time_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label: st
             ends = duration + width
             if not dwell_after:
                 ends = periods(ends, period) * period  # the samples at rest to the next whole period belong to it
-            timing = PieceTiming(ends, reference.duration, law + f", slowed by {stretch:.3f}", len(lam) - 1,
-                                 reference.solve_time, solve_time, build_time, smooth.iterations, smooth.status)
+            timing = PieceTiming(
+                ends,
+                reference.duration,
+                law + f", slowed by {stretch:.3f}",
+                len(lam) - 1,
+                reference.solve_time,
+                solve_time,
+                build_time,
+                smooth.iterations,
+                smooth.status,
+            )
             return part, timing, 0.0
-    raise TimeLawInfeasible(f"{label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
-                            f"{_violation(cell, part)}")
+    raise TimeLawInfeasible(
+        f"{label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
+        f"{_violation(cell, part)}"
+    )

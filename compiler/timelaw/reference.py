@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import TcmpcError
+from tcmpc.errors import TcmpcError
+
 from .coefficients import PathDynamics
 
 _BIG = 1e8  # an upper bound of lambda-dot^2 where the velocity limits set none [rad^2/s^2]
@@ -100,8 +101,13 @@ def time_optimal(dynamics: PathDynamics, joint_path) -> TimeOptimal:
     """
     started = time.perf_counter()
     toppra, torque, velocity = _constraints(dynamics)
-    algorithm = toppra.algorithm.TOPPRA([velocity, torque], _Path(joint_path), gridpoints=dynamics.lam,
-                                        solver_wrapper="seidel", parametrizer="ParametrizeConstAccel")
+    algorithm = toppra.algorithm.TOPPRA(
+        [velocity, torque],
+        _Path(joint_path),
+        gridpoints=dynamics.lam,
+        solver_wrapper="seidel",
+        parametrizer="ParametrizeConstAccel",
+    )
     try:
         _, sd, _ = algorithm.compute_parameterization(0.0, 0.0)
     except (ValueError, RuntimeError, ArithmeticError) as exc:  # toppra's own failures (e.g. its LP solver)

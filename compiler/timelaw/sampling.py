@@ -66,8 +66,9 @@ def law_duration(lam: np.ndarray, x: np.ndarray, width: float = 0.0) -> float:
     return float(node_times(lam, x)[-1]) + width
 
 
-def sample_at(lam: np.ndarray, x: np.ndarray, times: np.ndarray,
-              width: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def sample_at(
+    lam: np.ndarray, x: np.ndarray, times: np.ndarray, width: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """lambda, lambda-dot, lambda-ddot at the given times [s], filtered over `width` [s] if it is positive."""
     law = _Law(lam, x)
     times = np.asarray(times, dtype=float)
@@ -81,8 +82,9 @@ def sample_at(lam: np.ndarray, x: np.ndarray, times: np.ndarray,
     return times, filtered, filtered_rate, filtered_acceleration
 
 
-def sample_law(lam: np.ndarray, x: np.ndarray, period: float,
-               width: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def sample_law(
+    lam: np.ndarray, x: np.ndarray, period: float, width: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The law at t = 0, period, 2 period, ... until its end (with the filter), rounded up to a whole period so
     that it ends at rest on a sample."""
     n = periods(law_duration(lam, x, width), period)

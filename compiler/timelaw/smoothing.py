@@ -115,24 +115,51 @@ class _Solver:
             opti.subject_to(opti.bounded(lo, times, hi))
             self.windows = (delay, lo, hi, start)
         opti.minimize((duration + delay) / t_ref + weight * RATE_WEIGHT * rate)
-        opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
-                    {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500,
-                     "bound_relax_factor": 0.0})
+        opti.solver(
+            "ipopt",
+            {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
+            {
+                "tol": 1e-9,
+                "acceptable_tol": 1e-6,
+                "mu_strategy": "adaptive",
+                "max_iter": 500,
+                "bound_relax_factor": 0.0,
+            },
+        )
         self.opti, self.x = opti, x
         self.params = (A, B, C, tau_max, xmax, dlam, weight, t_ref, tau_scale, period, spread, rate_max)
         self.build_time = time.perf_counter() - started
         self._fresh = True
 
-    def solve(self, dynamics: PathDynamics, weight: float, t_ref: float, tau_scale: np.ndarray,
-              x0: np.ndarray, output_period: float, spread_periods: float, windows: TimeWindows | None = None,
-              delay0: float = 0.0, torque_rate: float | None = None) -> SmoothLaw:
+    def solve(
+        self,
+        dynamics: PathDynamics,
+        weight: float,
+        t_ref: float,
+        tau_scale: np.ndarray,
+        x0: np.ndarray,
+        output_period: float,
+        spread_periods: float,
+        windows: TimeWindows | None = None,
+        delay0: float = 0.0,
+        torque_rate: float | None = None,
+    ) -> SmoothLaw:
         A, B, C, tau_max, xmax, dlam, w, t, scale, period, spread, rate = self.params
         opti = self.opti
-        for parameter, value in ((A, dynamics.A), (B, dynamics.B), (C, dynamics.C), (tau_max, dynamics.tau_max),
-                                 (xmax, np.minimum(dynamics.xmax, 1e8)), (dlam, np.diff(dynamics.lam)),
-                                 (w, weight), (t, t_ref), (scale, tau_scale.reshape(1, -1)),
-                                 (period, output_period), (spread, max(spread_periods, 1.0)),
-                                 (rate, 0.0 if torque_rate is None else torque_rate)):
+        for parameter, value in (
+            (A, dynamics.A),
+            (B, dynamics.B),
+            (C, dynamics.C),
+            (tau_max, dynamics.tau_max),
+            (xmax, np.minimum(dynamics.xmax, 1e8)),
+            (dlam, np.diff(dynamics.lam)),
+            (w, weight),
+            (t, t_ref),
+            (scale, tau_scale.reshape(1, -1)),
+            (period, output_period),
+            (spread, max(spread_periods, 1.0)),
+            (rate, 0.0 if torque_rate is None else torque_rate),
+        ):
             opti.set_value(parameter, value)
         opti.set_initial(self.x, x0)
         if self.windows is not None:
@@ -156,8 +183,15 @@ class _Solver:
         x = np.maximum(x, 0.0)
         x[0] = x[-1] = 0.0
         build_time, self._fresh = (self.build_time if self._fresh else 0.0), False
-        return SmoothLaw(x, duration_of(dynamics.lam, x), str(stats.get("return_status", "unknown")),
-                         int(stats.get("iter_count", -1)), elapsed, build_time, delay_value)
+        return SmoothLaw(
+            x,
+            duration_of(dynamics.lam, x),
+            str(stats.get("return_status", "unknown")),
+            int(stats.get("iter_count", -1)),
+            elapsed,
+            build_time,
+            delay_value,
+        )
 
 
 @lru_cache(maxsize=16)
@@ -167,9 +201,18 @@ def solver(n: int, m: int, windows: bool = False, rated: bool = False) -> _Solve
     return _Solver(n, m, windows, rated)
 
 
-def smooth_law(dynamics: PathDynamics, smoothing: float, t_ref: float, tau_scale: np.ndarray, x_warm: np.ndarray,
-               period: float = 1e-3, spread: float = 1.0, windows: TimeWindows | None = None,
-               delay0: float = 0.0, torque_rate: float | None = None) -> SmoothLaw:
+def smooth_law(
+    dynamics: PathDynamics,
+    smoothing: float,
+    t_ref: float,
+    tau_scale: np.ndarray,
+    x_warm: np.ndarray,
+    period: float = 1e-3,
+    spread: float = 1.0,
+    windows: TimeWindows | None = None,
+    delay0: float = 0.0,
+    torque_rate: float | None = None,
+) -> SmoothLaw:
     """Solve the smoothed law on one joint path's grid, warm started from `x_warm` (toppra's, or the planner's).
 
     `period` is the output period [s] the steps are measured on, `spread` how many periods the sampler spreads an
@@ -178,4 +221,5 @@ def smooth_law(dynamics: PathDynamics, smoothing: float, t_ref: float, tau_scale
     """
     warm = x_warm if windows is not None else 0.95**2 * x_warm
     return solver(dynamics.n, dynamics.A.shape[1], windows is not None, torque_rate is not None).solve(
-        dynamics, smoothing, t_ref, tau_scale, warm, period, spread, windows, delay0, torque_rate)
+        dynamics, smoothing, t_ref, tau_scale, warm, period, spread, windows, delay0, torque_rate
+    )

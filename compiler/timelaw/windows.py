@@ -12,12 +12,14 @@ import math
 
 import numpy as np
 
-from ..collision import CollisionWorld
+from tcmpc.model.collision import CollisionWorld
+
 from .smoothing import TimeWindows
 
 
-def free_windows(world: CollisionWorld, q: np.ndarray, segments: np.ndarray, planned: np.ndarray,
-                 start: float) -> TimeWindows:
+def free_windows(
+    world: CollisionWorld, q: np.ndarray, segments: np.ndarray, planned: np.ndarray, start: float
+) -> TimeWindows:
     """Windows [lo, hi] of absolute time [s] around the planned times of configurations q (shape (n, nq))."""
     obstacles = [o for o in world.scene.obstacles if o.moving]
     if not obstacles:

@@ -1,0 +1,83 @@
+"""The desired contact force f_d(s): a magnitude per contact segment along the surface's inward normal.
+
+The ramp form rises from 0 with a quintic smoothstep (C2: force, its rate and its second derivative continuous), so
+that torques stay continuous when a contact is made at speed. The profile form is piecewise linear.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tcmpc.task import model as tm
+
+from .paths import Path
+
+
+def smoothstep(x: np.ndarray) -> np.ndarray:
+    """The quintic smoothstep 6x^5 - 15x^4 + 10x^3 on [0, 1] (0 and 1 outside): C2 with zero slope at both ends."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * x * (x * (6.0 * x - 15.0) + 10.0)
+
+
+def force_magnitude(force: tm.Force, length: float, d: np.ndarray) -> np.ndarray:
+    """The force [N] pressed at distances d [m] from the start of a segment of `length` [m]."""
+    d = np.asarray(d, dtype=float)
+    if force.profile is not None:
+        table = np.asarray(force.profile, dtype=float)
+        return np.interp(d, table[:, 0], table[:, 1])
+    magnitude = float(force.normal)
+    if force.ramp <= 0.0:
+        return np.full(d.shape, magnitude)
+    rise = smoothstep(d / force.ramp)
+    fall = smoothstep((length - d) / force.ramp)
+    return magnitude * np.minimum(rise, fall)
+
+
+class ForceProfile:
+    """f_d(s) in the world frame [N]: what the tool tip presses on the surfaces, zero off contact."""
+
+    def __init__(self, task: tm.Task, path: Path) -> None:
+        surfaces = {s.name: s for s in task.scene.surfaces}
+        self.path = path
+        self.inward = []
+        self.forces = []
+        for segment in task.task.path:
+            surface = surfaces.get(segment.contact) if segment.contact else None
+            if surface is None or segment.force is None:
+                self.inward.append(None)
+                self.forces.append(None)
+                continue
+            n = np.asarray(surface.normal, dtype=float)
+            self.inward.append(-n / np.linalg.norm(n))
+            self.forces.append(segment.force)
+
+    @property
+    def any(self) -> bool:
+        """True if the task presses anywhere."""
+        return any(f is not None for f in self.forces)
+
+    def magnitude(self, s, segment: np.ndarray | None = None) -> np.ndarray:
+        """|f_d| [N] at s (shape like s). `segment` chooses the segment at junctions (default: the one starting)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        idx = self.path.segment_index(s) if segment is None else np.broadcast_to(segment, s.shape)
+        out = np.zeros(s.shape)
+        for k in np.unique(idx):
+            if self.forces[k] is None:
+                continue
+            mask = idx == k
+            length = self.path.segments[k].length
+            out[mask] = force_magnitude(self.forces[k], length, s[mask] - self.path.offsets[k])
+        return out
+
+    def __call__(self, s, segment: np.ndarray | None = None) -> np.ndarray:
+        """f_d [N] at s, world frame. Shape (n, 3) for an array s, (3,) for a scalar."""
+        scalar = np.ndim(s) == 0
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        idx = self.path.segment_index(s) if segment is None else np.broadcast_to(segment, s.shape)
+        mags = self.magnitude(s, idx)
+        out = np.zeros((s.size, 3))
+        for k in np.unique(idx):
+            if self.inward[k] is not None:
+                mask = idx == k
+                out[mask] = mags[mask, None] * self.inward[k]
+        return out[0] if scalar else out

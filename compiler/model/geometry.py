@@ -1,0 +1,41 @@
+"""Small geometric helpers: rotations from the task file's roll-pitch-yaw in degrees, poses, interpolation, and how
+a sampled path turns between its steps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from tcmpc.constants import DEG
+from tcmpc.task.model import Pose
+
+
+def rotation_rpy_deg(rpy: tuple[float, float, float]) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) from [roll, pitch, yaw] in [deg] (the URDF convention). Shape (3, 3)."""
+    return pin.rpy.rpyToMatrix(*(float(a) * DEG for a in rpy))
+
+
+def se3(pose: Pose) -> pin.SE3:
+    """A task-file pose as a Pinocchio placement (world frame)."""
+    return pin.SE3(rotation_rpy_deg(pose.rpy), np.asarray(pose.xyz, dtype=float))
+
+
+def interpolate_se3(a: pin.SE3, b: pin.SE3, alpha: float) -> pin.SE3:
+    """Linear interpolation of position and geodesic (slerp) interpolation of orientation, alpha in [0, 1]."""
+    rotation = a.rotation @ pin.exp3(alpha * pin.log3(a.rotation.T @ b.rotation))
+    return pin.SE3(rotation, (1.0 - alpha) * a.translation + alpha * b.translation)
+
+
+def turn_cosines(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For samples of a path (shape (n, d)): the cosine of the angle between each two consecutive steps (n - 2)
+    and the length of every step (n - 1)."""
+    steps = np.diff(points, axis=0)
+    norms = np.linalg.norm(steps, axis=1)
+    cos = np.einsum("ij,ij->i", steps[:-1], steps[1:]) / np.maximum(norms[:-1] * norms[1:], 1e-300)
+    return cos, norms
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """v / |v| (v must not be zero)."""
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)

@@ -1,0 +1,146 @@
+"""The scene: obstacles (static or moving on known waypoints), their poses at time t, and contact surfaces."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from tcmpc.task import model as tm
+
+from .geometry import interpolate_se3, rotation_rpy_deg, se3, unit
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A primitive solid in its own frame: kind "box" (half extents), "sphere", "cylinder" or "capsule" (along z)."""
+
+    kind: str
+    half_extents: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+    half_length: float = 0.0
+
+    @staticmethod
+    def of(obstacle: tm.Obstacle) -> Shape:
+        if obstacle.box is not None:
+            return Shape("box", half_extents=tuple(0.5 * float(x) for x in obstacle.box))
+        if obstacle.sphere is not None:
+            return Shape("sphere", radius=obstacle.sphere.radius)
+        if obstacle.cylinder is not None:
+            return Shape("cylinder", radius=obstacle.cylinder.radius, half_length=obstacle.cylinder.length / 2)
+        return Shape("capsule", radius=obstacle.capsule.radius, half_length=obstacle.capsule.length / 2)
+
+    def signed_distance(self, p: np.ndarray) -> np.ndarray:
+        """Signed distance [m] from points p (shape (n, 3), shape frame) to the solid: negative inside."""
+        p = np.atleast_2d(p)
+        if self.kind == "sphere":
+            return np.linalg.norm(p, axis=1) - self.radius
+        if self.kind == "box":
+            q = np.abs(p) - np.asarray(self.half_extents)
+            outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+            return outside + np.minimum(q.max(axis=1), 0.0)
+        if self.kind == "capsule":
+            z = np.clip(p[:, 2], -self.half_length, self.half_length)
+            return np.linalg.norm(p - np.stack([np.zeros_like(z), np.zeros_like(z), z], axis=1), axis=1) - self.radius
+        # Cylinder: the 2-D box distance in (radial, axial).
+        q = np.stack([np.linalg.norm(p[:, :2], axis=1) - self.radius, np.abs(p[:, 2]) - self.half_length], axis=1)
+        return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+@dataclass(frozen=True)
+class SceneObstacle:
+    """An obstacle with its shape and placement; a moving one interpolates its waypoints."""
+
+    name: str
+    shape: Shape
+    pose: pin.SE3
+    waypoint_times: tuple[float, ...] = ()
+    waypoint_poses: tuple[pin.SE3, ...] = ()
+
+    @property
+    def moving(self) -> bool:
+        return bool(self.waypoint_times)
+
+    def placement(self, t: float = 0.0) -> pin.SE3:
+        """oMobstacle at time t [s]; a moving one rests at its first waypoint before it and at its last after it."""
+        if not self.moving:
+            return self.pose
+        times = self.waypoint_times
+        if t <= times[0]:
+            return self.waypoint_poses[0]
+        if t >= times[-1]:
+            return self.waypoint_poses[-1]
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        alpha = (t - times[k]) / (times[k + 1] - times[k])
+        return interpolate_se3(self.waypoint_poses[k], self.waypoint_poses[k + 1], alpha)
+
+    def max_speed(self, lever: float = 0.0) -> float:
+        """Upper bound of the speed of any point of the obstacle within `lever` [m] of its origin [m/s]."""
+        if not self.moving:
+            return 0.0
+        best = 0.0
+        for k in range(len(self.waypoint_times) - 1):
+            dt = self.waypoint_times[k + 1] - self.waypoint_times[k]
+            a, b = self.waypoint_poses[k], self.waypoint_poses[k + 1]
+            dp = np.linalg.norm(b.translation - a.translation)
+            dr = np.linalg.norm(pin.log3(a.rotation.T @ b.rotation))
+            best = max(best, (dp + dr * lever) / dt)
+        return best
+
+    def bounding_radius(self) -> float:
+        """Radius of a sphere about the obstacle's origin that holds it [m]."""
+        s = self.shape
+        if s.kind == "box":
+            return float(np.linalg.norm(s.half_extents))
+        return s.radius + s.half_length
+
+    def signed_distance(self, points: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Signed distance [m] from world points (shape (n, 3)) to the obstacle at time t."""
+        m = self.placement(t)
+        local = (np.atleast_2d(points) - m.translation) @ m.rotation
+        return self.shape.signed_distance(local)
+
+
+@dataclass(frozen=True)
+class ContactSurface:
+    """A plane on an obstacle's boundary: a point on it and its outward unit normal."""
+
+    name: str
+    obstacle: str
+    point: np.ndarray
+    normal: np.ndarray
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything around the robot, in SI units."""
+
+    clearance: float
+    obstacles: tuple[SceneObstacle, ...]
+    surfaces: dict
+
+    def obstacle(self, name: str) -> SceneObstacle:
+        return next(o for o in self.obstacles if o.name == name)
+
+    @property
+    def moving(self) -> bool:
+        return any(o.moving for o in self.obstacles)
+
+
+def build_scene(scene: tm.Scene) -> Scene:
+    """The scene of a task (names must be unique and shapes valid: lint checks that first)."""
+    obstacles = []
+    for o in scene.obstacles:
+        times = tuple(w.t for w in o.motion) if o.motion else ()
+        poses = (
+            tuple(pin.SE3(rotation_rpy_deg(w.rpy), np.asarray(w.xyz, dtype=float)) for w in o.motion)
+            if o.motion
+            else ()
+        )
+        obstacles.append(SceneObstacle(o.name, Shape.of(o), se3(o.pose), times, poses))
+    surfaces = {
+        s.name: ContactSurface(s.name, s.obstacle, np.asarray(s.point, dtype=float), unit(s.normal))
+        for s in scene.surfaces
+    }
+    return Scene(scene.clearance, tuple(obstacles), surfaces)

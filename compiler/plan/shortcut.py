@@ -1,0 +1,251 @@
+"""Shortcuts: fewer stops on a found path.
+
+Every self-motion and every change between forward and backward motion in a tree branch is a point where the
+robot must stop (the joint path turns a corner there). Once a branch reaches the last leaf, forward-only subpaths
+try to follow it from one of its stops to the end, the residual input steering the null space towards the branch's
+configurations (q' = J^+ y_d' + (I - J^+ J) (q_ref'(s) + K (q_ref(s) - q)), filtered along s, without the
+planner's cap on the null-space part: the reference bounds it); the first that gets through smoothly, from the
+earliest stop, replaces the rest of the branch. The reference is the branch smoothed along s by a Gaussian, so its
+corners at the stops become curves. A reconfiguration the branch made at rest
+(a self-motion at s_k, from q_b to q_a) is spread over the path before s_k in the reference: q_ref(s) gains
+smoothstep((s - s_k + L) / L) (q_a - q_b), so the forward motion is already reconfigured where the branch needed
+it, for each lead L of LEADS in turn. The result is checked like any planned subpath, and it still tracks the task
+path exactly; only its stops go.
+
+Across subproblems (`across_subproblems`): a subproblem that starts with a self-motion at rest has the one before
+it make that reconfiguration on its way (spread over the end of its reference the same way), and the later ones
+are followed again from where the one before now ends.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from tcmpc.model.forces import smoothstep
+from tcmpc.model.geometry import turn_cosines
+from tcmpc.model.kinematics import Kinematics
+
+from .checks import SampleChecker
+from .motion import Edge, first_order_edge, reference_rate
+from .problem import Problem
+from .result import PlannedPath
+
+#: Gain of the null-space feedback towards the branch's configurations [1/m].
+GAIN = 30.0
+#: A shortcut whose joint path turns by more than this between two steps is not taken [rad]: it would replace a
+#: stop by a kink the time law must crawl through.
+MAX_TURN = 0.1
+#: Path lengths over which a reconfiguration at rest is spread ahead of where the branch made it [m]; 0 follows the
+#: branch as it is (the jump smoothed by the feedback's filter only), math.inf spreads it from the stop on.
+LEADS = (0.0, 0.05, 0.1, 0.2, math.inf)
+#: Path length over which a subproblem followed from where the one before it ended returns to its own path [m].
+RETURN = 0.1
+#: Width (standard deviation) of the Gaussian the reference is smoothed with along s [m]: the branch's corners at
+#: its stops become curves the forward motion can follow at speed without a kink in its curvature (a torque step).
+SMOOTHING = 0.05
+
+
+def _largest_turn(q: np.ndarray) -> float:
+    cos, _ = turn_cosines(q)
+    return float(np.max(np.arccos(np.clip(cos, -1.0, 1.0)))) if len(cos) else 0.0
+
+
+def _reference(problem: Problem, path: PlannedPath) -> np.ndarray:
+    """For each grid point, the branch's last configuration at its s (after any detour there)."""
+    ref = np.full((len(problem.grid), path.q.shape[1]), np.nan)
+    index = np.clip(np.searchsorted(problem.grid, path.s - 1e-12), 0, len(problem.grid) - 1)
+    for k, g in enumerate(index):
+        ref[g] = path.q[k]
+    # Grid points the branch never stood on exactly keep the nearest configuration before them.
+    for g in range(1, len(ref)):
+        if np.isnan(ref[g, 0]):
+            ref[g] = ref[g - 1]
+    return ref
+
+
+def _reconfigurations(path: PlannedPath) -> list[tuple[float, np.ndarray]]:
+    """Each run of the branch's steps at one s (a self-motion, or a wait): its s [m] and q_a - q_b [rad]."""
+    still = np.flatnonzero(np.diff(path.s) == 0.0)
+    if not len(still):
+        return []
+    breaks = np.flatnonzero(np.diff(still) > 1)
+    firsts = np.concatenate([[still[0]], still[breaks + 1]])
+    lasts = np.concatenate([still[breaks], [still[-1]]])
+    return [(float(path.s[a]), path.q[b + 1] - path.q[a]) for a, b in zip(firsts, lasts)]
+
+
+def _anticipating(
+    problem: Problem,
+    reference: np.ndarray,
+    reconfigurations: list[tuple[float, np.ndarray]],
+    lead: float,
+    s_from: float,
+) -> np.ndarray:
+    """The reference with every reconfiguration at rest after s_from [m] spread over `lead` [m] of path before it
+    (no further back than s_from, where the shortcut starts on the branch)."""
+    if lead <= 0.0:
+        return reference
+    out = reference.copy()
+    grid = problem.grid
+    for s_k, displacement in reconfigurations:
+        if s_k <= s_from:
+            continue
+        length = min(lead, s_k - s_from)
+        before = (grid < s_k) & (grid >= s_k - length)
+        out[before] += smoothstep((grid[before] - (s_k - length)) / length)[:, None] * displacement
+    return out
+
+
+def shortcut(problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath) -> PlannedPath:
+    """The branch with as many of its stops replaced by one forward motion as the checks allow."""
+    stops = np.flatnonzero(path.rest)[:-1]
+    if len(stops) <= 1:
+        return path
+    base = _reference(problem, path)
+    reconfigurations = _reconfigurations(path)
+    leaf_of = {float(s): k for k, s in enumerate(problem.leaves)}
+    for stop in stops:
+        leaf = leaf_of.get(float(path.s[stop]))
+        if leaf is None or leaf >= problem.n_leaves - 1:
+            continue
+        for lead in LEADS:
+            reference = _smoothed(problem, _anticipating(problem, base, reconfigurations, lead, float(path.s[stop])))
+            edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf, reference)
+            if edges is not None:
+                return _joined(path, stop, edges)
+    return path
+
+
+def _joined(path: PlannedPath, stop: int, edges: list[Edge]) -> PlannedPath:
+    """The path up to its sample `stop`, then the edges, at rest at the end."""
+    s = np.concatenate([path.s[: stop + 1]] + [e.s[1:] for e in edges])
+    qs = np.concatenate([path.q[: stop + 1]] + [e.q[1:] for e in edges])
+    ts = np.concatenate([path.t[: stop + 1]] + [e.t[1:] for e in edges])
+    rest = np.concatenate([path.rest[: stop + 1]] + [np.zeros(len(e.s) - 1, dtype=bool) for e in edges])
+    rest[-1] = True
+    return PlannedPath(s, qs, ts, rest)
+
+
+def _leading_reconfiguration(path: PlannedPath) -> np.ndarray | None:
+    """q_a - q_b of the self-motion the path starts with at rest (before it moves along s) [rad], or None."""
+    moved = np.flatnonzero(np.diff(path.s) != 0.0)
+    first = int(moved[0]) if len(moved) else len(path.s) - 1
+    return path.q[first] - path.q[0] if first > 0 else None
+
+
+def _ahead_of_the_end(
+    problem: Problem, reference: np.ndarray, displacement: np.ndarray, lead: float, s_from: float
+) -> np.ndarray:
+    """The reference reconfigured by `displacement` at its end, spread over `lead` [m] of path before it."""
+    grid = problem.grid
+    length = min(lead, grid[-1] - s_from)
+    before = grid >= grid[-1] - length
+    out = reference.copy()
+    out[before] += smoothstep((grid[before] - (grid[-1] - length)) / max(length, 1e-12))[:, None] * displacement
+    return out
+
+
+def across_subproblems(
+    problems: list[Problem], kins: list[Kinematics], checkers: list[SampleChecker], paths: list[PlannedPath]
+) -> list[PlannedPath] | None:
+    """The subproblems' paths with each reconfiguration at rest that starts a subproblem made on the way there.
+
+    A subproblem that starts with a self-motion (the one before it ended where going on collides) costs a stop
+    more than the task's own: the subproblem before it follows its path, from one of its stops (the earliest that
+    gets through), with that self-motion spread over its end (for each lead of LEADS in turn), and every later one
+    follows its own path from where the one before now ends. None when no subproblem starts with a self-motion, or
+    nothing gets every subproblem through.
+    """
+    starts = [_leading_reconfiguration(p) for p in paths]
+    changed = [k for k in range(1, len(paths)) if starts[k] is not None]
+    if not changed:
+        return None
+    first = changed[0] - 1
+    leaf_of = {float(s): k for k, s in enumerate(problems[first].leaves)}
+    stops = [int(i) for i in np.flatnonzero(paths[first].rest[:-1]) if float(paths[first].s[i]) in leaf_of]
+    for stop in stops:
+        for lead in LEADS[1:]:
+            followed = _follow_on(problems, kins, checkers, paths, starts, first, stop, leaf_of, lead)
+            if followed is not None:
+                return followed
+    return None
+
+
+def _follow_on(
+    problems: list[Problem],
+    kins: list[Kinematics],
+    checkers: list[SampleChecker],
+    paths: list[PlannedPath],
+    starts: list[np.ndarray | None],
+    first: int,
+    stop: int,
+    leaf_of: dict[float, int],
+    lead: float,
+) -> list[PlannedPath] | None:
+    """Subproblem `first` followed from its sample `stop`, every later one from where the one before ends."""
+    out = list(paths[:first])
+    for k in range(first, len(paths)):
+        problem, kin, checker, path = problems[k], kins[k], checkers[k], paths[k]
+        s_from = float(path.s[stop]) if k == first else float(problem.grid[0])
+        base = _anticipating(problem, _reference(problem, path), _reconfigurations(path), lead, s_from)
+        if k + 1 < len(paths) and starts[k + 1] is not None:
+            base = _ahead_of_the_end(problem, base, starts[k + 1], lead, s_from)
+        reference = _smoothed(problem, base)
+        if k == first:
+            edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf_of[s_from], reference)
+            followed = None if edges is None else _joined(path, stop, edges)
+        else:
+            q, t = out[-1].q[-1], float(out[-1].t[-1])
+            # The subproblem before ends near, not at, this one's configuration after its self-motion (the
+            # feedback lags the reconfiguration): the reference starts where it ended and returns to this path
+            # smoothly, instead of the feedback turning the joint path at once.
+            grid = problem.grid
+            back = 1.0 - smoothstep(np.clip((grid - grid[0]) / RETURN, 0.0, 1.0))
+            reference = reference + back[:, None] * (q - reference[0])
+            # Where the subproblem before now ends, standing still must be possible with this one's force.
+            tau = kin.holding_torques(q, problem.force[0])
+            if (
+                checker.holding_torque(tau, problem.torque_limit[0], int(problem.segment[0]), float(problem.grid[0]))
+                is not None
+            ):
+                return None
+            edges = _follow(problem, kin, checker, q, t, 0, reference)
+            start = PlannedPath(path.s[:1], q[None, :], np.array([t]), np.ones(1, dtype=bool))
+            followed = None if edges is None else _joined(start, 0, edges)
+        if followed is None:
+            return None
+        out.append(followed)
+    return out
+
+
+def _smoothed(problem: Problem, reference: np.ndarray) -> np.ndarray:
+    """The reference smoothed along s by a Gaussian of SMOOTHING [m]."""
+    if SMOOTHING <= 0.0 or len(reference) < 3:
+        return reference
+    spacing = float(np.mean(np.diff(problem.grid)))
+    return gaussian_filter1d(reference, SMOOTHING / spacing, axis=0, mode="nearest")
+
+
+def _follow(
+    problem: Problem, kin: Kinematics, checker: SampleChecker, q: np.ndarray, t: float, leaf: int, reference: np.ndarray
+) -> list[Edge] | None:
+    """Forward edges from q at time t [s] (at rest on `leaf`) to the last leaf, following `reference`; None where
+    one is rejected or the joint path turns too sharply."""
+    # The filter starts from the reference's own rate (unless the reference jumps there): starting from zero,
+    # the null-space part would build up over the first steps and the joint path turn there.
+    g0 = int(problem.leaf_index[leaf])
+    w = reference_rate(problem, reference, g0, g0 + 1)
+    edges: list[Edge] = []
+    for k in range(leaf, problem.n_leaves - 1):
+        edge = first_order_edge(
+            problem, kin, checker, q, t, k, 1, w, w, reference=reference, gain=GAIN, null_space_ratio=math.inf
+        )
+        if not isinstance(edge, Edge):
+            return None
+        edges.append(edge)
+        q, t, w = edge.end, float(edge.t[-1]), edge.w_end
+    chain = np.concatenate([edges[0].q] + [e.q[1:] for e in edges[1:]])
+    return None if _largest_turn(chain) > MAX_TURN else edges

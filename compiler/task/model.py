@@ -1,0 +1,345 @@
+"""The task model, format 1: what a task file says, typed and immutable.
+
+Values keep the units of the file (lengths in metres, forces in newtons, times in seconds, angles in degrees); the
+stages that compute convert angles to radians where they read them. Each field's description, unit and range are
+declared here once (see `tcmpc.fields`) and shared by the loader, the JSON Schema and the lint rules.
+`Task.source` maps every node back to its file, line and column.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Literal
+
+from .fields import spec
+from .sourcemap import SourceMap
+
+Vec3 = tuple[float, float, float]
+FORMAT_VERSION = 1
+OUTPUT_FORMATS = ("csv", "fmu", "modelica", "c", "plots")
+
+_EMPTY: Mapping = MappingProxyType({})
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A rigid placement: translation, then roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll), as in URDF)."""
+
+    xyz: Vec3 = spec("translation", default=(0.0, 0.0, 0.0), unit="m")
+    rpy: Vec3 = spec("roll, pitch, yaw about the fixed x, y, z axes", default=(0.0, 0.0, 0.0), unit="deg")
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A solid cylinder along its local z axis, centred on its pose."""
+
+    radius: float = spec("radius", unit="m")
+    length: float = spec("length along z", unit="m")
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A solid sphere centred on its pose."""
+
+    radius: float = spec("radius", unit="m")
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A cylinder with hemispherical ends along its local z axis, centred on its pose; `length` excludes the ends."""
+
+    radius: float = spec("radius", unit="m")
+    length: float = spec("length of the cylindrical part along z", unit="m")
+
+
+@dataclass(frozen=True)
+class ToolShape:
+    """The collision body of the tool, along the flange z axis from the flange (a box or sphere centred at tip/2)."""
+
+    ONE_OF = (("cylinder", "capsule", "sphere", "box"),)
+    cylinder: Cylinder | None = spec("a cylinder from the flange along its z axis", default=None)
+    capsule: Capsule | None = spec("a capsule from the flange along its z axis", default=None)
+    sphere: Sphere | None = spec("a sphere centred half-way to the tip", default=None)
+    box: Vec3 | None = spec("a box of these full extents centred half-way to the tip", default=None, unit="m")
+
+
+@dataclass(frozen=True)
+class Tool:
+    """The tool on the robot's flange and its task point (the tip)."""
+
+    tip: Vec3 = spec("the task point in the flange frame", default=(0.0, 0.0, 0.0), unit="m")
+    shape: ToolShape | None = spec("collision body of the tool; none means the tool is not checked", default=None)
+    frame: str | None = spec(
+        "the model frame the tool is mounted on; default: the model's flange "
+        "(`flange` on kuka_lwr4, the last link of a URDF)",
+        default=None,
+    )
+    mass: float = spec("mass of the tool, at half the way to the tip", default=0.0, unit="kg", minimum=0.0)
+
+
+@dataclass(frozen=True)
+class JointLimit:
+    """Limits of one joint that replace the model's values (absolute values, not scaled)."""
+
+    position: float | tuple[float, float] | None = spec(
+        "position limit: a number for +-value, or [lower, upper]", default=None, unit="deg"
+    )
+    velocity: float | None = spec("velocity limit", default=None, unit="deg/s", exclusive_minimum=0.0)
+    torque: float | None = spec("torque limit", default=None, unit="Nm", exclusive_minimum=0.0)
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """Limits that replace or scale the model's."""
+
+    velocity_scale: float = spec(
+        "factor on every velocity limit of the model", default=1.0, exclusive_minimum=0.0, maximum=1.0
+    )
+    torque_scale: float = spec(
+        "factor on every torque limit of the model", default=1.0, exclusive_minimum=0.0, maximum=1.0
+    )
+    joints: Mapping[str, JointLimit] = spec("per joint: position, velocity, torque", default=_EMPTY)
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Which robot, where it stands, its tool, its frozen joints and where it starts."""
+
+    ONE_OF = (("model", "urdf"),)
+    model: str | None = spec("a built-in model: kuka_lwr4", default=None)
+    urdf: str | None = spec("a URDF file, relative to the task file", default=None)
+    base: Pose = spec("robot base in the world frame", default=Pose())
+    tool: Tool = spec("the tool and its tip", default=Tool())
+    frozen: Mapping[str, float] = spec("joints held fixed, by name", default=_EMPTY, unit="deg")
+    q_init: tuple[float, ...] | None = spec(
+        "start configuration of the active (not frozen) joints, in model order; if left out, inverse kinematics "
+        "from task.start",
+        default=None,
+        unit="deg",
+    )
+    limits: RobotLimits = spec("limits that replace or scale the model's", default=RobotLimits())
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A pose of a moving obstacle at time t (linear interpolation between waypoints)."""
+
+    t: float = spec("time from the start of the plan", unit="s", minimum=0.0)
+    xyz: Vec3 = spec("position", unit="m")
+    rpy: Vec3 = spec("orientation", default=(0.0, 0.0, 0.0), unit="deg")
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A solid the robot must keep `scene.clearance` from; with `motion`, it moves on known waypoints."""
+
+    ONE_OF = (("box", "cylinder", "sphere", "capsule"),)
+    name: str = spec("unique name, used by surfaces and in reports")
+    box: Vec3 | None = spec("a box of these full extents, centred on its pose", default=None, unit="m")
+    cylinder: Cylinder | None = spec("a cylinder along the local z axis", default=None)
+    sphere: Sphere | None = spec("a sphere", default=None)
+    capsule: Capsule | None = spec("a capsule along the local z axis", default=None)
+    pose: Pose = spec("placement in the world frame (a moving obstacle follows its `motion` instead)", default=Pose())
+    motion: tuple[Waypoint, ...] | None = spec(
+        "waypoints {t, xyz, rpy} with strictly increasing t; at rest before the first and after the last",
+        default=None,
+        min_items=1,
+    )
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A plane on an obstacle's boundary that the tool may touch and press on."""
+
+    name: str = spec("unique name, used by path segments' `contact`")
+    obstacle: str = spec("the obstacle this surface belongs to")
+    point: Vec3 = spec("a point of the surface", unit="m")
+    normal: Vec3 = spec("outward normal, pointing out of the obstacle")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What is around the robot."""
+
+    clearance: float = spec("minimum distance kept from every obstacle", default=0.01, unit="m", minimum=0.0)
+    obstacles: tuple[Obstacle, ...] = spec("solids to avoid", default=())
+    surfaces: tuple[Surface, ...] = spec("surfaces the tool may touch", default=())
+
+
+@dataclass(frozen=True)
+class LineSegment:
+    """A straight line from the previous end point."""
+
+    to: Vec3 = spec("end point", unit="m")
+
+
+@dataclass(frozen=True)
+class ArcSegment:
+    """A circular arc from the previous end point; the short way unless `normal` sets the sense."""
+
+    to: Vec3 = spec("end point, on the circle through the start", unit="m")
+    center: Vec3 = spec("centre of the circle", unit="m")
+    normal: Vec3 | None = spec(
+        "axis of rotation by the right-hand rule; required when start, centre and end are collinear", default=None
+    )
+
+
+@dataclass(frozen=True)
+class CircleSegment:
+    """A full circle from the previous end point back to it."""
+
+    center: Vec3 = spec("centre of the circle", unit="m")
+    normal: Vec3 = spec("axis of rotation by the right-hand rule")
+    turns: int = spec("number of full turns", default=1, minimum=1)
+
+
+@dataclass(frozen=True)
+class SplineSegment:
+    """A smooth curve through the points, C2 inside, tangent-continuous with the previous segment."""
+
+    through: tuple[Vec3, ...] = spec("points to pass through; the last is the end point", unit="m", min_items=1)
+    end_tangent: Vec3 | None = spec("direction at the end point; default: a natural end", default=None)
+
+
+@dataclass(frozen=True)
+class Force:
+    """The force pressed into the surface, along its inward normal."""
+
+    ONE_OF = (("normal", "profile"),)
+    REQUIRES = {"ramp": "normal"}
+    normal: float | None = spec("force pressed into the surface", default=None, unit="N")
+    ramp: float = spec(
+        "distance over which the force rises from 0 at the start of the segment and falls back to 0 "
+        "at its end (smoothly, C2); 0 means at full force on the whole segment",
+        default=0.0,
+        unit="m",
+        minimum=0.0,
+    )
+    profile: tuple[tuple[float, float], ...] | None = spec(
+        "[[distance along the segment in m, force in N], ...], piecewise linear, distances increasing",
+        default=None,
+        min_items=1,
+    )
+
+
+@dataclass(frozen=True)
+class SegmentLimits:
+    """Limits that hold while one segment is executed."""
+
+    velocity_scale: float = spec("factor on every velocity limit", default=1.0, exclusive_minimum=0.0, maximum=1.0)
+    torque_scale: float = spec("factor on every torque limit", default=1.0, exclusive_minimum=0.0, maximum=1.0)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of the path y_d(s), from the previous end point."""
+
+    ONE_OF = (("line", "arc", "circle", "spline"),)
+    line: LineSegment | None = spec("a straight line", default=None)
+    arc: ArcSegment | None = spec("a circular arc", default=None)
+    circle: CircleSegment | None = spec("a full circle", default=None)
+    spline: SplineSegment | None = spec("a smooth curve through points", default=None)
+    contact: str | None = spec("the surface the tool tip is on during the whole segment", default=None)
+    force: Force | None = spec("force pressed into the contact surface (only with `contact`)", default=None)
+    stop: bool = spec("the robot comes to rest at the end of this segment", default=False)
+    limits: SegmentLimits | None = spec("limits while this segment is executed", default=None)
+
+    @property
+    def kind(self) -> str:
+        return next(k for k in ("line", "arc", "circle", "spline") if getattr(self, k) is not None)
+
+    @property
+    def geometry(self) -> LineSegment | ArcSegment | CircleSegment | SplineSegment:
+        return getattr(self, self.kind)
+
+
+@dataclass(frozen=True)
+class Move:
+    """A jerk-limited rest-to-rest joint move between a home configuration and the task."""
+
+    q: tuple[float, ...] = spec("the home configuration of the active joints, in model order", unit="deg")
+    acceleration: float = spec("acceleration limit of every joint", default=90.0, unit="deg/s^2", exclusive_minimum=0.0)
+    jerk: float = spec("jerk limit of every joint", default=450.0, unit="deg/s^3", exclusive_minimum=0.0)
+
+
+@dataclass(frozen=True)
+class PathTask:
+    """Where the tool tip must go and what force it must press."""
+
+    start: Vec3 = spec("tool tip at the start of the path, world frame", unit="m")
+    path: tuple[Segment, ...] = spec("segments joined end to start; s is the arc length", min_items=1)
+    cyclic: bool = spec("the path ends where it starts and the joints must return to q_init", default=False)
+    approach: Move | None = spec("move from this home configuration to q_init before the task", default=None)
+    retract: Move | None = spec("move from the end of the task to this home configuration", default=None)
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """How the joint path is searched for."""
+
+    method: Literal["dynamic", "kinematic"] | None = spec(
+        "dynamic: state-time, second order, torque limits checked while planning; kinematic: first order, time law "
+        "afterwards; default: dynamic for tasks with forces or moving obstacles, else kinematic",
+        default=None,
+    )
+    samples: int = spec("N leaves, equispaced in s, ends included", default=11, minimum=2, maximum=1000)
+    kp: float = spec("position gain of the second-order scheme", default=300.0, unit="1/m^2", exclusive_minimum=0.0)
+    kd: float = spec("velocity gain of the second-order scheme", default=50.0, unit="1/m", exclusive_minimum=0.0)
+    kt: float = spec("gain of the first-order scheme", default=100.0, unit="1/m", exclusive_minimum=0.0)
+    null_space_ratio: float = spec("|null-space term| <= ratio * |range-space term|", default=1.0, minimum=0.0)
+    sddot_max: float = spec("c_max, bound on |s double dot|", default=1.0, unit="m/s^2", exclusive_minimum=0.0)
+    step: float = spec("integration step in s", default=0.002, unit="m", exclusive_minimum=0.0, maximum=0.05)
+    seed: int = spec("seed of the random generator", default=0, minimum=0)
+    time_limit: float = spec("seconds of planning before giving up", default=60.0, unit="s", exclusive_minimum=0.0)
+    max_iterations: int = spec("tree extensions tried before giving up", default=20000, minimum=1)
+
+
+@dataclass(frozen=True)
+class TimeLawOptions:
+    """How the found joint path is timed."""
+
+    smoothing: float = spec("weight of the torque-rate penalty; 0 means time-optimal", default=1.0, minimum=0.0)
+    torque_margin: float = spec(
+        "fraction of each torque limit kept in reserve", default=0.02, minimum=0.0, exclusive_maximum=1.0
+    )
+    force_rate: float = spec(
+        "how fast a force is built up or released while at rest", default=50.0, unit="N/s", exclusive_minimum=0.0
+    )
+    grid: int | None = spec(
+        "grid points per path piece; default: chosen from the path length", default=None, minimum=10, maximum=5000
+    )
+
+
+@dataclass(frozen=True)
+class OutputOptions:
+    """What is written into the plan folder."""
+
+    rate: float = spec(
+        "samples per second in every exported table", default=1000.0, unit="Hz", exclusive_minimum=0.0, maximum=10000.0
+    )
+    formats: tuple[Literal["csv", "fmu", "modelica", "c", "plots"], ...] = spec(
+        "files to write besides plan.json", default=OUTPUT_FORMATS
+    )
+    c_type: Literal["float", "double"] = spec("C type of the arrays in plan.c", default="float")
+
+
+@dataclass(frozen=True)
+class Task:
+    """A whole task file."""
+
+    version: int = spec("format version", key="tcmpc")
+    robot: Robot = spec("the robot")
+    task: PathTask = spec("the path and the forces")
+    name: str | None = spec("task name; defaults to the file name", default=None)
+    scene: Scene = spec("obstacles and surfaces", default=Scene())
+    planner: PlannerOptions = spec("planner settings", default=PlannerOptions())
+    time_law: TimeLawOptions = spec("time law settings", default=TimeLawOptions())
+    output: OutputOptions = spec("output settings", default=OutputOptions())
+    source: SourceMap = field(default_factory=SourceMap, compare=False, repr=False)
+
+    @property
+    def title(self) -> str:
+        """The task's name, or its file's stem."""
+        return self.name or self.source.stem
