@@ -39,7 +39,7 @@ def cli() -> None:
 def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
     """Check task files without planning."""
     from tcmpc.lint import report
-    from tcmpc.lint.driver import LintContext, lint_file
+    from tcmpc.lint.driver import lint_context, lint_file
     from tcmpc.task.diagnostics import has_errors
 
     fmt = fmt or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "full")
@@ -60,7 +60,7 @@ def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
         if explain and task is not None and not has_errors(diagnostics):
             from tcmpc.lint.explain import explain as explain_task
 
-            explained.append(explain_task(LintContext(task)))
+            explained.append(explain_task(lint_context(task)))
     if fmt == "json":
         click.echo(report.as_json(everything))
     else:

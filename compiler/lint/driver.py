@@ -1,115 +1,17 @@
 """`tcmpc lint`: every check a task file gets before anything is planned.
 
 Schema-level problems (TC001-TC003) come from the loader. The other checks are rules, one module each under
-`tcmpc.rules`, run in code order on a `LintContext` that builds the robot, the path, the scene and the forces once,
-lazily, and remembers why one could not be built (a rule that needs it is then skipped: its cause is reported
-by the rule that owns it).
+`tcmpc.lint.rules`, run in code order on a `LintContext` (`tcmpc.lint.context`).
 """
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass
-from pathlib import Path as FsPath
-
-import numpy as np
-
-from tcmpc.errors import PathGeometryError, RobotModelError
-from tcmpc.model.forces import ForceProfile
-from tcmpc.model.paths import Path, build_path
-from tcmpc.model.robot import Robot, load_robot, model_joint_names
-from tcmpc.model.scene import Scene, build_scene
-from tcmpc.model.transitions import Junction, junctions
 from tcmpc.task.diagnostics import Diagnostic
 from tcmpc.task.loader import load_task, parse_task
 from tcmpc.task.model import Task
-from tcmpc.task.sourcemap import NodePath
 
-
-@dataclass(frozen=True)
-class Finding:
-    """What a rule found: a code, the node at fault (`key=True` points at its key) and the message."""
-
-    code: str
-    path: NodePath
-    message: str
-    hint: str | None = None
-    key: bool = False
-
-
-class LintContext:
-    """The task and what is derived from it, built on first use."""
-
-    def __init__(self, task: Task) -> None:
-        self.task = task
-        self.task_dir = FsPath(task.source.directory)
-        self.robot_error: RobotModelError | None = None
-        self.path_error: PathGeometryError | None = None
-
-    @functools.cached_property
-    def robot(self) -> Robot | None:
-        try:
-            return load_robot(self.task.robot, self.task_dir)
-        except RobotModelError as exc:
-            self.robot_error = exc
-            return None
-
-    @functools.cached_property
-    def joint_names(self) -> list[str] | None:
-        """The model's joint names, or None when the model cannot be read (TC101)."""
-        try:
-            return model_joint_names(self.task.robot, self.task_dir)
-        except RobotModelError as exc:
-            self.robot_error = exc
-            return None
-
-    @functools.cached_property
-    def path(self) -> Path | None:
-        try:
-            return build_path(self.task.task)
-        except PathGeometryError as exc:
-            self.path_error = exc
-            return None
-
-    @functools.cached_property
-    def scene(self) -> Scene | None:
-        """The scene, or None when a scene rule (TC201-TC204) found a problem that makes it unusable."""
-        return build_scene(self.task.scene) if self.scene_valid else None
-
-    @functools.cached_property
-    def scene_valid(self) -> bool:
-        """Scene rules (TC201-TC204) found nothing: names are unique, shapes and normals usable."""
-        from .rules import scene_rules_clean
-
-        return scene_rules_clean(self)
-
-    @functools.cached_property
-    def forces(self) -> ForceProfile | None:
-        return ForceProfile(self.task, self.path) if self.path is not None and self.scene_valid else None
-
-    @functools.cached_property
-    def junctions(self) -> list[Junction] | None:
-        if self.path is None or not self.scene_valid:
-            return None
-        return junctions(self.task, self.path, self.scene, self.forces)
-
-    @functools.cached_property
-    def q_init(self) -> np.ndarray | None:
-        """q_init [rad] when given, of the right length and inside the limits."""
-        robot, q = self.robot, self.task.robot.q_init
-        if robot is None or q is None or len(q) != robot.nq:
-            return None
-        q = robot.to_model_units(q)
-        return q if np.all(q >= robot.limits.lower - 1e-9) and np.all(q <= robot.limits.upper + 1e-9) else None
-
-    def sample(self, segment: int, step: float) -> np.ndarray:
-        """s values along one segment, at most `step` apart, both ends included."""
-        a, b = self.path.offsets[segment], self.path.offsets[segment + 1]
-        return np.linspace(a, b, max(2, int(np.ceil((b - a) / step)) + 1))
-
-
-Rule = Callable[[LintContext], Iterator[Finding]]
+from .context import Finding, LintContext
+from .rules import RULES, SCENE_RULES
 
 
 def _to_diagnostic(task: Task, finding: Finding) -> Diagnostic:
@@ -126,11 +28,14 @@ def _to_diagnostic(task: Task, finding: Finding) -> Diagnostic:
     )
 
 
+def lint_context(task: Task) -> LintContext:
+    """The context the rules run on, with the scene rules that decide whether the scene is usable."""
+    return LintContext(task, SCENE_RULES)
+
+
 def lint_task(task: Task) -> list[Diagnostic]:
     """Run every rule on a loaded task; diagnostics sorted by position."""
-    from .rules import RULES
-
-    context = LintContext(task)
+    context = lint_context(task)
     found: list[Diagnostic] = []
     for rule in RULES:
         found.extend(_to_diagnostic(task, f) for f in rule(context))

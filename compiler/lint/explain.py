@@ -7,7 +7,7 @@ import numpy as np
 from tcmpc.model.forces import ForceProfile
 from tcmpc.model.split import split
 
-from .driver import LintContext
+from .context import LintContext
 
 
 def explain(context: LintContext) -> str:

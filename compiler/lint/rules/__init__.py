@@ -55,9 +55,4 @@ _MODULES = [
 RULES = [m.check for m in _MODULES]
 
 #: The rules whose findings make the scene unusable for the rules after them.
-_SCENE_RULES = (bad_geometry, duplicate_name, unknown_obstacle)
-
-
-def scene_rules_clean(context) -> bool:
-    """True when no scene rule finds anything (shapes, normals, names and references are usable)."""
-    return not any(any(True for _ in m.check_scene(context)) for m in _SCENE_RULES)
+SCENE_RULES = (bad_geometry.check_scene, duplicate_name.check_scene, unknown_obstacle.check_scene)

@@ -15,7 +15,7 @@ import math
 from collections.abc import Iterator
 
 from tcmpc.constants import CORNER_ANGLE_TOLERANCE
-from tcmpc.lint.driver import Finding, LintContext
+from tcmpc.lint.context import Finding, LintContext
 
 CODE = "TC302"
 

@@ -12,7 +12,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from tcmpc.constants import PATH_CHECK_STEP, SURFACE_TOLERANCE
-from tcmpc.lint.driver import Finding, LintContext
+from tcmpc.lint.context import Finding, LintContext
 
 CODE = "TC304"
 

@@ -14,7 +14,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from tcmpc.constants import JOINT_LIMIT_SLACK
-from tcmpc.lint.driver import Finding, LintContext
+from tcmpc.lint.context import Finding, LintContext
 
 CODE = "TC103"
 

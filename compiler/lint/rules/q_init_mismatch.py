@@ -10,7 +10,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from tcmpc.constants import Q_INIT_TOLERANCE
-from tcmpc.lint.driver import Finding, LintContext
+from tcmpc.lint.context import Finding, LintContext
 
 CODE = "TC104"
 

@@ -12,7 +12,7 @@ import math
 from collections.abc import Iterator
 
 from tcmpc.constants import TRANSITION_TANGENT_TOLERANCE
-from tcmpc.lint.driver import Finding, LintContext
+from tcmpc.lint.context import Finding, LintContext
 
 CODE = "HM002"
 

@@ -13,7 +13,7 @@ import difflib
 from collections.abc import Iterator
 
 from tcmpc.errors import UnknownJointError
-from tcmpc.lint.driver import Finding, LintContext
+from tcmpc.lint.context import Finding, LintContext
 from tcmpc.model.robot import BUILTIN_MODELS
 
 CODE = "TC101"

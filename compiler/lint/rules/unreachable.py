@@ -14,7 +14,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from tcmpc.constants import PATH_CHECK_STEP
-from tcmpc.lint.driver import Finding, LintContext
+from tcmpc.lint.context import Finding, LintContext
 from tcmpc.model.ik import track_points
 
 CODE = "TC303"
