@@ -13,6 +13,16 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 TASKS = Path(__file__).resolve().parent / "tasks"
 
+# Cases of a parametrized test that are slow while the test's other cases are not: the parameters come from a glob,
+# so they cannot carry the mark themselves. TC303's bad task makes the reachability rule run IK along a whole path.
+SLOW_CASES = frozenset({"tests/test_lint.py::test_bad_task_fires_its_code_at_the_node_at_fault[TC303_unreachable]"})
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if item.nodeid in SLOW_CASES:
+            item.add_marker(pytest.mark.slow)
+
 
 @pytest.fixture(scope="session")
 def examples_dir() -> Path:

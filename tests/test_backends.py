@@ -20,6 +20,7 @@ def plan(built_smooth):
     return result, folder
 
 
+@pytest.mark.slow
 def test_csv_is_exact_and_readable_by_numpy_and_fmpy(plan):
     result, folder = plan
     tr = result.timed.trajectory
@@ -35,6 +36,7 @@ def test_csv_is_exact_and_readable_by_numpy_and_fmpy(plan):
     np.testing.assert_array_equal(table["tau_A2"], tr.tau[:, 1])
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler: the FMU ships its sources only")
 def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
     from fmpy import simulate_fmu
@@ -58,6 +60,7 @@ def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_fmu_ships_its_sources_and_units(plan):
     import zipfile
 
@@ -70,6 +73,7 @@ def test_fmu_ships_its_sources_and_units(plan):
     assert 'name="tau_A1"' in description and 'unit="N.m"' in description and 'unit="rad/s"' in description
 
 
+@pytest.mark.slow
 def test_modelica_table(plan):
     result, folder = plan
     lines = (folder / "references.txt").read_text().splitlines()
@@ -98,6 +102,7 @@ int main(void) {
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="no gcc")
 @pytest.mark.parametrize("c_type", ["float", "double"])
 def test_c_arrays_compile_warning_free_and_print_the_csv(plan, tmp_path, c_type):
@@ -125,6 +130,7 @@ def test_c_arrays_compile_warning_free_and_print_the_csv(plan, tmp_path, c_type)
     assert output[3] == f"{n} 1000 {names.index('tau_A2')}"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="arm-none-eabi-gcc is not installed")
 def test_c_arrays_compile_for_a_cortex_m4(plan, tmp_path):
     _, folder = plan
@@ -154,6 +160,7 @@ def test_c_arrays_compile_for_a_cortex_m4(plan, tmp_path):
     assert done.returncode == 0, done.stderr
 
 
+@pytest.mark.slow
 def test_plots_are_pngs(plan):
     _, folder = plan
     for name in ("torques", "velocities", "time_history", "task_error", "force"):

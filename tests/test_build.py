@@ -40,6 +40,7 @@ def digests(folder) -> dict[str, str]:
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fixture", ["built_smooth", "built_nonsmooth"])
 def test_build_writes_every_file_and_a_passing_certificate(fixture, request):
     result, folder = request.getfixturevalue(fixture)
@@ -58,6 +59,7 @@ def test_build_writes_every_file_and_a_passing_certificate(fixture, request):
     assert len(manifest["subproblems"]) == (1 if fixture == "built_smooth" else 3)
 
 
+@pytest.mark.slow
 def test_verify_passes_then_fails_on_an_edited_torque(built_smooth, tmp_path):
     _, folder = built_smooth
     assert run("verify", folder).exit_code == 0
@@ -85,6 +87,7 @@ def test_a_task_with_lint_errors_builds_nothing(tmp_path):
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_an_infeasible_task_exits_3_and_leaves_an_older_plan_untouched(built_smooth, tmp_path):
     _, folder = built_smooth
     out = tmp_path / "plan"
@@ -104,6 +107,7 @@ def test_an_infeasible_task_exits_3_and_leaves_an_older_plan_untouched(built_smo
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan", "variant.yaml"]  # no staging folder left
 
 
+@pytest.mark.slow
 def test_an_interrupted_build_leaves_no_trace(built_smooth, tmp_path, monkeypatch):
     import tcmpc.backends.csv_ as csv_backend
     from tcmpc import build as build_module
@@ -123,6 +127,7 @@ def test_an_interrupted_build_leaves_no_trace(built_smooth, tmp_path, monkeypatc
     assert [p.name for p in tmp_path.iterdir()] == ["plan"]
 
 
+@pytest.mark.slow
 def test_two_builds_with_the_same_seed_are_byte_identical(built_nonsmooth, tmp_path):
     _, folder = built_nonsmooth
     again = tmp_path / "again"
@@ -130,6 +135,7 @@ def test_two_builds_with_the_same_seed_are_byte_identical(built_nonsmooth, tmp_p
     assert digests(again) == digests(folder)
 
 
+@pytest.mark.slow
 def test_build_options(tmp_path):
     out = tmp_path / "plan"
     result = run(

@@ -103,6 +103,7 @@ def test_explain_matches_the_golden_file_beside_the_example(example):
     assert produced == golden.read_text(), f"regenerate {golden.name} if the change is intended"
 
 
+@pytest.mark.slow
 def test_plan_reports_each_subproblem_and_its_stops():
     result = run("plan", str(EXAMPLES / "whiteboard_nonsmooth.yaml"))
     assert result.exit_code == 0, result.output

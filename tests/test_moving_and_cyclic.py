@@ -22,6 +22,7 @@ def moving_cell():
     return build_workcell(task)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["kinematic", "dynamic"])
 def test_the_robot_lets_the_part_pass(moving_cell, method):
     plan = plan_task(moving_cell, 0, method=method)
@@ -37,6 +38,7 @@ def test_the_robot_lets_the_part_pass(moving_cell, method):
         assert backs_up or slows_down
 
 
+@pytest.mark.slow
 def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
     frozen = task_variant(
         EXAMPLES / "moving_obstacle.yaml",
@@ -54,6 +56,7 @@ def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
     assert "part" in plan.failed.message and "collision" in plan.failed.message
 
 
+@pytest.mark.slow
 def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path):
     result = build(EXAMPLES / "moving_obstacle.yaml", tmp_path / "plan")
     assert result.certificate.passed
@@ -70,6 +73,7 @@ def cyclic_cell():
     return build_workcell(task)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_cyclic_plan_closes_in_joint_space(cyclic_cell, seed):
     plan = plan_task(cyclic_cell, seed)
@@ -81,11 +85,13 @@ def test_cyclic_plan_closes_in_joint_space(cyclic_cell, seed):
     assert np.linalg.norm(tips - cyclic_cell.path(path.s), axis=1).max() <= 1e-6
 
 
+@pytest.mark.slow
 def test_the_pseudoinverse_drifts_over_one_cycle(cyclic_cell):
     naive = plan_task(cyclic_cell, 0, method="naive")
     assert naive.ok and naive.closure > 1e-3
 
 
+@pytest.mark.slow
 def test_cyclic_build_certifies_the_closure(tmp_path):
     result = build(EXAMPLES / "cyclic_circle.yaml", tmp_path / "plan")
     assert result.certificate.passed and result.certificate.closure <= 1e-6
@@ -93,6 +99,7 @@ def test_cyclic_build_certifies_the_closure(tmp_path):
     np.testing.assert_allclose(tr.q[-1], tr.q[0], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_cyclic_with_the_dynamic_method_says_what_to_change(tmp_path):
     variant = task_variant(EXAMPLES / "cyclic_circle.yaml", tmp_path, {"  method: kinematic": "  method: dynamic"})
     task, _ = lint_file(str(variant))

@@ -44,6 +44,7 @@ def kinematic_plans(smooth_cell, nonsmooth_cell):
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["smooth", "nonsmooth"])
 def test_kinematic_planner_tracks_the_path_exactly_and_avoids_everything(
     name, kinematic_plans, smooth_cell, nonsmooth_cell
@@ -64,6 +65,7 @@ def test_kinematic_planner_tracks_the_path_exactly_and_avoids_everything(
             np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
 
 
+@pytest.mark.slow
 def test_same_seed_same_path(smooth_cell, kinematic_plans):
     again = plan_task(smooth_cell, 0, method="kinematic")
     first = kinematic_plans["smooth"][0]
@@ -74,6 +76,7 @@ def test_same_seed_same_path(smooth_cell, kinematic_plans):
     assert not np.array_equal(other.results[0].path.q[-1], first.results[0].path.q[-1])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cell_name", ["smooth_cell", "nonsmooth_cell"])
 def test_naive_baseline_fails_on_the_lamp(cell_name, request):
     cell = request.getfixturevalue(cell_name)
@@ -84,6 +87,7 @@ def test_naive_baseline_fails_on_the_lamp(cell_name, request):
     assert "collision" in failed.message and "lamp" in failed.message
 
 
+@pytest.mark.slow
 def test_rejections_are_counted_by_cause(kinematic_plans):
     result = kinematic_plans["smooth"][0].results[0]
     causes = {cause for cause, _, _ in result.rejections}
@@ -114,6 +118,7 @@ def recomputed_torques(cell, path) -> np.ndarray:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["smooth", "nonsmooth"])
 def test_dynamic_planner_respects_every_limit_recomputed(name, dynamic_plans, smooth_cell, nonsmooth_cell):
     cell = smooth_cell if name == "smooth" else nonsmooth_cell
@@ -135,6 +140,7 @@ def test_dynamic_planner_respects_every_limit_recomputed(name, dynamic_plans, sm
         assert path.sdot[0] == 0 and path.sdot[-1] == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["smooth", "nonsmooth"])
 def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_everything(
     name, dynamic_plans, smooth_cell, nonsmooth_cell
@@ -152,6 +158,7 @@ def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_every
         np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
 
 
+@pytest.mark.slow
 def test_shortcut_removes_the_reconfiguration_stops_of_the_nonsmooth_example(dynamic_plans):
     # The state-time branch of the first subproblem stops to reconfigure the arm before the lamp; following it
     # forward with the reconfiguration spread ahead of the lamp needs no stop.
@@ -161,6 +168,7 @@ def test_shortcut_removes_the_reconfiguration_stops_of_the_nonsmooth_example(dyn
     assert "replaced by a first-order forward motion" in first.message
 
 
+@pytest.mark.slow
 def test_a_reconfiguration_that_starts_a_subproblem_is_made_on_the_way_there(nonsmooth_cell):
     # Seed 1: the branch of the contact subproblem starts with a 0.53 rad self-motion at the board (the approach
     # ended where going on along the board collides); the approach now makes it while it moves.
@@ -186,6 +194,7 @@ def test_a_reconfiguration_that_starts_a_subproblem_is_made_on_the_way_there(non
         assert np.all(np.abs(holding) <= robot.full_limits.torque)
 
 
+@pytest.mark.slow
 def test_dynamic_plan_crosses_smooth_transitions_at_speed(dynamic_plans, smooth_cell):
     path = dynamic_plans["smooth"].results[0].state_time
     for s_transition in smooth_cell.path.offsets[1:-1]:
@@ -195,6 +204,7 @@ def test_dynamic_plan_crosses_smooth_transitions_at_speed(dynamic_plans, smooth_
         assert path.sdot[k] > 0.01
 
 
+@pytest.mark.slow
 def test_dynamic_plan_stops_at_the_nonsmooth_transitions(dynamic_plans, nonsmooth_cell):
     plan = dynamic_plans["nonsmooth"]
     assert len(plan.results) == 3
@@ -204,12 +214,14 @@ def test_dynamic_plan_stops_at_the_nonsmooth_transitions(dynamic_plans, nonsmoot
         np.testing.assert_array_equal(result.path.q[0], result.state_time.q[0])
 
 
+@pytest.mark.slow
 def test_dynamic_same_seed_same_result(smooth_cell, dynamic_plans):
     again = plan_task(smooth_cell, 0, method="dynamic")
     np.testing.assert_array_equal(again.results[0].path.q, dynamic_plans["smooth"].results[0].path.q)
     np.testing.assert_array_equal(again.results[0].state_time.tau, dynamic_plans["smooth"].results[0].state_time.tau)
 
 
+@pytest.mark.slow
 def test_lower_torque_limits_still_plan_more_slowly(tmp_path, dynamic_plans):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
@@ -227,6 +239,7 @@ def test_lower_torque_limits_still_plan_more_slowly(tmp_path, dynamic_plans):
     assert cell.robot.full_limits.torque[0] == pytest.approx(88.0)
 
 
+@pytest.mark.slow
 def test_holding_torque_above_a_limit_fails_naming_joint_and_segment(tmp_path):
     # On the contact segment the torques drop to 2 % of the limits: below what holding the arm and the 10 N needs.
     path = task_variant(
@@ -248,6 +261,7 @@ def test_holding_torque_above_a_limit_fails_naming_joint_and_segment(tmp_path):
         assert cause == "holding torque" and segment == 1 and joint in message
 
 
+@pytest.mark.slow
 def test_progress_reports_subproblem_leaf_and_vertices(nonsmooth_cell):
     calls = []
     plan = plan_task(nonsmooth_cell, 0, method="kinematic", progress=lambda *args: calls.append(args))

@@ -42,6 +42,7 @@ def independent_torques(cell, tr) -> np.ndarray:
     return out
 
 
+@pytest.mark.slow
 def test_every_output_sample_is_within_the_limits(smooth_cell, timed):
     tr = timed.trajectory
     robot = smooth_cell.robot
@@ -53,6 +54,7 @@ def test_every_output_sample_is_within_the_limits(smooth_cell, timed):
     assert tr.period == pytest.approx(1e-3) and np.allclose(np.diff(tr.t), 1e-3)
 
 
+@pytest.mark.slow
 def test_rest_at_the_ends_and_at_every_rest_point(timed):
     tr = timed.trajectory
     assert np.all(tr.qd[0] == 0) and np.all(tr.qd[-1] == 0)
@@ -60,11 +62,13 @@ def test_rest_at_the_ends_and_at_every_rest_point(timed):
     assert tr.rest[0] and tr.rest[-1]
 
 
+@pytest.mark.slow
 def test_task_is_tracked_at_the_output_rate(timed):
     tr = timed.trajectory
     assert np.linalg.norm(tr.tip - tr.tip_d, axis=1).max() < 1e-6
 
 
+@pytest.mark.slow
 def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
     optimal = time_task(smooth_cell, smooth_plan, smoothing=0.0)
     reference = time_task(smooth_cell, smooth_plan, reference_only=True)
@@ -78,6 +82,7 @@ def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
     assert all(p.law == "casadi" for p in pieces)
 
 
+@pytest.mark.slow
 def test_the_time_law_says_which_joint_and_where_no_timing_exists(smooth_cell, smooth_plan, tmp_path):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
@@ -103,6 +108,7 @@ def nonsmooth_timed(nonsmooth_cell, nonsmooth_plan):
     return time_task(nonsmooth_cell, nonsmooth_plan)
 
 
+@pytest.mark.slow
 def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed):
     tr = nonsmooth_timed.trajectory
     labels = tr.phases
@@ -119,6 +125,7 @@ def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed)
         assert len(rows) * tr.period == pytest.approx(1.875 * 10 / rate, abs=2 * tr.period)
 
 
+@pytest.mark.slow
 def test_approach_and_retract_moves(tmp_path):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
@@ -160,6 +167,7 @@ def test_round_off_does_not_split_a_path():
     assert pieces[0].length == pytest.approx(np.sqrt(6), rel=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["whiteboard_smooth", "whiteboard_nonsmooth"])
 def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_smaller_steps(name):
     # The examples as they are built (their own method and seed): the must-show of the time law.
@@ -184,6 +192,7 @@ def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_
     assert np.all(tr.qd[tr.rest] == 0)
 
 
+@pytest.mark.slow
 def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth_plan):
     from tcmpc.timelaw.piece import prepare_piece
     from tcmpc.timelaw.smoothing import smooth_law
@@ -209,6 +218,7 @@ def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth
     assert free.duration < ramped.duration < 1.03 * free.duration  # measured 1.012 at half the free law's rate
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lag", [0.0, 0.4e-3, 0.999e-3])
 def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmooth_plan, lag):
     from tcmpc.model.forces import smoothstep
@@ -230,6 +240,7 @@ def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmoo
     assert np.all(part.qd == 0) and np.all(part.rest)
 
 
+@pytest.mark.slow
 def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_plan):
     reference = time_task(nonsmooth_cell, nonsmooth_plan, reference_only=True)
     durations, ratios = [], []

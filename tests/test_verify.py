@@ -12,6 +12,7 @@ from tcmpc.model.workcell import build_workcell
 from tcmpc.verify import certify
 
 
+@pytest.mark.slow
 def test_built_plan_passes_with_its_figures(built_smooth):
     result, _ = built_smooth
     certificate = result.certificate
@@ -24,6 +25,7 @@ def test_built_plan_passes_with_its_figures(built_smooth):
     assert len(certificate.checks) >= 9
 
 
+@pytest.mark.slow
 def test_a_torque_past_its_limit_is_named_with_joint_and_time(built_smooth):
     result, _ = built_smooth
     tr = result.timed.trajectory
@@ -37,6 +39,7 @@ def test_a_torque_past_its_limit_is_named_with_joint_and_time(built_smooth):
     assert "A2" in failure.message and f"t = {tr.t[k]:.3f} s" in failure.message
 
 
+@pytest.mark.slow
 def test_a_tip_off_the_path_is_a_task_error(built_smooth):
     result, _ = built_smooth
     tr = result.timed.trajectory
@@ -49,6 +52,7 @@ def test_a_tip_off_the_path_is_a_task_error(built_smooth):
     assert "continuity of q" in requirements
 
 
+@pytest.mark.slow
 def test_an_obstacle_in_the_way_is_named(built_smooth, tmp_path):
     result, _ = built_smooth
     tr = result.timed.trajectory
