@@ -121,9 +121,10 @@ class CollisionWorld:
     def touching_obstacle(self, segment: int) -> str | None:
         """The obstacle the tool tip may touch on this segment (its own contact surface's, or a neighbour's)."""
         for k in (segment, segment - 1, segment + 1):
-            if 0 <= k < len(self._segments) and self._segments[k].contact in self._surface_obstacle:
+            contact = self._segments[k].contact if 0 <= k < len(self._segments) else None
+            if contact is not None and contact in self._surface_obstacle:
                 if k == segment or self._segments[segment].contact is None:
-                    return self._surface_obstacle[self._segments[k].contact]
+                    return self._surface_obstacle[contact]
         return None
 
     def geometry_data(self, segment: int) -> pin.GeometryData:

@@ -6,17 +6,26 @@ that torques stay continuous when a contact is made at speed. The profile form i
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
+import numpy.typing as npt
 
 from tcmpc.task import model as tm
 
 from .paths import Path
 
 
-def smoothstep(x: np.ndarray) -> np.ndarray:
-    """The quintic smoothstep 6x^5 - 15x^4 + 10x^3 on [0, 1] (0 and 1 outside): C2 with zero slope at both ends."""
+@overload
+def smoothstep(x: float) -> float: ...
+@overload
+def smoothstep(x: np.ndarray) -> np.ndarray: ...
+def smoothstep(x: float | np.ndarray) -> float | np.ndarray:
+    """The quintic smoothstep 6x^5 - 15x^4 + 10x^3 on [0, 1] (0 and 1 outside): C2 with zero slope at both ends.
+    A float gives a float (a numpy float64), an array an array of the same shape."""
     x = np.clip(x, 0.0, 1.0)
-    return x * x * x * (x * (6.0 * x - 15.0) + 10.0)
+    y: float | np.ndarray = x * x * x * (x * (6.0 * x - 15.0) + 10.0)
+    return y
 
 
 def force_magnitude(force: tm.Force, length: float, d: np.ndarray) -> np.ndarray:
@@ -24,13 +33,16 @@ def force_magnitude(force: tm.Force, length: float, d: np.ndarray) -> np.ndarray
     d = np.asarray(d, dtype=float)
     if force.profile is not None:
         table = np.asarray(force.profile, dtype=float)
-        return np.interp(d, table[:, 0], table[:, 1])
+        interpolated: np.ndarray = np.interp(d, table[:, 0], table[:, 1])
+        return interpolated
+    assert force.normal is not None, "a force has a normal magnitude or a profile (the loader checks that)"
     magnitude = float(force.normal)
     if force.ramp <= 0.0:
         return np.full(d.shape, magnitude)
     rise = smoothstep(d / force.ramp)
     fall = smoothstep((length - d) / force.ramp)
-    return magnitude * np.minimum(rise, fall)
+    ramped: np.ndarray = magnitude * np.minimum(rise, fall)
+    return ramped
 
 
 class ForceProfile:
@@ -39,8 +51,8 @@ class ForceProfile:
     def __init__(self, task: tm.Task, path: Path) -> None:
         surfaces = {s.name: s for s in task.scene.surfaces}
         self.path = path
-        self.inward = []
-        self.forces = []
+        self.inward: list[np.ndarray | None] = []
+        self.forces: list[tm.Force | None] = []
         for segment in task.task.path:
             surface = surfaces.get(segment.contact) if segment.contact else None
             if surface is None or segment.force is None:
@@ -56,20 +68,21 @@ class ForceProfile:
         """True if the task presses anywhere."""
         return any(f is not None for f in self.forces)
 
-    def magnitude(self, s, segment: np.ndarray | None = None) -> np.ndarray:
+    def magnitude(self, s: npt.ArrayLike, segment: int | np.ndarray | None = None) -> np.ndarray:
         """|f_d| [N] at s (shape like s). `segment` chooses the segment at junctions (default: the one starting)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         idx = self.path.segment_index(s) if segment is None else np.broadcast_to(segment, s.shape)
         out = np.zeros(s.shape)
         for k in np.unique(idx):
-            if self.forces[k] is None:
+            force = self.forces[k]
+            if force is None:
                 continue
             mask = idx == k
             length = self.path.segments[k].length
-            out[mask] = force_magnitude(self.forces[k], length, s[mask] - self.path.offsets[k])
+            out[mask] = force_magnitude(force, length, s[mask] - self.path.offsets[k])
         return out
 
-    def __call__(self, s, segment: np.ndarray | None = None) -> np.ndarray:
+    def __call__(self, s: npt.ArrayLike, segment: int | np.ndarray | None = None) -> np.ndarray:
         """f_d [N] at s, world frame. Shape (n, 3) for an array s, (3,) for a scalar."""
         scalar = np.ndim(s) == 0
         s = np.atleast_1d(np.asarray(s, dtype=float))
@@ -77,7 +90,8 @@ class ForceProfile:
         mags = self.magnitude(s, idx)
         out = np.zeros((s.size, 3))
         for k in np.unique(idx):
-            if self.inward[k] is not None:
+            inward = self.inward[k]
+            if inward is not None:
                 mask = idx == k
-                out[mask] = mags[mask, None] * self.inward[k]
+                out[mask] = mags[mask, None] * inward
         return out[0] if scalar else out

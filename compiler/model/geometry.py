@@ -4,6 +4,7 @@ a sampled path turns between its steps."""
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from tcmpc.constants import DEG
@@ -12,7 +13,8 @@ from tcmpc.task.model import Pose
 
 def rotation_rpy_deg(rpy: tuple[float, float, float]) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll) from [roll, pitch, yaw] in [deg] (the URDF convention). Shape (3, 3)."""
-    return pin.rpy.rpyToMatrix(*(float(a) * DEG for a in rpy))
+    rotation: np.ndarray = pin.rpy.rpyToMatrix(*(float(a) * DEG for a in rpy))
+    return rotation
 
 
 def se3(pose: Pose) -> pin.SE3:
@@ -35,7 +37,8 @@ def turn_cosines(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return cos, norms
 
 
-def unit(v: np.ndarray) -> np.ndarray:
+def unit(v: npt.ArrayLike) -> np.ndarray:
     """v / |v| (v must not be zero)."""
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v)
+    w = np.asarray(v, dtype=float)
+    out: np.ndarray = w / np.linalg.norm(w)
+    return out

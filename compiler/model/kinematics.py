@@ -49,7 +49,8 @@ class Kinematics:
     def drift(self, q: np.ndarray, q_prime: np.ndarray) -> np.ndarray:
         """J'(q) q' (the tip acceleration at q'' = 0 along the path) [1/m]."""
         pin.forwardKinematics(self.model, self.data, q, q_prime, np.zeros(self.nq))
-        return pin.getFrameClassicalAcceleration(self.model, self.data, self.tip, _LWA).linear.copy()
+        drift: np.ndarray = pin.getFrameClassicalAcceleration(self.model, self.data, self.tip, _LWA).linear.copy()
+        return drift
 
     def torques(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, force: np.ndarray) -> np.ndarray:
         """tau = B(q) qdd + n(q, qd) + J^T(q) f_d for every joint of the full model [Nm]; q, qd, qdd active."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -70,7 +71,7 @@ class Robot:
     @property
     def nq(self) -> int:
         """Number of active joints."""
-        return self.model.nq
+        return int(self.model.nq)
 
     def q_full(self, q: np.ndarray) -> np.ndarray:
         """Full-model configurations from active ones (frozen joints at their value). Shape (..., full nq)."""
@@ -100,7 +101,7 @@ class Robot:
     ) -> np.ndarray:
         """tau = M(q) a + n(q, v) + J^T(q) f [Nm] on the full model (q, v, a of every joint; `data` its scratch):
         the torques that move the arm so while the tool tip presses f [N, world frame]."""
-        tau = pin.rnea(self.full_model, data, q, v, a).copy()
+        tau: np.ndarray = pin.rnea(self.full_model, data, q, v, a).copy()
         if force.any():
             J = pin.computeFrameJacobian(self.full_model, data, q, self.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
             tau += J.T @ force
@@ -110,11 +111,12 @@ class Robot:
         """k(q): the tool tip in the world frame [m] at active configuration q."""
         data = data or self.model.createData()
         pin.forwardKinematics(self.model, data, q)
-        return pin.updateFramePlacement(self.model, data, self.tip_frame).translation.copy()
+        tip: np.ndarray = pin.updateFramePlacement(self.model, data, self.tip_frame).translation.copy()
+        return tip
 
 
 @contextlib.contextmanager
-def _captured_stderr():
+def _captured_stderr() -> Iterator[dict[str, str]]:
     """Collect what C++ parsers print on file descriptor 2, so that it can go into our own message."""
     captured = {"text": ""}
     with tempfile.TemporaryFile(mode="w+b") as sink:
@@ -140,8 +142,9 @@ def resolve_urdf(spec: tm.Robot, task_dir: Path) -> tuple[str, Path]:
             raise RobotModelError(
                 f"unknown built-in model {spec.model!r} (built-in: {', '.join(BUILTIN_MODELS)})", field="model"
             )
-        path = resources.files("tcmpc.model.robots") / BUILTIN_MODELS[spec.model]
-        return spec.model, Path(str(path))
+        builtin = resources.files("tcmpc.model.robots") / BUILTIN_MODELS[spec.model]
+        return spec.model, Path(str(builtin))
+    assert spec.urdf is not None, "a robot has a model or a URDF (the loader checks that)"
     path = (task_dir / spec.urdf) if not os.path.isabs(spec.urdf) else Path(spec.urdf)
     if not path.is_file():
         raise RobotModelError(f"URDF file {spec.urdf!r} not found (looked for {path})", field="urdf")
@@ -217,6 +220,7 @@ def _tool_shape(shape: tm.ToolShape, tip: np.ndarray) -> tuple[coal.CollisionGeo
     centre = pin.SE3(np.eye(3), tip / 2)
     if shape.sphere is not None:
         return coal.Sphere(shape.sphere.radius), centre
+    assert shape.box is not None, "a tool shape has exactly one kind (the loader checks that)"
     return coal.Box(*shape.box), centre
 
 
@@ -225,7 +229,7 @@ def _default_flange(name: str, model: pin.Model) -> str:
         return BUILTIN_FLANGE[name]
     deepest = max(range(1, model.njoints), key=lambda j: (model.parents[j] >= 0, j))
     bodies = [f for f in model.frames if f.parentJoint == deepest and f.type == pin.FrameType.BODY]
-    return bodies[-1].name if bodies else model.names[deepest]
+    return str(bodies[-1].name if bodies else model.names[deepest])
 
 
 def _apply_limits(full: pin.Model, spec: tm.RobotLimits, names: list[str], revolute: np.ndarray) -> JointLimits:

@@ -24,28 +24,35 @@ class Shape:
     @staticmethod
     def of(obstacle: tm.Obstacle) -> Shape:
         if obstacle.box is not None:
-            return Shape("box", half_extents=tuple(0.5 * float(x) for x in obstacle.box))
+            x, y, z = obstacle.box
+            return Shape("box", half_extents=(0.5 * float(x), 0.5 * float(y), 0.5 * float(z)))
         if obstacle.sphere is not None:
             return Shape("sphere", radius=obstacle.sphere.radius)
         if obstacle.cylinder is not None:
             return Shape("cylinder", radius=obstacle.cylinder.radius, half_length=obstacle.cylinder.length / 2)
-        return Shape("capsule", radius=obstacle.capsule.radius, half_length=obstacle.capsule.length / 2)
+        capsule = obstacle.capsule
+        assert capsule is not None, "an obstacle has exactly one shape (the loader checks that)"
+        return Shape("capsule", radius=capsule.radius, half_length=capsule.length / 2)
 
     def signed_distance(self, p: np.ndarray) -> np.ndarray:
         """Signed distance [m] from points p (shape (n, 3), shape frame) to the solid: negative inside."""
         p = np.atleast_2d(p)
+        distance: np.ndarray
         if self.kind == "sphere":
-            return np.linalg.norm(p, axis=1) - self.radius
-        if self.kind == "box":
+            distance = np.linalg.norm(p, axis=1) - self.radius
+        elif self.kind == "box":
             q = np.abs(p) - np.asarray(self.half_extents)
             outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
-            return outside + np.minimum(q.max(axis=1), 0.0)
-        if self.kind == "capsule":
+            distance = outside + np.minimum(q.max(axis=1), 0.0)
+        elif self.kind == "capsule":
             z = np.clip(p[:, 2], -self.half_length, self.half_length)
-            return np.linalg.norm(p - np.stack([np.zeros_like(z), np.zeros_like(z), z], axis=1), axis=1) - self.radius
-        # Cylinder: the 2-D box distance in (radial, axial).
-        q = np.stack([np.linalg.norm(p[:, :2], axis=1) - self.radius, np.abs(p[:, 2]) - self.half_length], axis=1)
-        return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+            axis_point = np.stack([np.zeros_like(z), np.zeros_like(z), z], axis=1)
+            distance = np.linalg.norm(p - axis_point, axis=1) - self.radius
+        else:
+            # Cylinder: the 2-D box distance in (radial, axial).
+            q = np.stack([np.linalg.norm(p[:, :2], axis=1) - self.radius, np.abs(p[:, 2]) - self.half_length], axis=1)
+            distance = np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+        return distance
 
 
 @dataclass(frozen=True)
@@ -83,8 +90,8 @@ class SceneObstacle:
         for k in range(len(self.waypoint_times) - 1):
             dt = self.waypoint_times[k + 1] - self.waypoint_times[k]
             a, b = self.waypoint_poses[k], self.waypoint_poses[k + 1]
-            dp = np.linalg.norm(b.translation - a.translation)
-            dr = np.linalg.norm(pin.log3(a.rotation.T @ b.rotation))
+            dp = float(np.linalg.norm(b.translation - a.translation))
+            dr = float(np.linalg.norm(pin.log3(a.rotation.T @ b.rotation)))
             best = max(best, (dp + dr * lever) / dt)
         return best
 
@@ -118,7 +125,7 @@ class Scene:
 
     clearance: float
     obstacles: tuple[SceneObstacle, ...]
-    surfaces: dict
+    surfaces: dict[str, ContactSurface]
 
     def obstacle(self, name: str) -> SceneObstacle:
         return next(o for o in self.obstacles if o.name == name)

@@ -81,7 +81,7 @@ def start_configuration(cell: Workcell, rng: np.random.Generator) -> np.ndarray:
         sigma = kin.pseudoinverse(kin.tip_jacobian(q)[1])[1]
         return not kin.singular(sigma) and cell.world.first_collision(q, 0, 0.0) is None
 
-    q = initial_configuration(robot, start, rng, acceptable)
-    if q is None:
+    found = initial_configuration(robot, start, rng, acceptable)
+    if found is None:
         raise NoStartConfiguration("no collision-free configuration puts the tool tip at task.start; give q_init")
-    return q
+    return found
