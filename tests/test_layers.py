@@ -197,20 +197,25 @@ def test_the_package_is_found(modules):
 
 
 def test_imports_are_read_absolute_relative_and_inside_functions(modules, imports):
-    edges = {(i.importer, i.imported) for i in imports}
-    assert ("tcmpc.__main__", "tcmpc.cli") in edges
-    assert ("tcmpc.verify.certificate", "tcmpc.model.collision") in edges
-    # tcmpc.build imports the backends; at least one import of tcmpc sits inside a function somewhere.
-    assert any(i.importer == "tcmpc.build" and layer_of(i.imported) == "backends" for i in imports)
-    nested = [
-        name
-        for name in modules
-        for node in ast.walk(ast.parse(modules[name].read_text()))
-        if isinstance(node, ast.FunctionDef)
-        for inner in ast.walk(node)
-        if isinstance(inner, ast.ImportFrom) and (inner.level or (inner.module or "").startswith("tcmpc"))
-    ]
-    assert nested, "expected an import inside a function to check that those are read"
+    # Every import of tcmpc names a module of the package (so none is misread), and the package's relative imports
+    # and its imports inside functions are among those read.
+    unknown = [str(i) for i in imports if i.imported not in modules]
+    assert not unknown, "imports of modules that are not in the package:\n" + "\n".join(unknown)
+    assert ("tcmpc.__main__", "tcmpc.cli") in {(i.importer, i.imported) for i in imports}
+    read = {(i.importer, i.line) for i in imports}
+    relative, nested = set(), set()
+    for name in modules:
+        tree = ast.parse(modules[name].read_text())
+        relative |= {(name, n.lineno) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
+        for function in ast.walk(tree):
+            if isinstance(function, ast.FunctionDef | ast.AsyncFunctionDef):
+                nested |= {
+                    (name, n.lineno)
+                    for n in ast.walk(function)
+                    if isinstance(n, ast.ImportFrom) and (n.level or (n.module or "").startswith("tcmpc"))
+                }
+    assert relative and nested, "the package has relative imports and imports inside functions to read"
+    assert relative <= read and nested <= read
 
 
 def test_resolve_relative_imports():
