@@ -267,6 +267,43 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
 
 
 @cli.command()
+@click.argument("folder", type=click.Path(file_okay=False))
+@click.option(
+    "-o", "--out", type=click.Path(file_okay=False), default=None, help="Output folder (default: FOLDER/simulation)."
+)
+def simulate(folder: str, out: str | None) -> None:
+    """Replay a plan folder in MuJoCo (pip install 'tcmpc[sim]'); exit 5 when simulation.tolerance is exceeded."""
+    from tcmpc.simulate import simulate_folder
+
+    try:
+        result = simulate_folder(folder, out)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    figures = result.content
+    tip = figures["tip_error"]["all"]
+    click.echo(f"tip error max {tip['max'] * 1000:.3f} mm, RMS {tip['rms'] * 1000:.3f} mm")
+    for surface in figures["surfaces"]:
+        force = surface["force"]
+        if force["samples"]:
+            click.echo(
+                f"{surface['surface']}: contact force relative error mean {force['mean_relative_error']:.1%}, "
+                f"largest {force['max_relative_error']:.1%} where f_d >= floor"
+            )
+        for event in surface["contacts"]:
+            click.echo(
+                f"  contact made {event['made'] * 1000:+.1f} ms, broken {event['broken'] * 1000:+.1f} ms vs plan"
+            )
+    for contact in figures["other_contacts"]:
+        click.echo(f"contact of {contact['robot']} with {contact['obstacle']} at {contact['first']:.3f} s")
+    if not figures["torques_within_limits"]:
+        click.echo("joint torques exceed their limits (see torques in simulation.json)")
+    for failure in result.failures:
+        click.echo(str(failure))
+    click.echo(f"wrote {result.folder}/: {', '.join(result.files)}")
+    sys.exit(EXIT_OK if result.passed else 5)
+
+
+@cli.command()
 def schema() -> None:
     """Print the task file's JSON Schema."""
     from tcmpc.task.schema import task_schema_text

@@ -2,7 +2,7 @@
 and no modules import each other in a cycle.
 
 The layers, earliest first, are the pipeline's stages: base (errors, constants, trajectory) < task < model < lint <
-plan < timelaw < join < verify < backends < build < cli. `verify` comes after `join` and before `backends`, so the
+plan < timelaw < join < verify < backends < simulate < build < cli. `verify` comes after `join` and before `backends`, so the
 certificate reads the task, the world and the exported trajectory and cannot lean on the planner or the time law
 it checks. Every import of tcmpc counts: absolute and relative, at module level and inside functions, and under
 `if TYPE_CHECKING:` (a type is a dependency too). A module that is in no layer fails the test, so a new module
@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # Source folder of each import package, as in pyproject.toml's [tool.setuptools] package-dir.
 PACKAGE_DIRS = {"tcmpc": ROOT / "compiler", "tcmpc.backends": ROOT / "backends", "tcmpc.schemas": ROOT / "schemas"}
 
-LAYERS = ("base", "task", "model", "lint", "plan", "timelaw", "join", "verify", "backends", "build", "cli")
+LAYERS = ("base", "task", "model", "lint", "plan", "timelaw", "join", "verify", "backends", "simulate", "build", "cli")
 
 # Module or package name -> layer; a module belongs to the layer of its longest listed prefix.
 # Package data (tcmpc.schemas: JSON files only) sits in the base layer.
@@ -40,6 +40,7 @@ LAYER_OF = {
     "tcmpc.join": "join",
     "tcmpc.verify": "verify",
     "tcmpc.backends": "backends",
+    "tcmpc.simulate": "simulate",
     "tcmpc.build": "build",
     "tcmpc.manifest": "build",
     "tcmpc.cli": "cli",

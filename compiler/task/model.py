@@ -157,6 +157,16 @@ class Surface:
     obstacle: str = spec("the obstacle this surface belongs to")
     point: Vec3 = spec("a point of the surface", unit="m")
     normal: Vec3 = spec("outward normal, pointing out of the obstacle")
+    stiffness: float = spec(
+        "contact stiffness of the surface along its normal, in `tcmpc simulate`",
+        default=3.0e4,
+        unit="N/m",
+        exclusive_minimum=0.0,
+    )
+    damping: float = spec(
+        "contact damping along the normal, in `tcmpc simulate`", default=100.0, unit="N s/m", minimum=0.0
+    )
+    friction: float = spec("Coulomb friction coefficient mu of the tool tip on the surface", default=0.2, minimum=0.0)
 
 
 @dataclass(frozen=True)
@@ -326,6 +336,66 @@ class OutputOptions:
 
 
 @dataclass(frozen=True)
+class ControllerOptions:
+    """The joint controller `tcmpc simulate` replays the plan's references with, at the plan's rate."""
+
+    kind: Literal["impedance", "pd"] = spec(
+        "impedance: damping from the mass matrix at every step; pd: constant gains (damping from the mass matrix at "
+        "the start configuration unless given); both add the plan's torques as feed-forward",
+        default="impedance",
+    )
+    stiffness: tuple[float, ...] | None = spec(
+        "per joint of the model, frozen ones too, in model order; default: 10 Nm/rad per Nm of the joint's torque "
+        "limit",
+        default=None,
+        unit="Nm/rad",
+        exclusive_minimum=0.0,
+        min_items=1,
+    )
+    damping: tuple[float, ...] | None = spec(
+        "per joint of the model, in model order; default: 2 damping_ratio sqrt(stiffness M_jj) with M the mass matrix",
+        default=None,
+        unit="Nm s/rad",
+        minimum=0.0,
+        min_items=1,
+    )
+    damping_ratio: float = spec("damping ratio of the default damping", default=0.7, exclusive_minimum=0.0)
+    feed_forward: bool = spec("add the plan's joint torques (tau_) to the feedback", default=True)
+
+
+@dataclass(frozen=True)
+class SimulationTolerance:
+    """Bounds `tcmpc simulate` checks (exit status 5 when one is exceeded); a bound left out is not checked."""
+
+    tip_error: float | None = spec("largest tool tip error over the plan", default=None, unit="m", minimum=0.0)
+    force_error: float | None = spec(
+        "largest relative contact force error where the desired force is at least force_floor",
+        default=None,
+        minimum=0.0,
+    )
+    force_error_mean: float | None = spec(
+        "mean relative contact force error where the desired force is at least force_floor", default=None, minimum=0.0
+    )
+    contact_timing: float | None = spec(
+        "largest difference between the simulated and the planned making or breaking of a contact",
+        default=None,
+        unit="s",
+        minimum=0.0,
+    )
+    force_floor: float = spec(
+        "desired force from which relative force errors are counted", default=2.0, unit="N", exclusive_minimum=0.0
+    )
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """How `tcmpc simulate` replays a plan in MuJoCo."""
+
+    controller: ControllerOptions = spec("the joint controller", default=ControllerOptions())
+    tolerance: SimulationTolerance = spec("bounds checked on the simulated run", default=SimulationTolerance())
+
+
+@dataclass(frozen=True)
 class Task:
     """A whole task file."""
 
@@ -337,6 +407,7 @@ class Task:
     planner: PlannerOptions = spec("planner settings", default=PlannerOptions())
     time_law: TimeLawOptions = spec("time law settings", default=TimeLawOptions())
     output: OutputOptions = spec("output settings", default=OutputOptions())
+    simulation: SimulationOptions = spec("settings of `tcmpc simulate`", default=SimulationOptions())
     source: SourceMap = field(default_factory=SourceMap, compare=False, repr=False)
 
     @property

@@ -1,0 +1,141 @@
+"""tcmpc simulate: the MuJoCo model, the contact law it realizes, and replays of built plans."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tcmpc.backends.csv_ import read_csv
+from tcmpc.build import build
+from tcmpc.cli import main
+from tcmpc.simulate.mjcf import CONTACT_IMPEDANCE, TIP_SITE, contact_solref, simulation_model
+from tcmpc.simulate.replay import read_plan
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+
+
+def _exit_code(argv: list[str]) -> int:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    return int(exc.value.code)
+
+
+def _press_model(mass: float, stiffness: float, damping: float) -> mujoco.MjModel:
+    """A sphere of this mass on a slider, pressed into a wall by the contact pair that contact_solref sets up."""
+    d = CONTACT_IMPEDANCE
+    xml = f"""<mujoco><option timestep="0.0005" gravity="0 0 0" cone="elliptic"/><worldbody>
+    <geom name="wall" type="box" size="0.1 0.1 0.1" pos="0.1 0 0" contype="0" conaffinity="0"/>
+    <body name="b"><joint name="x" type="slide" axis="1 0 0"/>
+    <geom name="tip" type="sphere" size="0.001" mass="{mass}" contype="0" conaffinity="0"/></body></worldbody>
+    <contact><pair geom1="tip" geom2="wall" condim="1" solref="-1 -1" solimp="{d} {d} 0.001 0.5 2"/></contact></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    model.pair_solref[0] = contact_solref(stiffness, damping, float(model.body_invweight0[1, 0]))
+    return model
+
+
+@pytest.mark.parametrize("mass", [0.5, 2.0, 8.0])
+def test_contact_pair_realizes_the_surface_stiffness_and_damping(mass):
+    stiffness, damping = 3.0e4, 100.0
+    model = _press_model(mass, stiffness, damping)
+    data = mujoco.MjData(model)
+    rows = []
+    for k in range(4000):
+        data.qfrc_applied[0] = 10.0 + 5.0 * np.sin(2 * np.pi * 5 * k * model.opt.timestep)
+        mujoco.mj_forward(model, data)
+        if data.ncon:
+            wrench = np.zeros(6)
+            mujoco.mj_contactForce(model, data, 0, wrench)
+            rows.append((wrench[0], data.qpos[0] + 0.001, data.qvel[0]))
+        mujoco.mj_step(model, data)
+    force, penetration, rate = np.array(rows).T
+    law = np.maximum(stiffness * penetration + damping * rate, 0.0)  # unilateral: the surface only pushes
+    assert len(rows) > 3000
+    assert np.max(np.abs(force - law)) < 0.02 * force.max()
+
+
+def test_not_a_plan_folder_is_a_usage_error(tmp_path, capsys):
+    assert _exit_code(["simulate", str(tmp_path)]) == 2
+    assert "not a plan folder" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def cyclic_plan(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cyclic") / "plan"
+    build(EXAMPLES / "cyclic_circle.yaml", out)
+    return out
+
+
+@pytest.mark.slow
+def test_model_has_the_plans_kinematics_and_dynamics(cyclic_plan):
+    plan = read_plan(cyclic_plan)
+    sim = simulation_model(plan.robot, plan.scene, plan.task, plan.rate)
+    model = mujoco.MjModel.from_xml_string(sim.xml)
+    data = mujoco.MjData(model)
+    full = plan.robot.full_model
+    pdata = full.createData()
+    for k in range(0, len(plan.t), 97):
+        data.qpos[:] = plan.q[k]
+        data.qvel[:] = plan.qd[k]
+        mujoco.mj_forward(model, data)
+        assert np.allclose(data.site_xpos[model.site(TIP_SITE).id], plan.tip_d[k], atol=1e-6)
+        mass = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, mass)
+        upper = pin.crba(full, pdata, plan.q[k])
+        assert np.allclose(mass, np.triu(upper) + np.triu(upper, 1).T, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_simulated_cyclic_plan_follows_its_references(cyclic_plan, tmp_path):
+    first, second = tmp_path / "a", tmp_path / "b"
+    assert _exit_code(["simulate", str(cyclic_plan), "-o", str(first)]) == 0
+    assert _exit_code(["simulate", str(cyclic_plan), "-o", str(second)]) == 0
+    content = json.loads((first / "simulation.json").read_text())
+    assert content["tip_error"]["all"]["samples"] == len(read_csv(cyclic_plan / "trajectory.csv")[1])
+    assert content["tip_error"]["all"]["max"] < 0.005  # the default impedance keeps the tip within 5 mm
+    assert content["other_contacts"] == []
+    assert (first / "simulation.json").read_bytes() == (second / "simulation.json").read_bytes()
+    assert {p.name for p in first.iterdir()} >= {"simulation.json", "model.xml", "tip_error.png", "torques.png"}
+
+
+def _without_force_term(folder: Path) -> None:
+    """Remove J^T f_d from the plan's feed-forward torques in trajectory.csv."""
+    plan = read_plan(folder)
+    robot, data = plan.robot, plan.robot.full_model.createData()
+    names, values = read_csv(folder / "trajectory.csv")
+    columns = [names.index(f"tau_{j}") for j in robot.joint_names]
+    for k in range(len(values)):
+        J = pin.computeFrameJacobian(robot.full_model, data, plan.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)
+        values[k, columns] -= J[:3].T @ plan.force[k]
+    lines = [",".join(f'"{n}"' for n in names)] + [",".join(repr(float(v)) for v in row) for row in values]
+    (folder / "trajectory.csv").write_text("\n".join(lines) + "\n", encoding="ascii")
+
+
+@pytest.mark.slow
+def test_plan_without_its_force_term_fails_the_force_tolerance(tmp_path):
+    text = (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text()
+    assert "      normal: [-1, 0, 0]\n" in text
+    text = text.replace("      normal: [-1, 0, 0]\n", "      normal: [-1, 0, 0]\n      friction: 0\n", 1)
+    text += "\nsimulation:\n  tolerance: {force_error_mean: 0.5}\n"
+    task = tmp_path / "task.yaml"
+    task.write_text(text)
+    plan = tmp_path / "plan"
+    build(task, plan)
+    assert _exit_code(["simulate", str(plan)]) == 0
+    with_term = json.loads((plan / "simulation" / "simulation.json").read_text())
+    stripped = tmp_path / "stripped"
+    shutil.copytree(plan, stripped)
+    _without_force_term(stripped)
+    assert _exit_code(["simulate", str(stripped)]) == 5
+    without = json.loads((stripped / "simulation" / "simulation.json").read_text())
+    assert without["passed"] is False
+    assert (
+        without["surfaces"][0]["force"]["mean_relative_error"]
+        > with_term["surfaces"][0]["force"]["mean_relative_error"]
+    )
