@@ -290,9 +290,14 @@ def simulate(folder: str, out: str | None) -> None:
                 f"largest {force['max_relative_error']:.1%} where f_d >= floor"
             )
         for event in surface["contacts"]:
-            click.echo(
-                f"  contact made {event['made'] * 1000:+.1f} ms, broken {event['broken'] * 1000:+.1f} ms vs plan"
-            )
+            if event["made"] is None:
+                click.echo(f"  planned contact at {event['planned'][0]:.3f} s not made")
+            else:
+                click.echo(
+                    f"  contact made {event['made'] * 1000:+.1f} ms, broken {event['broken'] * 1000:+.1f} ms vs plan"
+                )
+        for first, _ in surface["contacts_unplanned"]:
+            click.echo(f"  unplanned contact at {first:.3f} s")
     for contact in figures["other_contacts"]:
         click.echo(f"contact of {contact['robot']} with {contact['obstacle']} at {contact['first']:.3f} s")
     if not figures["torques_within_limits"]:

@@ -139,3 +139,19 @@ def test_plan_without_its_force_term_fails_the_force_tolerance(tmp_path):
         without["surfaces"][0]["force"]["mean_relative_error"]
         > with_term["surfaces"][0]["force"]["mean_relative_error"]
     )
+
+
+def test_default_gains_follow_the_torque_limits_and_damping_the_mass_matrix():
+    from tcmpc.errors import UsageError
+    from tcmpc.simulate.controller import STIFFNESS_PER_TORQUE, controller_gains, damping_from_mass
+    from tcmpc.task import model as tm
+
+    limits = np.array([176.0, 100.0, 38.0])
+    gains = controller_gains(tm.ControllerOptions(), ("a", "b", "c"), limits)
+    assert np.allclose(gains.stiffness, STIFFNESS_PER_TORQUE * limits)
+    mass = np.array([2.0, 0.5, 0.01])
+    damping = damping_from_mass(gains, mass)
+    # a joint alone with its diagonal inertia is damped at the default ratio
+    assert np.allclose(damping / (2 * np.sqrt(gains.stiffness * mass)), tm.ControllerOptions().damping_ratio)
+    with pytest.raises(UsageError, match="one per joint"):
+        controller_gains(tm.ControllerOptions(stiffness=(1.0, 2.0)), ("a", "b", "c"), limits)

@@ -23,6 +23,8 @@ FORMAT = 1
 CONTACT_FORCE = 0.5
 #: Two contact intervals closer than this [s] are one (a force that flickers about CONTACT_FORCE).
 CONTACT_GAP = 0.005
+#: A simulated contact within this time [s] of a planned one belongs to it.
+CONTACT_WINDOW = 0.05
 _METADATA = {"Software": None}
 
 
@@ -49,6 +51,31 @@ def _intervals(on: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
         else:
             runs.append((first, last))
     return runs
+
+
+def _contact_events(
+    planned: list[tuple[float, float]], simulated: list[tuple[float, float]]
+) -> tuple[list[dict], set[int]]:
+    """Each planned contact with the simulated ones within CONTACT_WINDOW of it: made (first start) and broken (last
+    end) against the plan [s], None when nothing touched there; and the indices of the simulated ones matched."""
+    events, matched = [], set()
+    for first, last in planned:
+        near = [k for k, (a, b) in enumerate(simulated) if b >= first - CONTACT_WINDOW and a <= last + CONTACT_WINDOW]
+        matched.update(near)
+        if not near:
+            events.append({"planned": [first, last], "simulated": None, "made": None, "broken": None, "pieces": 0})
+            continue
+        made, broken = simulated[near[0]][0], simulated[near[-1]][1]
+        events.append(
+            {
+                "planned": [first, last],
+                "simulated": [made, broken],
+                "made": made - first,
+                "broken": broken - last,
+                "pieces": len(near),
+            }
+        )
+    return events, matched
 
 
 def _error_stats(error: np.ndarray, t: np.ndarray) -> dict:
@@ -78,10 +105,7 @@ def _surface_figures(run: Replay, k: int, floor: float) -> dict:
     relative = np.abs(force[counted] - desired[counted]) / desired[counted]
     planned = _intervals(desired > CONTACT_FORCE, plan.t)
     simulated = _intervals(force > CONTACT_FORCE, plan.t)
-    events = [
-        {"planned": list(p), "simulated": list(s), "made": s[0] - p[0], "broken": s[1] - p[1]}
-        for p, s in zip(planned, simulated)
-    ]
+    events, matched = _contact_events(planned, simulated)
     force_figures: dict = {"samples": int(counted.sum())}
     if counted.any():
         worst = int(np.argmax(relative))
@@ -98,11 +122,13 @@ def _surface_figures(run: Replay, k: int, floor: float) -> dict:
         "damping": pair.damping,
         "friction": pair.friction,
         "mujoco_solref": list(pair.solref),
+        "mujoco_solreffriction": list(pair.solreffriction),
         "force": force_figures,
         "max_depth": float(run.depth[:, k].max()) if len(run.depth) else 0.0,
         "max_tangential_force": float(run.tangential_force[:, k].max()) if len(run.depth) else 0.0,
         "contacts_planned": len(planned),
         "contacts_simulated": len(simulated),
+        "contacts_unplanned": [list(c) for k, c in enumerate(simulated) if k not in matched],
         "contacts": events,
     }
 
@@ -146,8 +172,8 @@ def figures(run: Replay) -> dict:
 
 
 def exceeded(run: Replay, content: dict) -> list[Exceeded]:
-    """The task's simulation tolerances that the run exceeds (a contact planned but not made, or made but not
-    planned, exceeds the contact timing tolerance)."""
+    """The task's simulation tolerances that the run exceeds (a contact planned but not made, or made far from any
+    planned one, exceeds the contact timing tolerance)."""
     tolerance = run.plan.task.simulation.tolerance
     out = []
     if tolerance.tip_error is not None and content["tip_error"]["all"]["max"] > tolerance.tip_error:
@@ -160,8 +186,10 @@ def exceeded(run: Replay, content: dict) -> list[Exceeded]:
         if tolerance.force_error_mean is not None and mean > tolerance.force_error_mean:
             out.append(Exceeded("force_error_mean", tolerance.force_error_mean, mean))
         if tolerance.contact_timing is not None:
-            timing = [abs(e[k]) for e in surface["contacts"] for k in ("made", "broken")]
-            if surface["contacts_planned"] != surface["contacts_simulated"]:
+            timing = [
+                float("inf") if e[k] is None else abs(e[k]) for e in surface["contacts"] for k in ("made", "broken")
+            ]
+            if surface["contacts_unplanned"]:
                 timing.append(float("inf"))
             if timing and max(timing) > tolerance.contact_timing:
                 out.append(Exceeded("contact_timing", tolerance.contact_timing, max(timing)))
