@@ -119,9 +119,8 @@ def _without_force_term(folder: Path) -> None:
 
 @pytest.mark.slow
 def test_plan_without_its_force_term_fails_the_force_tolerance(tmp_path):
+    # The board as the task leaves it: the default stiffness, damping and friction.
     text = (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text()
-    assert "      normal: [-1, 0, 0]\n" in text
-    text = text.replace("      normal: [-1, 0, 0]\n", "      normal: [-1, 0, 0]\n      friction: 0\n", 1)
     text += "\nsimulation:\n  tolerance: {force_error_mean: 0.5}\n"
     task = tmp_path / "task.yaml"
     task.write_text(text)

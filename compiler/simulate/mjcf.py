@@ -8,7 +8,7 @@ pair: a small sphere at the tip and a copy of the surface's obstacle moved into 
 the sphere's radius, so that the contact starts when the tip point crosses the surface plane.
 
 The pair realizes the surface's stiffness k [N/m] and damping b [N s/m]: f = k p + b p' (p the tip's penetration
-[m]), unilateral, with Coulomb friction up to mu f in an elliptic cone (viscous below it, FRICTION_DAMPING). For a
+[m]), unilateral and frictionless; the replay adds the Coulomb friction (tcmpc.simulate.replay). For a
 constant impedance d (solimp dmin = dmax = d) and solref = (-k (1 - d) A0, -b (1 - d) A0), MuJoCo's soft contact
 force is f = (R (k p + b p') - a0) / (A + R), with R = (1 - d) A0 / d its regularizer, A0 the model's constant
 approximation of the contact's inverse mass (the two bodies' body_invweight0), A the true one and a0 the
@@ -30,10 +30,6 @@ from tcmpc.task import model as tm
 
 #: Constant impedance of the surface contacts: small, so that the force follows k p + b p' closely (see above).
 CONTACT_IMPEDANCE = 0.01
-#: Viscous coefficient of MuJoCo's friction below the Coulomb limit [N s/m]: friction reaches mu f at a sliding speed
-#: of mu f / FRICTION_DAMPING (0.2 m/s at mu = 0.2, f = 10 N). A stiffer one makes MuJoCo raise the normal force to
-#: let more friction through (its friction cone is solved together with the soft normal force), and the tip chatters.
-FRICTION_DAMPING = 10.0
 #: Radius of the sphere at the tool tip that touches the surfaces [m].
 TIP_RADIUS = 0.001
 #: Physics steps per control period (the controller holds its torques over a period).
@@ -59,7 +55,6 @@ class SurfacePair:
     damping: float
     friction: float
     solref: tuple[float, float]
-    solreffriction: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -227,14 +222,8 @@ def contact_solref(stiffness: float, damping: float, invweight: float) -> tuple[
 
 def _pair(pair: SurfacePair) -> str:
     d = CONTACT_IMPEDANCE
-    mu = pair.friction
-    friction = (
-        f' condim="3" friction="{_num(mu)} {_num(mu)} 0 0 0" solreffriction="{_vec(pair.solreffriction)}"'
-        if mu > 0
-        else ' condim="1"'
-    )
     return (
-        f'<pair geom1="{TIP_GEOM}" geom2={quoteattr(pair.geom)}{friction} solref="{_vec(pair.solref)}" '
+        f'<pair geom1="{TIP_GEOM}" geom2={quoteattr(pair.geom)} condim="1" solref="{_vec(pair.solref)}" '
         f'solimp="{_num(d)} {_num(d)} 0.001 0.5 2"/>'
     )
 
@@ -287,9 +276,7 @@ def simulation_model(robot: Robot, scene: Scene, task: tm.Task, rate: float) -> 
 
     timestep = 1.0 / rate / SUBSTEPS
     pairs = [
-        SurfacePair(
-            s.name, s.obstacle, f"surface_{s.name}", s.stiffness, s.damping, s.friction, (-1.0, -1.0), (0.0, -1.0)
-        )
+        SurfacePair(s.name, s.obstacle, f"surface_{s.name}", s.stiffness, s.damping, s.friction, (-1.0, -1.0))
         for s in task.scene.surfaces
     ]
     # The inverse weights are known once the model is compiled: compile, then write the solref that needs them.
@@ -309,7 +296,6 @@ def simulation_model(robot: Robot, scene: Scene, task: tm.Task, rate: float) -> 
                 p.damping,
                 p.friction,
                 contact_solref(p.stiffness, p.damping, invweight),
-                contact_solref(0.0, FRICTION_DAMPING, invweight),
             )
         )
     moving = tuple(o.name for o in scene.obstacles if o.moving)

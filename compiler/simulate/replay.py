@@ -2,6 +2,12 @@
 
 At each row k (time t_k) the controller reads the state, commands torques held over the period, and the row
 records the state at t_k with the contact forces MuJoCo computes there.
+
+Friction. MuJoCo's frictional contacts solve the friction cone together with the soft normal force, and raise the
+normal force above k p + b p' to let friction through (by about 3 N of 10 N on the whiteboard, with chatter when
+the friction is stiff). So the surface pairs are frictionless and the replay applies Coulomb friction at the tip
+before every physics step: -mu f_n tanh(|v_t| / FRICTION_SPEED) v_t / |v_t|, with f_n the pair's normal force and
+v_t the tip's velocity along the surface relative to it.
 """
 
 from __future__ import annotations
@@ -22,6 +28,9 @@ from tcmpc.task.loader import parse_task
 
 from .controller import ControllerKind, Gains, actuator_input, controller_gains, damping_from_mass
 from .mjcf import SUBSTEPS, TIP_GEOM, TIP_SITE, SimulationModel, SimulationModelError, simulation_model
+
+#: Sliding speed [m/s] above which the friction is at its Coulomb value (tanh(1) = 76 % of it at this speed).
+FRICTION_SPEED = 0.01
 
 MANIFEST = "plan.json"
 TASK_COPY = "task.yaml"
@@ -147,7 +156,9 @@ class _Contacts:
         self.surfaces = {model.geom(p.geom).id: k for k, p in enumerate(sim.pairs)}
         self.other: dict[tuple[str, str], list[float]] = {}
 
-    def read(self, data, t: float, normal: np.ndarray, tangential: np.ndarray, depth: np.ndarray) -> None:
+    def read(
+        self, data, t: float, normal: np.ndarray, tangential: np.ndarray, depth: np.ndarray, record: bool = True
+    ) -> None:
         import mujoco
 
         wrench = np.zeros(6)
@@ -161,6 +172,8 @@ class _Contacts:
                 tangential[k] += float(np.hypot(wrench[1], wrench[2]))
                 depth[k] = max(depth[k], -float(contact.dist))
                 continue
+            if not record:
+                continue
             names = sorted((self.model.geom(g).name for g in geoms), key=lambda n: not n.startswith(("robot_", "tool")))
             entry = self.other.setdefault((names[0], names[1]), [t, t, 0.0, 0.0])
             entry[1] = t
@@ -172,6 +185,48 @@ class _Contacts:
             OtherContact(a, b, first, last, int(rows), depth)
             for (a, b), (first, last, rows, depth) in sorted(self.other.items())
         )
+
+
+class _Friction:
+    """Coulomb friction of the tip on each surface, applied as a force at the tip (see the module's docstring)."""
+
+    def __init__(self, plan: Plan, model, sim: SimulationModel) -> None:
+        self.model = model
+        self.plan = plan
+        self.site = model.site(TIP_SITE).id
+        self.body = model.site_bodyid[self.site]
+        self.surfaces = []
+        for pair in sim.pairs:
+            surface = next(s for s in plan.task.scene.surfaces if s.name == pair.surface)
+            obstacle = plan.scene.obstacle(pair.obstacle)
+            normal = np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
+            self.surfaces.append((pair.friction, obstacle, obstacle.placement(0.0).rotation.T @ normal))
+
+    def apply(self, data, t: float, dt: float, normal_force: np.ndarray) -> np.ndarray:
+        """Set data.qfrc_applied to the friction of the tip at time t [s] for these normal forces [N]; returns the
+        friction's magnitude per surface [N]."""
+        import mujoco
+
+        data.qfrc_applied[:] = 0.0
+        magnitudes = np.zeros(len(self.surfaces))
+        velocity = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, self.site, velocity, 0)
+        tip = data.site_xpos[self.site].copy()
+        for k, (mu, obstacle, local_normal) in enumerate(self.surfaces):
+            if mu <= 0.0 or normal_force[k] <= 0.0:
+                continue
+            now, later = obstacle.placement(t), obstacle.placement(t + dt)
+            surface_velocity = (later.act(now.actInv(tip)) - tip) / dt
+            normal = now.rotation @ local_normal
+            slip = velocity[3:] - surface_velocity
+            slip -= normal * (slip @ normal)
+            speed = float(np.linalg.norm(slip))
+            if speed == 0.0:
+                continue
+            magnitudes[k] = mu * normal_force[k] * np.tanh(speed / FRICTION_SPEED)
+            force = -magnitudes[k] * slip / speed
+            mujoco.mj_applyFT(self.model, data, force, np.zeros(3), tip, self.body, data.qfrc_applied)
+        return magnitudes
 
 
 def run_plan(plan: Plan) -> Replay:
@@ -201,6 +256,7 @@ def run_plan(plan: Plan) -> Replay:
     tip = np.zeros((n, 3))
     normal, tangential, depth = np.zeros((n, ns)), np.zeros((n, ns)), np.zeros((n, ns))
     contacts = _Contacts(model, sim)
+    friction = _Friction(plan, model, sim)
     data.qpos[qadr] = plan.q[0]
     data.qvel[vadr] = plan.qd[0]
     _mocap_poses(plan, model, data, sim.moving, float(plan.t[0]))
@@ -216,12 +272,18 @@ def run_plan(plan: Plan) -> Replay:
         model.actuator_biasprm[actuators, 2] = -damping
         data.ctrl[actuators] = actuator_input(gains, damping, plan.q[k], plan.qd[k], plan.tau[k])
         for step in range(SUBSTEPS):
-            _mocap_poses(plan, model, data, sim.moving, float(plan.t[k]) + step * sim.timestep)
+            t = float(plan.t[k]) + step * sim.timestep
+            _mocap_poses(plan, model, data, sim.moving, t)
+            mujoco.mj_forward(model, data)
+            now_normal, now_depth = np.zeros(ns), np.zeros(ns)
+            contacts.read(data, t, now_normal, np.zeros(ns), now_depth, record=False)
+            slip_force = friction.apply(data, t, sim.timestep, now_normal)
             mujoco.mj_step(model, data)
             if step == 0:  # the contacts, positions and forces of the first step are those of the state at t_k
                 tip[k] = data.site_xpos[tip_site]
                 out["torque"][k] = data.actuator_force[actuators]
                 contacts.read(data, float(plan.t[k]), normal[k], tangential[k], depth[k])
+                tangential[k] = slip_force
         out["q"][k], out["qd"][k] = q, qd
         if not np.all(np.isfinite(data.qpos)):
             raise UsageError(f"the simulation diverged at t = {plan.t[k]:.3f} s; lower the controller's gains")

@@ -58,7 +58,8 @@ def _contact_events(
 ) -> tuple[list[dict], set[int]]:
     """Each planned contact with the simulated ones within CONTACT_WINDOW of it: made (first start) and broken (last
     end) against the plan [s], None when nothing touched there; and the indices of the simulated ones matched."""
-    events, matched = [], set()
+    events: list[dict] = []
+    matched: set[int] = set()
     for first, last in planned:
         near = [k for k, (a, b) in enumerate(simulated) if b >= first - CONTACT_WINDOW and a <= last + CONTACT_WINDOW]
         matched.update(near)
@@ -122,7 +123,6 @@ def _surface_figures(run: Replay, k: int, floor: float) -> dict:
         "damping": pair.damping,
         "friction": pair.friction,
         "mujoco_solref": list(pair.solref),
-        "mujoco_solreffriction": list(pair.solreffriction),
         "force": force_figures,
         "max_depth": float(run.depth[:, k].max()) if len(run.depth) else 0.0,
         "max_tangential_force": float(run.tangential_force[:, k].max()) if len(run.depth) else 0.0,
