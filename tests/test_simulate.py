@@ -14,6 +14,7 @@ import pytest
 from tcmpc.backends.csv_ import read_csv
 from tcmpc.build import build
 from tcmpc.cli import main
+from tcmpc.simulate import simulate_folder
 from tcmpc.simulate.mjcf import CONTACT_IMPEDANCE, TIP_SITE, contact_solref, simulation_model
 from tcmpc.simulate.replay import read_plan
 
@@ -126,8 +127,18 @@ def test_plan_without_its_force_term_fails_the_force_tolerance(tmp_path):
     task.write_text(text)
     plan = tmp_path / "plan"
     build(task, plan)
-    assert _exit_code(["simulate", str(plan)]) == 0
+    result = simulate_folder(plan)
+    assert result.passed
     with_term = json.loads((plan / "simulation" / "simulation.json").read_text())
+    # On the robot too the board pushes back k p + b p' (p the tip's penetration), and friction stays within mu f.
+    run, board = result.run, result.run.plan.task.scene.surfaces[0]
+    force, depth = run.normal_force[:, 0], run.depth[:, 0]
+    pressing = force > 1.0
+    law = board.stiffness * depth + board.damping * np.gradient(depth, run.plan.t)
+    assert pressing.sum() > 100
+    assert np.median(np.abs(force - law)[pressing]) < 0.05
+    assert np.all(run.tangential_force[:, 0] <= board.friction * force + 0.05)  # f_n of the step before
+    assert run.tangential_force[pressing, 0].max() > 0.9 * board.friction * force[pressing].max()
     stripped = tmp_path / "stripped"
     shutil.copytree(plan, stripped)
     _without_force_term(stripped)
