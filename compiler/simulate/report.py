@@ -19,7 +19,7 @@ from .replay import Replay
 FILE = "simulation.json"
 MODEL_FILE = "model.xml"
 FORMAT = 1
-#: A contact counts as made while its normal force is above this [N] (planned: while f_d is).
+#: A simulated contact counts as made while its normal force is above this [N].
 CONTACT_FORCE = 0.5
 #: Two contact intervals closer than this [s] are one (a force that flickers about CONTACT_FORCE).
 CONTACT_GAP = 0.005
@@ -104,7 +104,7 @@ def _surface_figures(run: Replay, k: int, floor: float) -> dict:
     force = run.normal_force[:, k]
     counted = desired >= floor
     relative = np.abs(force[counted] - desired[counted]) / desired[counted]
-    planned = _intervals(desired > CONTACT_FORCE, plan.t)
+    planned = _intervals(desired > 0.0, plan.t)
     simulated = _intervals(force > CONTACT_FORCE, plan.t)
     events, matched = _contact_events(planned, simulated)
     force_figures: dict = {"samples": int(counted.sum())}
