@@ -82,6 +82,8 @@ def export(
     from tcmpc.backends.fmu import write_fmu
     from tcmpc.backends.modelica import write_modelica
     from tcmpc.backends.plots import write_plots
+    from tcmpc.backends.replay import write_replay
+    from tcmpc.backends.ros2 import write_ros2
     from tcmpc.backends.table import columns
 
     tr = timed.trajectory
@@ -109,6 +111,10 @@ def export(
             velocity_limits=robot.full_limits.velocity,
             title=cell.task.title,
         )
+    if "ros2" in formats:
+        written += write_ros2(tr, folder)
+    if "replay" in formats:
+        written += write_replay(cell, tr, folder)
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
     content = manifest(cell, plan, timed, certificate, columns(tr), files, sha256_text(task_text), planning_time)
     write_manifest(folder, content)
@@ -167,6 +173,10 @@ def build(  # noqa: C901, PLR0915 -- to be split up
     unknown = [f for f in formats if f not in OUTPUT_FORMATS]
     if unknown:
         raise UsageError(f"unknown format(s) {', '.join(unknown)} (known: {', '.join(OUTPUT_FORMATS)})")
+    if "ros2" in formats:
+        from tcmpc.backends.ros2 import require_rosbags
+
+        require_rosbags()
     started = time.perf_counter()
     cell = build_workcell(task)
     log(

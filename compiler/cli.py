@@ -133,7 +133,9 @@ class _Reporter:
 @click.option("--seed", type=int, default=None, help="Seed of the planner (default: planner.seed of the task).")
 @click.option("--time-limit", type=float, default=None, help="Seconds of planning before giving up.")
 @click.option(
-    "--formats", default=None, help="Comma-separated: csv, fmu, modelica, c, plots (default: output.formats)."
+    "--formats",
+    default=None,
+    help="Comma-separated: csv, fmu, modelica, c, plots, ros2, replay (default: output.formats).",
 )
 @click.option("--rate", type=float, default=None, help="Samples per second of the exported tables.")
 @click.option(

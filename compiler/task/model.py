@@ -18,7 +18,9 @@ from .sourcemap import SourceMap
 
 Vec3 = tuple[float, float, float]
 FORMAT_VERSION = 1
-OUTPUT_FORMATS = ("csv", "fmu", "modelica", "c", "plots")
+OUTPUT_FORMATS = ("csv", "fmu", "modelica", "c", "plots", "ros2", "replay")
+#: What a build writes when neither the task nor the command line says: ros2 and replay are asked for by name.
+DEFAULT_FORMATS = ("csv", "fmu", "modelica", "c", "plots")
 
 _EMPTY: Mapping = MappingProxyType({})
 
@@ -319,8 +321,8 @@ class OutputOptions:
     rate: float = spec(
         "samples per second in every exported table", default=1000.0, unit="Hz", exclusive_minimum=0.0, maximum=10000.0
     )
-    formats: tuple[Literal["csv", "fmu", "modelica", "c", "plots"], ...] = spec(
-        "files to write besides plan.json", default=OUTPUT_FORMATS
+    formats: tuple[Literal["csv", "fmu", "modelica", "c", "plots", "ros2", "replay"], ...] = spec(
+        "files to write besides plan.json", default=DEFAULT_FORMATS
     )
     c_type: Literal["float", "double"] = spec("C type of the arrays in plan.c", default="float")
 
