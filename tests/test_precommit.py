@@ -2,9 +2,10 @@
 on a good task file and fails on a bad one, with lint's diagnostic in its output.
 
 The hook as other repositories use it (`repo:` a URL of tcmpc, `language: python`) makes pre-commit install tcmpc
-and all its dependencies into an environment of its own. Here the same hook runs as `repo: local` with
-`language: system` and the tcmpc of this environment (the second form in docs/integration.md); its id, entry and
-file filters are the ones .pre-commit-hooks.yaml declares.
+and all its dependencies into an environment of its own: minutes, so that test runs only when asked for
+(TCMPC_TEST_PRECOMMIT_INSTALL=1). The others run the same hook as `repo: local` with `language: system` and the
+tcmpc of this environment (the second form in docs/integration.md); its id, entry and file filters are the ones
+.pre-commit-hooks.yaml declares.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ def _pre_commit(repo: Path, *args: str, home: Path) -> subprocess.CompletedProce
     env = {**os.environ, "PRE_COMMIT_HOME": str(home), "PRE_COMMIT_COLOR": "never"}
     env.pop("GITHUB_ACTIONS", None)  # lint's own format, not GitHub's annotations
     return subprocess.run(
-        [sys.executable, "-m", "pre_commit", *args], cwd=repo, env=env, capture_output=True, text=True, timeout=600
+        [sys.executable, "-m", "pre_commit", *args], cwd=repo, env=env, capture_output=True, text=True, timeout=1200
     )
 
 
@@ -82,3 +83,25 @@ def test_hook_fails_on_a_bad_task_file_with_the_diagnostic(repository, tmp_path)
     assert "bad.yaml:8:3: TC002 [error] unknown key `q_inti` in `robot`" in done.stdout
     assert "did you mean `q_init`?" in done.stdout
     assert "good.yaml" not in done.stdout  # the good file has nothing to report
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    os.environ.get("TCMPC_TEST_PRECOMMIT_INSTALL") != "1",
+    reason="pre-commit installs tcmpc and its dependencies from PyPI (minutes); set TCMPC_TEST_PRECOMMIT_INSTALL=1",
+)
+def test_hook_as_other_repositories_use_it(repository, tmp_path):
+    """`repo:` a clone of this repository at its HEAD, `language: python`: the first form in docs/integration.md."""
+    hook_repo = tmp_path / "tcmpc"
+    _git(tmp_path, "clone", "-q", str(ROOT), str(hook_repo))
+    rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=hook_repo, capture_output=True, text=True, check=True)
+    config = {"repos": [{"repo": str(hook_repo), "rev": rev.stdout.strip(), "hooks": [{"id": "tcmpc-lint"}]}]}
+    (repository / ".pre-commit-config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    _git(repository, "add", "-A")
+    good = _pre_commit(repository, "run", "--files", "good.yaml", home=tmp_path / "home")
+    assert good.returncode == 0 and "Passed" in good.stdout, good.stdout + good.stderr
+    shutil.copyfile(TASKS / "bad" / "TC002_unknown_key.yaml", repository / "bad.yaml")
+    _git(repository, "add", "bad.yaml")
+    bad = _pre_commit(repository, "run", "--files", "bad.yaml", home=tmp_path / "home")
+    assert bad.returncode == 1, bad.stdout + bad.stderr
+    assert "bad.yaml:8:3: TC002 [error] unknown key `q_inti` in `robot`" in bad.stdout
