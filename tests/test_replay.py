@@ -156,3 +156,35 @@ def test_headless_chromium_draws_the_robot_and_the_board(plan, tmp_path):
         assert _pixels_near(below_legend, SURFACE_RGB).sum() > 0.02 * total, name
     moved = _pixels_near(shots["start"], ROBOT_RGB) != _pixels_near(shots["end"], ROBOT_RGB)
     assert moved.sum() > 500  # half-way through, the arm is drawn elsewhere
+
+
+def test_moving_obstacles_are_embedded_at_every_drawn_time():
+    """Without planning: the moving-obstacle example's workcell and the robot held at q_init for 2 s."""
+    from tcmpc.model.workcell import build_workcell
+    from tcmpc.task.loader import load_task
+    from tcmpc.trajectory import Trajectory
+
+    task, diagnostics = load_task(EXAMPLES / "moving_obstacle.yaml")
+    assert task is not None, diagnostics
+    cell = build_workcell(task)
+    robot = cell.robot
+    rate, n = 1000.0, 2001
+    q = np.tile(robot.q_full(robot.to_model_units(task.robot.q_init)), (n, 1))
+    zeros = np.zeros((n, 3))
+    held = Trajectory(
+        robot.joint_names, rate, np.arange(n) / rate, np.zeros(n), q, 0 * q, 0 * q, 0 * q, zeros, zeros, zeros,
+        np.zeros(n, dtype=int), np.zeros(n, dtype=int), ("hold",), np.ones(n, dtype=bool),
+    )  # fmt: skip
+    data = replay.replay_data(cell, held)
+    times = np.array(data["times"])
+    assert len(times) == 2.0 * replay.REPLAY_RATE + 1
+    assert any(o.moving for o in cell.scene.obstacles)
+    for o, drawn in zip(cell.scene.obstacles, data["obstacles"]):
+        assert drawn["name"] == o.name
+        expected = [o.placement(float(t)) for t in times] if o.moving else [o.placement()]
+        assert len(drawn["poses"]) == len(expected)
+        for pose, m in zip(drawn["poses"], expected):
+            assert np.abs(np.array(pose[:3]) - m.translation).max() <= 1e-5
+    moving = next(d for o, d in zip(cell.scene.obstacles, data["obstacles"]) if o.moving)
+    assert np.ptp(np.array(moving["poses"])[:, :3], axis=0).max() > 0.05  # it does move in the page
+    assert all(frame == data["poses"][0] for frame in data["poses"])  # the robot held still
