@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tcmpc.join import join
 from tcmpc.lint.driver import lint_file
 from tcmpc.model.workcell import build_workcell
 from tcmpc.plan.driver import plan_task
@@ -28,8 +29,9 @@ from tcmpc.timelaw.law import time_task
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-def largest_step(timed) -> float:
-    return float(np.abs(np.diff(timed.trajectory.tau, axis=0)).max())
+def largest_step(timed, robot) -> float:
+    """The largest torque step between two consecutive output samples of the joined trajectory [Nm]."""
+    return float(np.abs(np.diff(join(timed, robot).tau, axis=0)).max())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -74,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                     "toppra_time": sum(p.toppra_time for p in pieces),
                     "casadi_time": sum(p.casadi_time for p in pieces),
                     "time_law_time": elapsed,
-                    "step_ratio": largest_step(reference) / largest_step(smooth),
+                    "step_ratio": largest_step(reference, cell.robot) / largest_step(smooth, cell.robot),
                 }
                 rows.append(row)
                 print(

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tcmpc.errors import TcmpcError, UsageError
+from tcmpc.join import join
 from tcmpc.lint.driver import lint_file
 from tcmpc.manifest import TASK_COPY, manifest, sha256, write_manifest
 from tcmpc.model.workcell import NoStartConfiguration, Workcell, build_workcell
@@ -23,6 +24,7 @@ from tcmpc.task.diagnostics import Diagnostic, has_errors
 from tcmpc.task.model import OUTPUT_FORMATS
 from tcmpc.timelaw.law import TimedTask, time_task
 from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
 
 
@@ -58,6 +60,7 @@ class BuildResult:
     cell: Workcell
     plan: TaskPlan
     timed: TimedTask
+    trajectory: Trajectory
     certificate: Certificate
     files: tuple[str, ...]
     planning_time: float
@@ -70,6 +73,7 @@ def export(
     cell: Workcell,
     plan: TaskPlan,
     timed: TimedTask,
+    tr: Trajectory,
     certificate: Certificate,
     folder: Path,
     formats: tuple[str, ...],
@@ -84,7 +88,6 @@ def export(
     from tcmpc.backends.plots import write_plots
     from tcmpc.backends.table import columns
 
-    tr = timed.trajectory
     written: list[str] = []
     (folder / TASK_COPY).write_bytes(task_text)
     if cell.task.robot.urdf is not None:
@@ -110,7 +113,7 @@ def export(
             title=cell.task.title,
         )
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
-    content = manifest(cell, plan, timed, certificate, columns(tr), files, sha256_text(task_text), planning_time)
+    content = manifest(cell, plan, timed, tr, certificate, columns(tr), files, sha256_text(task_text), planning_time)
     write_manifest(folder, content)
     return written
 
@@ -189,9 +192,10 @@ def build(  # noqa: C901, PLR0915 -- to be split up
         timed = time_task(cell, plan, rate=rate)
     except TimeLawInfeasible as exc:
         raise NoPlanFound(f"no feasible timing of the planned path: {exc}") from None
+    trajectory = join(timed, cell.robot)
     log(f"time law: {timed.duration:.3f} s (time-optimal {timed.time_optimal_duration:.3f} s)")
     try:
-        certificate = certify(cell, timed.trajectory)
+        certificate = certify(cell, trajectory)
     except CertificateUnsupported as exc:
         raise NoCertificate(str(exc)) from None
     if not certificate.passed:
@@ -211,7 +215,15 @@ def build(  # noqa: C901, PLR0915 -- to be split up
     try:
         task_text = Path(task_path).read_bytes()
         written = export(
-            cell, plan, timed, certificate, staging, formats, task_text, planning_time if record_times else None
+            cell,
+            plan,
+            timed,
+            trajectory,
+            certificate,
+            staging,
+            formats,
+            task_text,
+            planning_time if record_times else None,
         )
         _replace_folder(staging, out)
     except OSError as exc:
@@ -222,7 +234,7 @@ def build(  # noqa: C901, PLR0915 -- to be split up
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    return BuildResult(out, cell, plan, timed, certificate, tuple(written), planning_time)
+    return BuildResult(out, cell, plan, timed, trajectory, certificate, tuple(written), planning_time)
 
 
 def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:

@@ -47,6 +47,7 @@ def manifest(
     cell: Workcell,
     plan: TaskPlan,
     timed: TimedTask,
+    tr: Trajectory,
     certificate: Certificate,
     columns: list,
     files: dict[str, str],
@@ -55,7 +56,6 @@ def manifest(
 ) -> dict:
     """The manifest's content (deterministic unless a planning time is recorded)."""
     task, robot = cell.task, cell.robot
-    tr: Trajectory = timed.trajectory
     subproblems = []
     for sub, result, timing in zip(cell.subproblems, plan.results, timed.subproblems):
         subproblems.append(

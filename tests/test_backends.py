@@ -22,7 +22,7 @@ def plan(built_smooth):
 
 def test_csv_is_exact_and_readable_by_numpy_and_fmpy(plan):
     result, folder = plan
-    tr = result.timed.trajectory
+    tr = result.trajectory
     names, values = read_csv(folder / "trajectory.csv")
     assert names[0] == "time" and names == [c.name for c in columns(tr)]
     np.testing.assert_array_equal(values, matrix(tr))  # repr round-trips exactly
@@ -46,7 +46,7 @@ def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
     names, values = read_csv(folder / "trajectory.csv")
     stop = float(values[-1, 0])
     outputs = ["s", "q_A2", "qd_E1", "tau_A1", "tau_A6", "tip_d_y", "force_x"]
-    simulated = simulate_fmu(str(fmu), stop_time=stop, output_interval=result.timed.trajectory.period, output=outputs)
+    simulated = simulate_fmu(str(fmu), stop_time=stop, output_interval=result.trajectory.period, output=outputs)
     times = simulated["time"]
     for name in outputs:
         expected = np.interp(times, values[:, 0], values[:, names.index(name)])
@@ -73,7 +73,7 @@ def test_fmu_ships_its_sources_and_units(plan):
 def test_modelica_table(plan):
     result, folder = plan
     lines = (folder / "references.txt").read_text().splitlines()
-    tr = result.timed.trajectory
+    tr = result.trajectory
     assert lines[0] == "#1"
     header = next(k for k, line in enumerate(lines) if line.startswith("double "))
     assert lines[header] == f"double tcmpc({len(tr)},{len(columns(tr))})"
@@ -102,7 +102,7 @@ int main(void) {
 @pytest.mark.parametrize("c_type", ["float", "double"])
 def test_c_arrays_compile_warning_free_and_print_the_csv(plan, tmp_path, c_type):
     result, folder = plan
-    tr = result.timed.trajectory
+    tr = result.trajectory
     if c_type == "float":
         shutil.copy(folder / "plan.h", tmp_path)
         shutil.copy(folder / "plan.c", tmp_path)

@@ -57,7 +57,7 @@ def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
 def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path):
     result = build(EXAMPLES / "moving_obstacle.yaml", tmp_path / "plan")
     assert result.certificate.passed
-    tr = result.timed.trajectory
+    tr = result.trajectory
     crossing = tr.t[np.argmin(np.abs(tr.s - CROSSING))]
     assert crossing > 1.4
     assert any("waits" in note for note in result.timed.notes) or tr.duration > 1.5
@@ -89,7 +89,7 @@ def test_the_pseudoinverse_drifts_over_one_cycle(cyclic_cell):
 def test_cyclic_build_certifies_the_closure(tmp_path):
     result = build(EXAMPLES / "cyclic_circle.yaml", tmp_path / "plan")
     assert result.certificate.passed and result.certificate.closure <= 1e-6
-    tr = result.timed.trajectory
+    tr = result.trajectory
     np.testing.assert_allclose(tr.q[-1], tr.q[0], atol=1e-9)
 
 

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 from conftest import EXAMPLES, task_variant
 
+from tcmpc.join import join
 from tcmpc.lint.driver import lint_file
 from tcmpc.model.workcell import build_workcell
 from tcmpc.plan.driver import plan_task
@@ -26,9 +27,9 @@ def timed(smooth_cell, smooth_plan):
     return time_task(smooth_cell, smooth_plan)
 
 
-def largest_step(timed) -> float:
-    """The largest torque step between two consecutive output samples of a timed task [Nm]."""
-    return float(np.abs(np.diff(timed.trajectory.tau, axis=0)).max())
+def largest_step(tr) -> float:
+    """The largest torque step between two consecutive output samples of a trajectory [Nm]."""
+    return float(np.abs(np.diff(tr.tau, axis=0)).max())
 
 
 def independent_torques(cell, tr) -> np.ndarray:
@@ -43,7 +44,7 @@ def independent_torques(cell, tr) -> np.ndarray:
 
 
 def test_every_output_sample_is_within_the_limits(smooth_cell, timed):
-    tr = timed.trajectory
+    tr = join(timed, smooth_cell.robot)
     robot = smooth_cell.robot
     tau = independent_torques(smooth_cell, tr)
     np.testing.assert_allclose(tau, tr.tau, atol=1e-8)
@@ -53,15 +54,15 @@ def test_every_output_sample_is_within_the_limits(smooth_cell, timed):
     assert tr.period == pytest.approx(1e-3) and np.allclose(np.diff(tr.t), 1e-3)
 
 
-def test_rest_at_the_ends_and_at_every_rest_point(timed):
-    tr = timed.trajectory
+def test_rest_at_the_ends_and_at_every_rest_point(smooth_cell, timed):
+    tr = join(timed, smooth_cell.robot)
     assert np.all(tr.qd[0] == 0) and np.all(tr.qd[-1] == 0)
     assert np.all(tr.qd[tr.rest] == 0)
     assert tr.rest[0] and tr.rest[-1]
 
 
-def test_task_is_tracked_at_the_output_rate(timed):
-    tr = timed.trajectory
+def test_task_is_tracked_at_the_output_rate(smooth_cell, timed):
+    tr = join(timed, smooth_cell.robot)
     assert np.linalg.norm(tr.tip - tr.tip_d, axis=1).max() < 1e-6
 
 
@@ -74,7 +75,10 @@ def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
     t_zero = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
     assert t_zero <= 1.005 * t_star and t_zero >= 0.999 * t_star  # smoothing 0: time-optimal
     assert t_star <= t_smooth <= 1.08 * t_star  # measured ~1.05; see benchmarks/bench_timelaw.py
-    assert largest_step(reference) / largest_step(timed) >= 2.0  # measured 2.6-6.6 across seeds
+    robot = smooth_cell.robot
+    assert (
+        largest_step(join(reference, robot)) / largest_step(join(timed, robot)) >= 2.0
+    )  # measured 2.6-6.6 across seeds
     assert all(p.law == "casadi" for p in pieces)
 
 
@@ -104,7 +108,7 @@ def nonsmooth_timed(nonsmooth_cell, nonsmooth_plan):
 
 
 def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed):
-    tr = nonsmooth_timed.trajectory
+    tr = join(nonsmooth_timed, nonsmooth_cell.robot)
     labels = tr.phases
     build_up = [k for k, label in enumerate(labels) if label.startswith("force 0 -> 10 N")]
     release = [k for k, label in enumerate(labels) if label.startswith("force 10 -> 0 N")]
@@ -133,7 +137,7 @@ def test_approach_and_retract_moves(tmp_path):
     assert not diagnostics, diagnostics
     cell = build_workcell(task)
     plan = plan_task(cell, 0, method="kinematic")
-    tr = time_task(cell, plan).trajectory
+    tr = join(time_task(cell, plan), cell.robot)
     assert tr.phases[0] == "approach" and tr.phases[-1] == "retract"
     home = cell.robot.q_full(cell.robot.to_model_units([-40, -10, 0, 90, 0, -60]))
     away = cell.robot.q_full(cell.robot.to_model_units([40, -10, 0, 90, 0, -60]))
@@ -171,8 +175,8 @@ def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_
     pieces = [p for sp in timed.subproblems for p in sp.pieces]
     t_star, t = sum(p.time_optimal for p in pieces), sum(p.duration for p in pieces)
     assert t_star < t <= 1.03 * t_star  # measured 1.009 (smooth), 1.027 (nonsmooth)
-    assert largest_step(reference) / largest_step(timed) >= 5.0  # each piece's average is widened until it holds
-    tr = timed.trajectory
+    tr = join(timed, cell.robot)
+    assert largest_step(join(reference, cell.robot)) / largest_step(tr) >= 5.0  # each piece's average is widened
     # A force build-up may start between two samples, where a piece came to rest: wherever the robot moves the
     # force is still the task's f_d(s); it departs from it only at rest.
     moving = np.abs(tr.qd).max(axis=1) > 0.0
@@ -236,6 +240,7 @@ def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_pl
     for smoothing in (0.0, 0.5, 1.0, 2.0):
         timed = time_task(nonsmooth_cell, nonsmooth_plan, smoothing=smoothing)
         durations.append(sum(p.duration for sp in timed.subproblems for p in sp.pieces))
-        ratios.append(largest_step(reference) / largest_step(timed))
+        robot = nonsmooth_cell.robot
+        ratios.append(largest_step(join(reference, robot)) / largest_step(join(timed, robot)))
     assert durations == sorted(durations) and ratios == sorted(ratios), (durations, ratios)
     assert ratios[2] >= 5.0 and ratios[3] >= 7.5  # measured 2.6, 5.2, 7.9 (durations 0.705, 0.712, 0.726 s)

@@ -20,13 +20,13 @@ def test_built_plan_passes_with_its_figures(built_smooth):
     assert certificate.clearance_min.value >= 0
     assert all(e.value <= 1.0 for e in certificate.torque_ratio_max.values())
     assert all(e.value <= 1.0 for e in certificate.velocity_ratio_max.values())
-    assert certificate.duration == pytest.approx(result.timed.trajectory.duration)
+    assert certificate.duration == pytest.approx(result.trajectory.duration)
     assert len(certificate.checks) >= 9
 
 
 def test_a_torque_past_its_limit_is_named_with_joint_and_time(built_smooth):
     result, _ = built_smooth
-    tr = result.timed.trajectory
+    tr = result.trajectory
     tau = tr.tau.copy()
     k = len(tr) // 2
     tau[k, 1] = 1.5 * result.cell.robot.full_limits.torque[1]
@@ -39,7 +39,7 @@ def test_a_torque_past_its_limit_is_named_with_joint_and_time(built_smooth):
 
 def test_a_tip_off_the_path_is_a_task_error(built_smooth):
     result, _ = built_smooth
-    tr = result.timed.trajectory
+    tr = result.trajectory
     q = tr.q.copy()
     k = len(tr) // 3
     q[k, 0] += 1e-3
@@ -51,7 +51,7 @@ def test_a_tip_off_the_path_is_a_task_error(built_smooth):
 
 def test_an_obstacle_in_the_way_is_named(built_smooth, tmp_path):
     result, _ = built_smooth
-    tr = result.timed.trajectory
+    tr = result.trajectory
     k = len(tr) // 2
     robot = result.cell.robot
     elbow = robot.model.getJointId("A3")

@@ -5,6 +5,6 @@ the path dynamics tau = A(lambda) lambda-ddot + B(lambda) lambda-dot^2 + C(lambd
 `reference` toppra's time-optimal parametrization T*, `smoothing` the CasADi/IPOPT minimum-time law with a
 torque-rate penalty, `sampling` evaluates a law at the output rate (through a moving average), `windows` finds when
 configurations are free of moving obstacles, `piece` times one joint path between two rests, `dwell` the force
-build-up at rest, `moves` the Ruckig approach and retract moves, and `law` puts them together into a sampled
-Trajectory.
+build-up at rest, `moves` the Ruckig approach and retract moves, and `law` times a whole task as parts in
+order (`tcmpc.join` joins them into one Trajectory).
 """

@@ -1,9 +1,10 @@
-"""The time law of a whole task: every planned piece timed, force build-ups at rest, moves, joined and sampled.
+"""The time law of a whole task: every planned piece timed, force build-ups at rest and moves, as parts in order.
 
 toppra first times every joint path between rests; the largest torque step of those time-optimal laws sets how
 long each piece's moving average must be (`piece.STEP_REDUCTION`); then each piece gets its smoothed law
-(`piece.time_piece`), with waits at rest where moving obstacles need them, and the parts are joined on one output
-period: approach, force build-up, the pieces with their dwells, force release, retract.
+(`piece.time_piece`), with waits at rest where moving obstacles need them. The parts, all sampled on one output
+period (approach, force build-up, the pieces with their dwells, force release, retract), are joined into the
+task's trajectory by the next stage, `tcmpc.join`.
 """
 
 from __future__ import annotations
@@ -11,12 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from tcmpc.model.split import Subproblem
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
-from tcmpc.trajectory import Trajectory, TrajectoryPart, join_parts
+from tcmpc.trajectory import TrajectoryPart
 
 from .coefficients import segments_of
 from .dwell import force_dwell
@@ -40,15 +40,23 @@ class SubproblemTiming:
 
 @dataclass(frozen=True)
 class TimedTask:
-    """The sampled trajectory and how it was timed."""
+    """The timed parts of a task, in order, each sampled every 1/rate seconds from 0 (a part's first sample repeats
+    the last of the part before, both at rest), and how each subproblem was timed; `tcmpc.join` joins the parts
+    into the task's trajectory."""
 
-    trajectory: Trajectory
+    parts: tuple[TrajectoryPart, ...]
+    rate: float
     subproblems: tuple[SubproblemTiming, ...]
     notes: tuple[str, ...] = field(default=())
 
     @property
+    def period(self) -> float:
+        return 1.0 / self.rate
+
+    @property
     def duration(self) -> float:
-        return self.trajectory.duration
+        """From the first part's first sample to the last part's last [s]."""
+        return sum(len(p.t) - 1 for p in self.parts) * self.period
 
     @property
     def time_optimal_duration(self) -> float:
@@ -266,11 +274,4 @@ def time_task(  # noqa: C901, PLR0915 -- to be split up
                 segment=last.last,
             )
         )
-    data = robot.full_model.createData()
-    q_all = np.concatenate([p.q if i == 0 else p.q[1:] for i, p in enumerate(parts)])
-    tip = np.empty((len(q_all), 3))
-    for k, qf in enumerate(q_all):
-        pin.forwardKinematics(robot.full_model, data, qf)
-        tip[k] = pin.updateFramePlacement(robot.full_model, data, robot.full_tip_frame).translation
-    trajectory = join_parts(parts, robot.joint_names, rate, tip)
-    return TimedTask(trajectory, tuple(timings), tuple(notes))
+    return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes))
