@@ -45,7 +45,7 @@ class Trajectory:
         return 1.0 / self.rate
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrajectoryPart:
     """A contiguous part of a trajectory before the parts are joined (times start at 0 within the part)."""
 

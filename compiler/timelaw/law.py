@@ -9,7 +9,7 @@ task's trajectory by the next stage, `tcmpc.join`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -74,6 +74,10 @@ def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float, la
     return force_dwell(cell, dwell.q, dwell.s, segment, force, force, period, "wait", duration=n * period, lag=lag)
 
 
+def _piece_label(sub: Subproblem, k: int, pieces: int) -> str:
+    return f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if pieces > 1 else "")
+
+
 def _forces_at_end(cell: Workcell, sub: Subproblem) -> tuple[np.ndarray, np.ndarray]:
     """The desired force just before and just after the end of `sub` [N]; after the task's last subproblem, none."""
     f_in = cell.forces(sub.s_end, sub.last)
@@ -82,11 +86,13 @@ def _forces_at_end(cell: Workcell, sub: Subproblem) -> tuple[np.ndarray, np.ndar
     return f_in, cell.forces(sub.s_end, cell.subproblems[sub.index + 1].first)
 
 
-def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> None:
+def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> TrajectoryPart:
     """The piece's last sample, at rest, already belongs to the dwell that began between it and the sample before
-    (same configuration): it takes the dwell's force and holding torque, so the joined samples agree."""
-    piece.force[-1] = dwell.force[0]
-    piece.tau[-1] = dwell.tau[0]
+    (same configuration): the piece with the dwell's force and holding torque there, so the joined samples agree."""
+    force, tau = piece.force.copy(), piece.tau.copy()
+    force[-1] = dwell.force[0]
+    tau[-1] = dwell.tau[0]
+    return replace(piece, force=force, tau=tau)
 
 
 def time_task(  # noqa: C901, PLR0915 -- to be split up
@@ -142,7 +148,7 @@ def time_task(  # noqa: C901, PLR0915 -- to be split up
     for sub, _, pieces in split:
         for k, piece in enumerate(pieces):
             if not isinstance(piece, Dwell):
-                prepared[(sub.index, k)] = prepare_piece(cell, sub, piece, "", period)
+                prepared[(sub.index, k)] = prepare_piece(cell, sub, piece, _piece_label(sub, k, len(pieces)), period)
     largest = max((p.step for p in prepared.values()), default=0.0)
 
     def width_of(p: PreparedPiece) -> float:
@@ -157,7 +163,7 @@ def time_task(  # noqa: C901, PLR0915 -- to be split up
     def add_dwell(dwell: TrajectoryPart) -> None:
         nonlocal lag
         if lag > 0.0:
-            _continue_rest(parts[-1], dwell)
+            parts[-1] = _continue_rest(parts[-1], dwell)
         parts.append(dwell)
         lag = 0.0
 
@@ -169,7 +175,7 @@ def time_task(  # noqa: C901, PLR0915 -- to be split up
                 if not cell.scene.moving:
                     add_dwell(_dwell_part(cell, sub, piece, period, lag))
                 continue  # with moving obstacles the next piece's wait replaces the planner's
-            label = f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if len(pieces) > 1 else "")
+            label = _piece_label(sub, k, len(pieces))
             ready = prepared[(sub.index, k)]
             if k + 1 < len(pieces):
                 dwell_after = isinstance(pieces[k + 1], Dwell) and not cell.scene.moving
@@ -192,7 +198,6 @@ def time_task(  # noqa: C901, PLR0915 -- to be split up
                 dwell_after=dwell_after,
                 largest_step=largest_step,
             )
-            part.label = label
             if delay >= period / 2:
                 s0 = float(piece.s(np.array([0.0]))[0])
                 segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
