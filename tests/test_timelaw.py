@@ -13,7 +13,7 @@ from tcmpc.model.workcell import build_workcell
 from tcmpc.plan.driver import plan_task
 from tcmpc.timelaw.geometric import split_pieces
 from tcmpc.timelaw.law import time_task
-from tcmpc.timelaw.piece import time_piece
+from tcmpc.timelaw.piece import LawOptions, PieceRequest, time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
 
 
@@ -92,7 +92,7 @@ def test_the_time_law_says_which_joint_and_where_no_timing_exists(smooth_cell, s
     weak = build_workcell(task)
     piece = split_pieces(smooth_plan.results[0].path)[0]
     with pytest.raises(TimeLawInfeasible) as info:
-        time_piece(weak, weak.subproblems[0], piece, "piece", 1.0, 1e-3)
+        time_piece(weak, PieceRequest(weak.subproblems[0], piece, "piece"), LawOptions(1.0, 1e-3))
     assert info.value.joint == "A2" and info.value.s is not None
     assert "A2" in str(info.value) and "s = " in str(info.value) and "no timing can be feasible" in str(info.value)
 

@@ -20,9 +20,18 @@ from tcmpc.trajectory import TrajectoryPart
 
 from .coefficients import segments_of
 from .dwell import force_dwell
-from .geometric import Dwell, split_pieces
+from .geometric import Dwell, JointPath, split_pieces
 from .moves import joint_move
-from .piece import MAX_FILTER_WIDTH, STEP_REDUCTION, PieceTiming, PreparedPiece, prepare_piece, time_piece
+from .piece import (
+    MAX_FILTER_WIDTH,
+    STEP_REDUCTION,
+    LawOptions,
+    PieceRequest,
+    PieceTiming,
+    PreparedPiece,
+    prepare_piece,
+    time_piece,
+)
 from .sampling import periods
 
 
@@ -66,6 +75,69 @@ class TimedTask:
         return self.duration - motion + optimal
 
 
+#: The pieces of one subproblem in order: its joint paths between rests and the planner's dwells at rest.
+Pieces = list[JointPath | Dwell]
+
+
+@dataclass(frozen=True)
+class _StepTarget:
+    """The largest torque step of toppra's laws over the task's pieces, sampled at the output rate [Nm]: it sets how
+    wide each piece's moving average is and the step target every piece's law is held to."""
+
+    largest: float
+    smoothing: float
+    period: float
+
+    def width(self, prepared: PreparedPiece) -> float:
+        """The moving average's width for one piece [s]: wide enough to spread its rest steps to the target."""
+        if self.largest <= 0.0 or self.smoothing <= 0.0:
+            return 0.0
+        return min(
+            max(STEP_REDUCTION * self.smoothing * prepared.rest_step / self.largest, 1.0) * self.period,
+            MAX_FILTER_WIDTH,
+        )
+
+    @property
+    def largest_step(self) -> float | None:
+        """The step target [Nm] (None without smoothing)."""
+        if self.largest > 0.0 and self.smoothing > 0.0:
+            return self.largest / (STEP_REDUCTION * self.smoothing)
+        return None
+
+
+@dataclass(frozen=True)
+class _TimedSubproblem:
+    """The parts of the task up to and including one subproblem's pieces, the subproblem's timing and notes, and
+    how long before the end of its last part its last piece came to rest [s] (0 unless a dwell follows it)."""
+
+    parts: list[TrajectoryPart]
+    timing: SubproblemTiming
+    notes: tuple[str, ...]
+    lag: float
+
+
+def _piece_label(sub: Subproblem, k: int, pieces: int) -> str:
+    return f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if pieces > 1 else "")
+
+
+def _clock(parts: list[TrajectoryPart], period: float) -> float:
+    """When the last of the parts ends [s]."""
+    return sum((len(p.t) - 1) * period for p in parts)
+
+
+def _prepared_pieces(
+    cell: Workcell, split: list[tuple[Subproblem, Pieces]], period: float
+) -> dict[tuple[int, int], PreparedPiece]:
+    """toppra on every joint path of the task, by (subproblem index, piece index)."""
+    prepared = {}
+    for sub, pieces in split:
+        for k, piece in enumerate(pieces):
+            if not isinstance(piece, Dwell):
+                label = _piece_label(sub, k, len(pieces))
+                prepared[(sub.index, k)] = prepare_piece(cell, sub, piece, label, period)
+    return prepared
+
+
 def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float, lag: float) -> TrajectoryPart:
     duration = dwell.t1 - dwell.t0
     n = periods(duration, period)
@@ -74,8 +146,13 @@ def _dwell_part(cell: Workcell, sub: Subproblem, dwell: Dwell, period: float, la
     return force_dwell(cell, dwell.q, dwell.s, segment, force, force, period, "wait", duration=n * period, lag=lag)
 
 
-def _piece_label(sub: Subproblem, k: int, pieces: int) -> str:
-    return f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if pieces > 1 else "")
+def _wait_before(cell: Workcell, sub: Subproblem, piece: JointPath, delay: float, period: float) -> TrajectoryPart:
+    """Standing at the start of `piece` for `delay` [s] while the moving obstacles pass."""
+    s0 = float(piece.s(np.array([0.0]))[0])
+    segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
+    f0 = cell.forces(s0, segment)
+    q0 = piece.q(np.array([0.0]))[0]
+    return force_dwell(cell, q0, s0, segment, f0, f0, period, f"wait at s = {s0:.4f} m", duration=delay)
 
 
 def _forces_at_end(cell: Workcell, sub: Subproblem) -> tuple[np.ndarray, np.ndarray]:
@@ -84,6 +161,18 @@ def _forces_at_end(cell: Workcell, sub: Subproblem) -> tuple[np.ndarray, np.ndar
     if sub is cell.subproblems[-1]:
         return f_in, np.zeros(3)
     return f_in, cell.forces(sub.s_end, cell.subproblems[sub.index + 1].first)
+
+
+def _dwell_follows(cell: Workcell, sub: Subproblem, pieces: Pieces, k: int) -> bool:
+    """Whether the robot stays at rest after piece k (a dwell of the planner, a force change, the task's end)."""
+    if cell.scene.moving:
+        return False  # with moving obstacles the next piece's wait replaces the planner's dwells
+    if k + 1 < len(pieces):
+        return isinstance(pieces[k + 1], Dwell)
+    if sub is cell.subproblems[-1] and cell.task.task.retract is None:
+        return True  # the task ends: its last samples hold the robot at rest
+    f_in, f_out = _forces_at_end(cell, sub)
+    return bool(np.any(f_in != f_out))
 
 
 def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> TrajectoryPart:
@@ -95,7 +184,102 @@ def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> TrajectoryPa
     return replace(piece, force=force, tau=tau)
 
 
-def time_task(  # noqa: C901, PLR0915 -- to be split up
+def _followed_by(parts: list[TrajectoryPart], lag: float, dwell: TrajectoryPart) -> list[TrajectoryPart]:
+    """The parts and a dwell at rest after them; a dwell that began `lag` [s] before its first sample takes over the
+    last sample of the piece before it."""
+    if lag > 0.0:
+        return [*parts[:-1], _continue_rest(parts[-1], dwell), dwell]
+    return [*parts, dwell]
+
+
+def _start(cell: Workcell, q_start: np.ndarray, period: float) -> list[TrajectoryPart]:
+    """The approach move to the first planned configuration, and the force build-up at s = 0 [rad, s]."""
+    task, first = cell.task, cell.subproblems[0]
+    parts = []
+    if task.task.approach is not None:
+        q_home = cell.robot.to_model_units(task.task.approach.q)
+        parts.append(
+            joint_move(cell, q_home, q_start, task.task.approach, period, "approach", s=0.0, segment=first.first)
+        )
+    start_force = cell.forces(0.0, first.first)
+    if np.any(start_force):
+        label = "force build-up at s = 0"
+        parts.append(force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period, label))
+    return parts
+
+
+def _time_subproblem(
+    cell: Workcell,
+    sub: Subproblem,
+    pieces: Pieces,
+    prepared: dict[tuple[int, int], PreparedPiece],
+    target: _StepTarget,
+    law: LawOptions,
+    parts: list[TrajectoryPart],
+    lag: float,
+) -> _TimedSubproblem:
+    """Every piece of one subproblem timed after `parts` (whose last piece came to rest `lag` [s] before its end),
+    with the planner's dwells between them, or the waits the moving obstacles need before them."""
+    period = law.period
+    timings: list[PieceTiming] = []
+    notes: list[str] = []
+    for k, piece in enumerate(pieces):
+        if isinstance(piece, Dwell):
+            if not cell.scene.moving:  # with moving obstacles the next piece's wait replaces the planner's
+                parts, lag = _followed_by(parts, lag, _dwell_part(cell, sub, piece, period, lag)), 0.0
+            continue
+        ready = prepared[(sub.index, k)]
+        dwell_after = _dwell_follows(cell, sub, pieces, k)
+        label = _piece_label(sub, k, len(pieces))
+        request = PieceRequest(sub, piece, label, ready, target.width(ready), _clock(parts, period), dwell_after)
+        part, timing, delay = time_piece(cell, request, law)
+        if delay >= period / 2:
+            parts = [*parts, _wait_before(cell, sub, piece, delay, period)]
+            notes.append(f"{label}: waits {delay:.3f} s at rest for the moving obstacles")
+        parts = [*parts, part]
+        # A piece followed by a dwell at rest ends when its law does, between two samples; the dwell starts there
+        # (`lag` before its first sample), so the two share one rounding up to a whole period instead of two.
+        lag = max((len(part.t) - 1) * period - timing.duration, 0.0) if dwell_after else 0.0
+        timings.append(timing)
+        if not timing.law.startswith("casadi"):
+            notes.append(f"{label}: the smoothed law failed ({timing.status}); toppra's time-optimal law is used")
+    duration, time_optimal = sum(p.duration for p in timings), sum(p.time_optimal for p in timings)
+    subproblem = SubproblemTiming(sub.index, sub.s_start, sub.s_end, duration, time_optimal, tuple(timings))
+    return _TimedSubproblem(parts, subproblem, tuple(notes), lag)
+
+
+def _force_change(
+    cell: Workcell, sub: Subproblem, q_end: np.ndarray, period: float, lag: float
+) -> TrajectoryPart | None:
+    """The change of the desired force at rest between `sub` and the next subproblem, if it changes there."""
+    f_in, f_out = _forces_at_end(cell, sub)
+    if not np.any(f_in != f_out):
+        return None
+    label = f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at s = {sub.s_end:.4f} m"
+    after = cell.subproblems[sub.index + 1]
+    return force_dwell(
+        cell, q_end, sub.s_end, after.first, f_in, f_out, period, label, segment_before=sub.last, lag=lag
+    )
+
+
+def _end(
+    cell: Workcell, q_end: np.ndarray, period: float, parts: list[TrajectoryPart], lag: float
+) -> list[TrajectoryPart]:
+    """The parts followed by the force release at the task's end and the retract move [rad, s]."""
+    task, last = cell.task, cell.subproblems[-1]
+    end_force, _ = _forces_at_end(cell, last)
+    if np.any(end_force):
+        label = f"force release at s = {last.s_end:.4f} m"
+        release = force_dwell(cell, q_end, last.s_end, last.last, end_force, np.zeros(3), period, label, lag=lag)
+        parts = _followed_by(parts, lag, release)
+    if task.task.retract is not None:
+        q_home = cell.robot.to_model_units(task.task.retract.q)
+        retract = joint_move(cell, q_end, q_home, task.task.retract, period, "retract", s=last.s_end, segment=last.last)
+        parts = [*parts, retract]
+    return parts
+
+
+def time_task(
     cell: Workcell,
     plan: TaskPlan,
     *,
@@ -103,7 +287,7 @@ def time_task(  # noqa: C901, PLR0915 -- to be split up
     smoothing: float | None = None,
     reference_only: bool = False,
 ) -> TimedTask:
-    """Time every subproblem of a planned task and join them, with force build-ups at rest and the moves.
+    """Time every subproblem of a planned task, with force build-ups at rest and the moves, as parts in order.
 
     With `reference_only`, every piece gets toppra's time-optimal law as it is (the baseline the smoothed law is
     compared with; its torques are not checked between grid points).
@@ -112,171 +296,25 @@ def time_task(  # noqa: C901, PLR0915 -- to be split up
     rate = rate or task.output.rate
     period = 1.0 / rate
     smoothing = task.time_law.smoothing if smoothing is None else smoothing
-    robot = cell.robot
-    parts: list[TrajectoryPart] = []
-    timings: list[SubproblemTiming] = []
-    notes: list[str] = []
-    first, last = cell.subproblems[0], cell.subproblems[-1]
-    q_start = plan.results[0].path.q[0]
-    if task.task.approach is not None:
-        parts.append(
-            joint_move(
-                cell,
-                robot.to_model_units(task.task.approach.q),
-                q_start,
-                task.task.approach,
-                period,
-                "approach",
-                s=0.0,
-                segment=first.first,
-            )
-        )
-    start_force = cell.forces(0.0, first.first)
-    if np.any(start_force):
-        parts.append(
-            force_dwell(cell, q_start, 0.0, first.first, np.zeros(3), start_force, period, "force build-up at s = 0")
-        )
-
-    def clock() -> float:
-        return sum((len(p.t) - 1) * period for p in parts)
-
     # First toppra on every piece: the largest torque step of the time-optimal laws sets how much each piece's
     # moving average must spread its steps at the rests (a piece whose rest steps are small needs a short one; the
     # steps between the rests the law keeps small itself).
-    split = [(sub, result, split_pieces(result.path)) for sub, result in zip(cell.subproblems, plan.results)]
-    prepared: dict[tuple[int, int], PreparedPiece] = {}
-    for sub, _, pieces in split:
-        for k, piece in enumerate(pieces):
-            if not isinstance(piece, Dwell):
-                prepared[(sub.index, k)] = prepare_piece(cell, sub, piece, _piece_label(sub, k, len(pieces)), period)
-    largest = max((p.step for p in prepared.values()), default=0.0)
-
-    def width_of(p: PreparedPiece) -> float:
-        if largest <= 0.0 or smoothing <= 0.0:
-            return 0.0
-        return min(max(STEP_REDUCTION * smoothing * p.rest_step / largest, 1.0) * period, MAX_FILTER_WIDTH)
-
-    # A piece followed by a dwell at rest ends when its law does, between two samples; the dwell starts there
-    # (`lag` before its first sample), so the two share one rounding up to a whole period instead of two.
+    split = [(sub, split_pieces(result.path)) for sub, result in zip(cell.subproblems, plan.results)]
+    prepared = _prepared_pieces(cell, split, period)
+    target = _StepTarget(max((p.step for p in prepared.values()), default=0.0), smoothing, period)
+    law = LawOptions(smoothing, period, reference_only, target.largest_step)
+    parts = _start(cell, plan.results[0].path.q[0], period)
+    timings: list[SubproblemTiming] = []
+    notes: list[str] = []
     lag = 0.0
-
-    def add_dwell(dwell: TrajectoryPart) -> None:
-        nonlocal lag
-        if lag > 0.0:
-            parts[-1] = _continue_rest(parts[-1], dwell)
-        parts.append(dwell)
-        lag = 0.0
-
-    largest_step = largest / (STEP_REDUCTION * smoothing) if largest > 0.0 and smoothing > 0.0 else None
-    for sub, result, pieces in split:
-        piece_timings = []
-        for k, piece in enumerate(pieces):
-            if isinstance(piece, Dwell):
-                if not cell.scene.moving:
-                    add_dwell(_dwell_part(cell, sub, piece, period, lag))
-                continue  # with moving obstacles the next piece's wait replaces the planner's
-            label = _piece_label(sub, k, len(pieces))
-            ready = prepared[(sub.index, k)]
-            if k + 1 < len(pieces):
-                dwell_after = isinstance(pieces[k + 1], Dwell) and not cell.scene.moving
-            elif sub is last and task.task.retract is None:
-                dwell_after = not cell.scene.moving  # the task ends: its last samples hold the robot at rest
-            else:
-                f_in, f_out = _forces_at_end(cell, sub)
-                dwell_after = bool(np.any(f_in != f_out)) and not cell.scene.moving
-            part, timing, delay = time_piece(
-                cell,
-                sub,
-                piece,
-                label,
-                smoothing,
-                period,
-                reference_only=reference_only,
-                start_time=clock(),
-                prepared=ready,
-                width=width_of(ready),
-                dwell_after=dwell_after,
-                largest_step=largest_step,
-            )
-            if delay >= period / 2:
-                s0 = float(piece.s(np.array([0.0]))[0])
-                segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
-                f0 = cell.forces(s0, segment)
-                parts.append(
-                    force_dwell(
-                        cell,
-                        piece.q(np.array([0.0]))[0],
-                        s0,
-                        segment,
-                        f0,
-                        f0,
-                        period,
-                        f"wait at s = {s0:.4f} m",
-                        duration=delay,
-                    )
-                )
-                notes.append(f"{label}: waits {delay:.3f} s at rest for the moving obstacles")
-            parts.append(part)
-            lag = max((len(part.t) - 1) * period - timing.duration, 0.0) if dwell_after else 0.0
-            piece_timings.append(timing)
-            if not timing.law.startswith("casadi"):
-                notes.append(f"{label}: the smoothed law failed ({timing.status}); toppra's time-optimal law is used")
-        timings.append(
-            SubproblemTiming(
-                sub.index,
-                sub.s_start,
-                sub.s_end,
-                sum(p.duration for p in piece_timings),
-                sum(p.time_optimal for p in piece_timings),
-                tuple(piece_timings),
-            )
-        )
-        q_end = result.path.q[-1]
-        if sub is not last:
-            after = cell.subproblems[sub.index + 1]
-            f_in, f_out = _forces_at_end(cell, sub)
-            if np.any(f_in != f_out):
-                add_dwell(
-                    force_dwell(
-                        cell,
-                        q_end,
-                        sub.s_end,
-                        after.first,
-                        f_in,
-                        f_out,
-                        period,
-                        f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at s = {sub.s_end:.4f} m",
-                        segment_before=sub.last,
-                        lag=lag,
-                    )
-                )
-    q_end = plan.results[-1].path.q[-1]
-    end_force, _ = _forces_at_end(cell, last)
-    if np.any(end_force):
-        add_dwell(
-            force_dwell(
-                cell,
-                q_end,
-                last.s_end,
-                last.last,
-                end_force,
-                np.zeros(3),
-                period,
-                f"force release at s = {last.s_end:.4f} m",
-                lag=lag,
-            )
-        )
-    if task.task.retract is not None:
-        parts.append(
-            joint_move(
-                cell,
-                q_end,
-                robot.to_model_units(task.task.retract.q),
-                task.task.retract,
-                period,
-                "retract",
-                s=last.s_end,
-                segment=last.last,
-            )
-        )
+    for (sub, pieces), result in zip(split, plan.results):
+        timed = _time_subproblem(cell, sub, pieces, prepared, target, law, parts, lag)
+        parts, lag = timed.parts, timed.lag
+        timings.append(timed.timing)
+        notes += timed.notes
+        if sub is not cell.subproblems[-1]:
+            change = _force_change(cell, sub, result.path.q[-1], period, lag)
+            if change is not None:
+                parts, lag = _followed_by(parts, lag, change), 0.0
+    parts = _end(cell, plan.results[-1].path.q[-1], period, parts, lag)
     return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes))

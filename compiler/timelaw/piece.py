@@ -17,11 +17,11 @@ from tcmpc.model.split import Subproblem
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import TrajectoryPart
 
-from .coefficients import path_dynamics, segment_limits, segments_of, static_torque_violation
+from .coefficients import PathDynamics, path_dynamics, segment_limits, segments_of, static_torque_violation
 from .geometric import JointPath
-from .reference import TimeLawInfeasible, time_optimal
+from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
 from .sampling import node_times, periods, sample_at, sample_law
-from .smoothing import TimeWindows, smooth_law
+from .smoothing import SmoothLaw, TimeWindows, smooth_law
 from .windows import free_windows
 
 #: Grid sizes used (one solver each): the smallest whose spacing is at most GRID_SPACING [rad] is chosen.
@@ -165,8 +165,8 @@ class PreparedPiece:
     holding torque."""
 
     lam: np.ndarray
-    dynamics: object
-    reference: object
+    dynamics: PathDynamics
+    reference: TimeOptimal
     step: float
     rest_step: float
     part: TrajectoryPart
@@ -206,186 +206,276 @@ def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label:
     return PreparedPiece(lam, dynamics, reference, step, rest_step, part)
 
 
-def time_piece(  # noqa: C901, PLR0915 -- to be split up
-    cell: Workcell,
-    sub: Subproblem,
-    joint_path: JointPath,
-    label: str,
-    smoothing: float,
-    period: float,
-    *,
-    reference_only: bool = False,
-    start_time: float = 0.0,
-    prepared: PreparedPiece | None = None,
-    width: float | None = None,
-    dwell_after: bool = False,
-    largest_step: float | None = None,
-) -> tuple[TrajectoryPart, PieceTiming, float]:
-    """Time one joint path between two rests and sample it (with toppra's law alone if `reference_only`).
+@dataclass(frozen=True)
+class LawOptions:
+    """How every piece of a task is timed: `time_law.smoothing`, the output period [s], toppra's law alone or not,
+    and the step target [Nm] the sampled law's torque steps are held to (None: a piece timed alone, no target)."""
 
-    `width` is the moving average's [s] (default FILTER_WIDTH * smoothing). With moving obstacles the piece may
-    start no earlier than `start_time` [s] (absolute), each grid point is passed while its configuration is free of
-    them, and the returned delay [s] is the wait at rest before the piece. With `dwell_after` (a dwell at rest
-    follows, which can start between two samples) the piece ends when its law does; otherwise its end is rounded
-    up to a whole output period. The part's samples always run to a whole period, at rest at the last. Where the
-    sampled law steps its torques by more than `largest_step` [Nm] between two samples, the average is widened
-    (up to MAX_FILTER_WIDTH; not with moving obstacles, whose windows were set for `width`).
+    smoothing: float
+    period: float
+    reference_only: bool = False
+    largest_step: float | None = None
+
+
+@dataclass(frozen=True)
+class PieceRequest:
+    """One joint path to time, and how it meets the parts around it.
+
+    `prepared` is its toppra law (made here if None), `width` its moving average's [s] (default FILTER_WIDTH *
+    smoothing), `start_time` [s] (absolute) when the part before it ends (with moving obstacles the piece may start
+    no earlier), and `dwell_after` says that a dwell at rest follows (it can start between two samples).
+    """
+
+    sub: Subproblem
+    joint_path: JointPath
+    label: str
+    prepared: PreparedPiece | None = None
+    width: float | None = None
+    start_time: float = 0.0
+    dwell_after: bool = False
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """The grid of the law on the joint path, its path dynamics and toppra's law on it, and the factor (<= 1) on
+    the limits at each grid point that the corrections have lowered them by."""
+
+    lam: np.ndarray
+    dynamics: PathDynamics
+    reference: TimeOptimal
+    tighten: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Solved:
+    """One solve of the law on the grid: lambda-dot^2 at the grid points, which law, its duration [s], IPOPT's
+    answer, and IPOPT's solve and build times so far for this piece [s]."""
+
+    x: np.ndarray
+    law: str
+    duration: float
+    smooth: SmoothLaw
+    solve_time: float
+    build_time: float
+
+
+@dataclass(frozen=True)
+class _Sampled:
+    """The law sampled at the output rate: the part, its sample times [s], the moving average's width as sampled
+    (widened to round the end up to a whole period) and as chosen [s]."""
+
+    part: TrajectoryPart
+    times: np.ndarray
+    spread: float
+    width: float
+
+
+def _reference_timing(prepared: PreparedPiece) -> PieceTiming:
+    reference = prepared.reference
+    grid = len(prepared.lam) - 1
+    return PieceTiming(
+        reference.duration, reference.duration, "toppra", grid, reference.solve_time, 0.0, 0.0, 0, "not run"
+    )
+
+
+def _timing(grid: _Grid, solved: _Solved, duration: float, law: str) -> PieceTiming:
+    return PieceTiming(
+        duration,
+        grid.reference.duration,
+        law,
+        len(grid.lam) - 1,
+        grid.reference.solve_time,
+        solved.solve_time,
+        solved.build_time,
+        solved.smooth.iterations,
+        solved.smooth.status,
+    )
+
+
+def _moving_windows(
+    cell: Workcell, request: PieceRequest, lam: np.ndarray, width: float
+) -> tuple[TimeWindows | None, float]:
+    """With moving obstacles, when each grid point's configuration is free of them, and the planner's own wait at
+    rest before the piece [s]; without, (None, 0)."""
+    if not cell.scene.moving:
+        return None, 0.0
+    joint_path, start_time = request.joint_path, request.start_time
+    q_grid = joint_path.q(lam)
+    segments = segments_of(cell.path, request.sub, joint_path.s(lam))
+    windows = free_windows(cell.world, q_grid, segments, joint_path.planned_time(lam), start_time)
+    # The moving average passes each grid point up to `width` later than the law does: keep that inside too.
+    windows = TimeWindows(windows.lo, windows.hi - width, start_time)
+    return windows, max(float(joint_path.planned_t[0]) - start_time, 0.0)
+
+
+def _refined(cell: Workcell, request: PieceRequest, grid: _Grid, x: np.ndarray) -> _Grid:
+    """The grid refined (doubled, evenly in time along the law x) keeping the corrections made so far; the same
+    grid where the task fixes it or it is already the finest."""
+    finer_size = _finer(len(grid.lam) - 1)
+    if cell.task.time_law.grid is not None or finer_size is None:
+        return grid
+    finer = time_uniform_grid(grid.lam, x, finer_size)
+    tighten = np.interp(finer, grid.lam, grid.tighten)
+    dynamics = path_dynamics(cell.robot, cell.task, cell.path, cell.forces, request.sub, request.joint_path, finer)
+    return _Grid(finer, dynamics, time_optimal(dynamics, request.joint_path), tighten)
+
+
+def _solve(
+    cell: Workcell,
+    request: PieceRequest,
+    law: LawOptions,
+    grid: _Grid,
+    windows: tuple[TimeWindows | None, float],
+    torque_rate: float | None,
+    before: _Solved | None,
+) -> _Solved:
+    """The smoothed law on the grid with its lowered limits (toppra's if IPOPT fails; not with moving obstacles)."""
+    dynamics, tighten = grid.dynamics, grid.tighten
+    tightened = replace(dynamics, tau_max=dynamics.tau_max * tighten[:, None], xmax=dynamics.xmax * tighten**2)
+    window, delay0 = windows
+    start = grid.reference.x if window is None else _planned_speed(request.joint_path, grid.lam)
+    warm = np.minimum(start, tightened.xmax)
+    torque = cell.robot.full_limits.torque
+    # The penalty counts the steps as an average of FILTER_WIDTH would spread them, whatever this piece's own
+    # width: with the piece's (which grows with `smoothing`) the penalty's weight would fall as smoothing rises.
+    steps = FILTER_WIDTH / law.period
+    t_ref = grid.reference.duration
+    smooth = smooth_law(tightened, law.smoothing, t_ref, torque, warm, law.period, steps, window, delay0, torque_rate)
+    if not smooth.ok:  # IPOPT sometimes stalls from toppra's extreme law; a slower start usually converges
+        slower = 0.25 * warm
+        smooth = smooth_law(
+            tightened, law.smoothing, t_ref, torque, slower, law.period, steps, window, delay0, torque_rate
+        )
+    if window is not None and not smooth.ok:
+        raise TimeLawInfeasible(
+            f"{request.label}: no timing keeps the planned path clear of the moving obstacles within "
+            f"the limits (IPOPT: {smooth.status})"
+        )
+    solve_time = (0.0 if before is None else before.solve_time) + smooth.solve_time
+    build_time = (0.0 if before is None else before.build_time) + smooth.build_time
+    if smooth.ok:
+        return _Solved(smooth.x, "casadi", smooth.duration, smooth, solve_time, build_time)
+    fallback = time_optimal(tightened, request.joint_path)
+    law_name = f"toppra (IPOPT: {smooth.status})"
+    return _Solved(fallback.x, law_name, fallback.duration, smooth, solve_time, build_time)
+
+
+def _sample_widened(
+    cell: Workcell, request: PieceRequest, law: LawOptions, lam: np.ndarray, solved: _Solved, width: float, moving: bool
+) -> _Sampled:
+    """The solved law sampled through its moving average, the average widened where the sampled torque steps exceed
+    the step target (up to MAX_FILTER_WIDTH; not with moving obstacles, whose windows were set for `width`)."""
+    duration, period, target = solved.duration, law.period, law.largest_step
+    # The piece ends at rest after the law's duration plus the average's width. Unless a dwell follows (which
+    # starts where the piece comes to rest, between two samples) or moving obstacles set the times (their
+    # windows allow for `width` exactly), the end is rounded up to a whole period by widening the average
+    # rather than by a wait at the end.
+    rounded = not moving and not request.dwell_after
+    for widened in range(WIDEN_TRIES + 1):
+        spread = periods(duration + width, period) * period - duration if rounded else width
+        times, lam_t, lamd, lamdd = sample_law(lam, solved.x, period, spread)
+        part = _sample(cell, request.sub, request.joint_path, lam_t, lamd, lamdd, request.label, times)
+        if target is None or moving or width >= MAX_FILTER_WIDTH or widened == WIDEN_TRIES:
+            break
+        # The width was chosen for toppra's steps; the smoothed law's own can be larger (its acceleration
+        # steps elsewhere, or the corrections moved them): widen the average until they are not.
+        step = float(np.abs(np.diff(part.tau, axis=0)).max())
+        if step <= target:
+            break
+        width = min(width * WIDEN_SAFETY * step / target, MAX_FILTER_WIDTH)
+    return _Sampled(part, times, spread, width)
+
+
+def _tightened(grid: _Grid, x: np.ndarray, sampled: _Sampled, ratio: np.ndarray, over: np.ndarray) -> np.ndarray:
+    """The limits' factors lowered where the samples `over` exceed a limit by `ratio`.
+
+    The filtered sample at t depends on the law over [t - width, t]: the limits at the grid points there (and one
+    beyond on each side) are lowered by the excess.
+    """
+    t_nodes = node_times(grid.lam, x)
+    spacing = float(np.max(np.diff(t_nodes)))
+    times, spread = sampled.times, sampled.spread
+    tighten = grid.tighten.copy()
+    for k in over:
+        near = (t_nodes >= times[k] - spread - spacing) & (t_nodes <= times[k] + spacing)
+        tighten[near] = np.minimum(tighten[near], TIGHTEN_SAFETY / ratio[k])
+    return tighten
+
+
+def _stretched(
+    cell: Workcell, request: PieceRequest, law: LawOptions, grid: _Grid, solved: _Solved, width: float, moving: bool
+) -> tuple[TrajectoryPart, PieceTiming, float]:
+    """The last resort: the whole law slowed down until every sample is within the limits (velocities scale with
+    1 / stretch, the dynamic part of the torques with 1 / stretch^2, the holding torques not at all, and those are
+    within the limits).
+
+    Raises:
+        TimeLawInfeasible: not even MAX_STRETCH brings the law within the limits, or moving obstacles set the times.
+    """
+    lam, x, period = grid.lam, solved.x, law.period
+    stretch = 1.0
+    while stretch < MAX_STRETCH:
+        stretch *= STRETCH_STEP
+        times, lam_t, lamd, lamdd = sample_law(lam, x / stretch**2, period, width)
+        part = _sample(cell, request.sub, request.joint_path, lam_t, lamd, lamdd, request.label, times)
+        if np.all(_ratios(cell, part) <= 1.0 + CHECK_SLACK):
+            duration = float(node_times(lam, x / stretch**2)[-1])
+            if moving:
+                break  # slowing down would move the grid points out of their windows
+            ends = duration + width
+            if not request.dwell_after:
+                ends = periods(ends, period) * period  # the samples at rest to the next whole period belong to it
+            return part, _timing(grid, solved, ends, solved.law + f", slowed by {stretch:.3f}"), 0.0
+    raise TimeLawInfeasible(
+        f"{request.label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
+        f"{_violation(cell, part)}"
+    )
+
+
+def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[TrajectoryPart, PieceTiming, float]:
+    """Time one joint path between two rests and sample it (with toppra's law alone if `law.reference_only`).
+
+    With moving obstacles the piece may start no earlier than `request.start_time` [s], each grid point is passed
+    while its configuration is free of them, and the returned delay [s] is the wait at rest before the piece. With
+    `request.dwell_after` the piece ends when its law does; otherwise its end is rounded up to a whole output
+    period. The part's samples always run to a whole period, at rest at the last. Where the sampled law steps its
+    torques by more than `law.largest_step` [Nm] between two samples, the average is widened (up to
+    MAX_FILTER_WIDTH; not with moving obstacles, whose windows were set for the width they started with).
 
     Raises:
         TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
             limit, or toppra finds the path uncontrollable).
     """
-    task, robot = cell.task, cell.robot
-    prepared = prepared or prepare_piece(cell, sub, joint_path, label, period)
-    lam, dynamics, reference = prepared.lam, prepared.dynamics, prepared.reference
-    if reference_only:
-        return (
-            prepared.part,
-            PieceTiming(
-                reference.duration,
-                reference.duration,
-                "toppra",
-                len(lam) - 1,
-                reference.solve_time,
-                0.0,
-                0.0,
-                0,
-                "not run",
-            ),
-            0.0,
-        )
-    width = FILTER_WIDTH * smoothing if width is None else width
-    windows, delay0 = None, 0.0
-    if cell.scene.moving:
-        q_grid = joint_path.q(lam)
-        segments = segments_of(cell.path, sub, joint_path.s(lam))
-        windows = free_windows(cell.world, q_grid, segments, joint_path.planned_time(lam), start_time)
-        # The moving average passes each grid point up to `width` later than the law does: keep that inside too.
-        windows = TimeWindows(windows.lo, windows.hi - width, start_time)
-        delay0 = max(float(joint_path.planned_t[0]) - start_time, 0.0)
-    tighten = np.ones(len(lam))
-    x = reference.x
+    prepared = request.prepared or prepare_piece(cell, request.sub, request.joint_path, request.label, law.period)
+    if law.reference_only:
+        return prepared.part, _reference_timing(prepared), 0.0
+    width = FILTER_WIDTH * law.smoothing if request.width is None else request.width
+    windows = _moving_windows(cell, request, prepared.lam, width)
+    moving = windows[0] is not None
     # Between the rests the law itself keeps its torque rate within the step target (the average then has only
     # the rest ends to ramp). Not with moving obstacles, whose windows set the times: with both, the moving-obstacle
     # example's law came out 210 s long instead of 1.8 s.
-    torque_rate = None if largest_step is None or windows is not None else RATE_SAFETY * largest_step / period
-    solve_time = build_time = 0.0
+    torque_rate = None if law.largest_step is None or moving else RATE_SAFETY * law.largest_step / law.period
+    grid = _Grid(prepared.lam, prepared.dynamics, prepared.reference, np.ones(len(prepared.lam)))
+    x = grid.reference.x
+    solved: _Solved | None = None
     for attempt in range(TIGHTEN_TRIES):
-        if attempt in REFINE_AT and task.time_law.grid is None and _finer(len(lam) - 1) is not None:
+        if attempt in REFINE_AT:
             # Still over a limit: the grid does not resolve the path dynamics there; refine it and keep the
             # corrections made so far.
-            finer = time_uniform_grid(lam, x, _finer(len(lam) - 1))
-            tighten = np.interp(finer, lam, tighten)
-            lam = finer
-            dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam)
-            reference = time_optimal(dynamics, joint_path)
-        tightened = replace(dynamics, tau_max=dynamics.tau_max * tighten[:, None], xmax=dynamics.xmax * tighten**2)
-        warm = np.minimum(reference.x if windows is None else _planned_speed(joint_path, lam), tightened.xmax)
-        # The penalty counts the steps as an average of FILTER_WIDTH would spread them, whatever this piece's own
-        # width: with the piece's (which grows with `smoothing`) the penalty's weight would fall as smoothing rises.
-        smooth = smooth_law(
-            tightened,
-            smoothing,
-            reference.duration,
-            robot.full_limits.torque,
-            warm,
-            period,
-            FILTER_WIDTH / period,
-            windows,
-            delay0,
-            torque_rate,
-        )
-        if not smooth.ok:  # IPOPT sometimes stalls from toppra's extreme law; a slower start usually converges
-            smooth = smooth_law(
-                tightened,
-                smoothing,
-                reference.duration,
-                robot.full_limits.torque,
-                0.25 * warm,
-                period,
-                FILTER_WIDTH / period,
-                windows,
-                delay0,
-                torque_rate,
-            )
-        if windows is not None and not smooth.ok:
-            raise TimeLawInfeasible(
-                f"{label}: no timing keeps the planned path clear of the moving obstacles within "
-                f"the limits (IPOPT: {smooth.status})"
-            )
-        solve_time += smooth.solve_time
-        build_time += smooth.build_time
-        if smooth.ok:
-            x, law, duration = smooth.x, "casadi", smooth.duration
-        else:
-            fallback = time_optimal(tightened, joint_path)
-            x, law, duration = fallback.x, f"toppra (IPOPT: {smooth.status})", fallback.duration
-        # The piece ends at rest after the law's duration plus the average's width. Unless a dwell follows (which
-        # starts where the piece comes to rest, between two samples) or moving obstacles set the times (their
-        # windows allow for `width` exactly), the end is rounded up to a whole period by widening the average
-        # rather than by a wait at the end.
-        rounded = windows is None and not dwell_after
-        for widened in range(WIDEN_TRIES + 1):
-            spread = periods(duration + width, period) * period - duration if rounded else width
-            times, lam_t, lamd, lamdd = sample_law(lam, x, period, spread)
-            part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
-            if largest_step is None or windows is not None or width >= MAX_FILTER_WIDTH or widened == WIDEN_TRIES:
-                break
-            # The width was chosen for toppra's steps; the smoothed law's own can be larger (its acceleration
-            # steps elsewhere, or the corrections moved them): widen the average until they are not.
-            step = float(np.abs(np.diff(part.tau, axis=0)).max())
-            if step <= largest_step:
-                break
-            width = min(width * WIDEN_SAFETY * step / largest_step, MAX_FILTER_WIDTH)
-        ratio = _ratios(cell, part)
+            grid = _refined(cell, request, grid, x)
+        solved = _solve(cell, request, law, grid, windows, torque_rate, solved)
+        x = solved.x
+        sampled = _sample_widened(cell, request, law, grid.lam, solved, width, moving)
+        width = sampled.width
+        ratio = _ratios(cell, sampled.part)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
         if not len(over):
-            timing = PieceTiming(
-                duration + spread,
-                reference.duration,
-                law,
-                len(lam) - 1,
-                reference.solve_time,
-                solve_time,
-                build_time,
-                smooth.iterations,
-                smooth.status,
+            return (
+                sampled.part,
+                _timing(grid, solved, solved.duration + sampled.spread, solved.law),
+                solved.smooth.delay,
             )
-            return part, timing, smooth.delay
-        # The filtered sample at t depends on the law over [t - width, t]: lower the limits at the grid points
-        # there (and one beyond on each side) by the excess, and solve again.
-        t_nodes = node_times(lam, x)
-        spacing = float(np.max(np.diff(t_nodes)))
-        for k in over:
-            near = (t_nodes >= times[k] - spread - spacing) & (t_nodes <= times[k] + spacing)
-            tighten[near] = np.minimum(tighten[near], TIGHTEN_SAFETY / ratio[k])
-    # Last resort: slow the whole law down (velocities scale with 1 / stretch, the dynamic part of the torques with
-    # 1 / stretch^2, the holding torques not at all, and those are within the limits).
-    stretch = 1.0
-    while stretch < MAX_STRETCH:
-        stretch *= STRETCH_STEP
-        times, lam_t, lamd, lamdd = sample_law(lam, x / stretch**2, period, width)
-        part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
-        if np.all(_ratios(cell, part) <= 1.0 + CHECK_SLACK):
-            duration = float(node_times(lam, x / stretch**2)[-1])
-            if windows is not None:
-                break  # slowing down would move the grid points out of their windows
-            ends = duration + width
-            if not dwell_after:
-                ends = periods(ends, period) * period  # the samples at rest to the next whole period belong to it
-            timing = PieceTiming(
-                ends,
-                reference.duration,
-                law + f", slowed by {stretch:.3f}",
-                len(lam) - 1,
-                reference.solve_time,
-                solve_time,
-                build_time,
-                smooth.iterations,
-                smooth.status,
-            )
-            return part, timing, 0.0
-    raise TimeLawInfeasible(
-        f"{label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
-        f"{_violation(cell, part)}"
-    )
+        grid = replace(grid, tighten=_tightened(grid, x, sampled, ratio, over))
+    assert solved is not None  # TIGHTEN_TRIES > 0
+    return _stretched(cell, request, law, grid, solved, width, moving)
