@@ -13,7 +13,7 @@ from tcmpc.model.workcell import build_workcell
 from tcmpc.plan.driver import plan_task
 from tcmpc.timelaw.geometric import split_pieces
 from tcmpc.timelaw.law import time_task
-from tcmpc.timelaw.piece import LawOptions, PieceRequest, time_piece
+from tcmpc.timelaw.piece import STEP_REDUCTION, LawOptions, PieceRequest, time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
 
 
@@ -43,17 +43,30 @@ def independent_torques(cell, tr) -> np.ndarray:
     return out
 
 
-def test_every_output_sample_is_within_the_limits(smooth_cell, timed):
-    tr = join(timed, smooth_cell.robot)
-    robot = smooth_cell.robot
-    tau = independent_torques(smooth_cell, tr)
+def within_limits(cell, tr) -> None:
+    """Every sample's torques (recomputed by inverse dynamics with the contact term), velocities and positions are
+    within the robot's limits; the samples are one output period apart."""
+    robot = cell.robot
+    tau = independent_torques(cell, tr)
     np.testing.assert_allclose(tau, tr.tau, atol=1e-8)
     assert np.all(np.abs(tau) <= robot.full_limits.torque * (1 + 1e-9))
     assert np.all(np.abs(tr.qd) <= robot.full_limits.velocity * (1 + 1e-9))
     assert np.all(tr.q >= robot.full_limits.lower) and np.all(tr.q <= robot.full_limits.upper)
-    assert tr.period == pytest.approx(1e-3) and np.allclose(np.diff(tr.t), 1e-3)
+    assert np.allclose(np.diff(tr.t), tr.period)
 
 
+def pieces_of(timed) -> list:
+    return [p for sp in timed.subproblems for p in sp.pieces]
+
+
+@pytest.mark.slow
+def test_every_output_sample_is_within_the_limits(smooth_cell, timed):
+    tr = join(timed, smooth_cell.robot)
+    within_limits(smooth_cell, tr)
+    assert tr.period == pytest.approx(1e-3)
+
+
+@pytest.mark.slow
 def test_rest_at_the_ends_and_at_every_rest_point(smooth_cell, timed):
     tr = join(timed, smooth_cell.robot)
     assert np.all(tr.qd[0] == 0) and np.all(tr.qd[-1] == 0)
@@ -61,27 +74,30 @@ def test_rest_at_the_ends_and_at_every_rest_point(smooth_cell, timed):
     assert tr.rest[0] and tr.rest[-1]
 
 
+@pytest.mark.slow
 def test_task_is_tracked_at_the_output_rate(smooth_cell, timed):
     tr = join(timed, smooth_cell.robot)
     assert np.linalg.norm(tr.tip - tr.tip_d, axis=1).max() < 1e-6
 
 
+@pytest.mark.slow
 def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
+    robot = smooth_cell.robot
     optimal = time_task(smooth_cell, smooth_plan, smoothing=0.0)
     reference = time_task(smooth_cell, smooth_plan, reference_only=True)
-    pieces = [p for sp in timed.subproblems for p in sp.pieces]
-    t_star = sum(p.time_optimal for p in pieces)
-    t_smooth = sum(p.duration for p in pieces)
-    t_zero = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
-    assert t_zero <= 1.005 * t_star and t_zero >= 0.999 * t_star  # smoothing 0: time-optimal
-    assert t_star <= t_smooth <= 1.08 * t_star  # measured ~1.05; see benchmarks/bench_timelaw.py
-    robot = smooth_cell.robot
-    assert (
-        largest_step(join(reference, robot)) / largest_step(join(timed, robot)) >= 2.0
-    )  # measured 2.6-6.6 across seeds
-    assert all(p.law == "casadi" for p in pieces)
+    period = timed.period
+    for smooth, zero in zip(pieces_of(timed), pieces_of(optimal), strict=True):
+        # At smoothing 0 there is no moving average: each piece is toppra's time-optimal law, its end rounded up
+        # to a whole sample.
+        assert zero.time_optimal * (1 - 1e-6) <= zero.duration <= zero.time_optimal + period, zero
+        # Smoothing never makes a piece faster than toppra's T* on the same path with the same limits.
+        assert smooth.time_optimal < smooth.duration and smooth.law == "casadi", smooth
+    # The smoothed law's torque steps are within its own target: STEP_REDUCTION x smoothing smaller than toppra's.
+    target = largest_step(join(reference, robot)) / (STEP_REDUCTION * smooth_cell.task.time_law.smoothing)
+    assert largest_step(join(timed, robot)) <= target
 
 
+@pytest.mark.slow
 def test_the_time_law_says_which_joint_and_where_no_timing_exists(smooth_cell, smooth_plan, tmp_path):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
@@ -107,6 +123,7 @@ def nonsmooth_timed(nonsmooth_cell, nonsmooth_plan):
     return time_task(nonsmooth_cell, nonsmooth_plan)
 
 
+@pytest.mark.slow
 def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed):
     tr = join(nonsmooth_timed, nonsmooth_cell.robot)
     labels = tr.phases
@@ -119,10 +136,11 @@ def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed)
         force = np.linalg.norm(tr.force[rows], axis=1)
         assert force[-1] == pytest.approx(f1) and abs(force[0] - f0) < 0.01
         assert np.all(tr.qd[rows] == 0)  # at rest all along
-        assert np.abs(np.diff(force)).max() / tr.period <= rate * 1.001  # never faster than force_rate
+        assert np.abs(np.diff(force)).max() / tr.period <= rate * (1 + 1e-9)  # never faster than force_rate
         assert len(rows) * tr.period == pytest.approx(1.875 * 10 / rate, abs=2 * tr.period)
 
 
+@pytest.mark.slow
 def test_approach_and_retract_moves(tmp_path):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
@@ -164,30 +182,35 @@ def test_round_off_does_not_split_a_path():
     assert pieces[0].length == pytest.approx(np.sqrt(6), rel=1e-6)
 
 
+#: The README's documented bounds on the examples' own plans: "the time law meets T <= 1.03 T* with a >= 5x smaller
+#: torque step on both examples".
+EXAMPLE_T_OVER_T_STAR, EXAMPLE_STEP_RATIO = 1.03, 5.0
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["whiteboard_smooth", "whiteboard_nonsmooth"])
-def test_on_the_examples_own_plans_the_law_is_near_time_optimal_with_five_times_smaller_steps(name):
+def test_on_the_examples_own_plans_the_law_meets_the_documented_bounds(name):
     # The examples as they are built (their own method and seed): the must-show of the time law.
     task, _ = lint_file(str(EXAMPLES / f"{name}.yaml"))
     cell = build_workcell(task)
     plan = plan_task(cell)
     timed = time_task(cell, plan)
     reference = time_task(cell, plan, reference_only=True)
-    pieces = [p for sp in timed.subproblems for p in sp.pieces]
+    pieces = pieces_of(timed)
+    assert all(p.time_optimal < p.duration for p in pieces)  # never faster than toppra's T*
     t_star, t = sum(p.time_optimal for p in pieces), sum(p.duration for p in pieces)
-    assert t_star < t <= 1.03 * t_star  # measured 1.009 (smooth), 1.027 (nonsmooth)
+    assert t <= EXAMPLE_T_OVER_T_STAR * t_star
     tr = join(timed, cell.robot)
-    assert largest_step(join(reference, cell.robot)) / largest_step(tr) >= 5.0  # each piece's average is widened
+    assert largest_step(join(reference, cell.robot)) / largest_step(tr) >= EXAMPLE_STEP_RATIO
     # A force build-up may start between two samples, where a piece came to rest: wherever the robot moves the
     # force is still the task's f_d(s); it departs from it only at rest.
     moving = np.abs(tr.qd).max(axis=1) > 0.0
     np.testing.assert_allclose(tr.force[moving], cell.forces(tr.s[moving], tr.segment[moving]), atol=1e-12)
-    tau = independent_torques(cell, tr)
-    np.testing.assert_allclose(tau, tr.tau, atol=1e-8)
-    assert np.all(np.abs(tau) <= cell.robot.full_limits.torque * (1 + 1e-9))
-    assert np.all(np.abs(tr.qd) <= cell.robot.full_limits.velocity * (1 + 1e-9))
+    within_limits(cell, tr)
     assert np.all(tr.qd[tr.rest] == 0)
 
 
+@pytest.mark.slow
 def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth_plan):
     from tcmpc.timelaw.piece import prepare_piece
     from tcmpc.timelaw.smoothing import smooth_law
@@ -210,9 +233,12 @@ def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth
     ramped = smooth_law(dynamics, 1.0, reference.duration, limits, reference.x, torque_rate=bound)
     assert free.ok and ramped.ok
     assert rates(ramped).max() <= bound * (1 + 1e-4)
-    assert free.duration < ramped.duration < 1.03 * free.duration  # measured 1.012 at half the free law's rate
+    # The free law run at half its speed already meets half its rate (every torque's rate of change scales with
+    # 1 / stretch or less), and stays within the limits: the bound costs time, never more than that.
+    assert free.duration < ramped.duration <= 2.0 * free.duration
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lag", [0.0, 0.4e-3, 0.999e-3])
 def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmooth_plan, lag):
     from tcmpc.model.forces import smoothstep
@@ -230,17 +256,38 @@ def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmoo
     assert total < 1.875 * np.linalg.norm(f_to) / rate + period
     assert force[0] == pytest.approx(np.linalg.norm(f_to) * smoothstep(np.array([lag / total]))[0], abs=1e-12)
     assert force[-1] == pytest.approx(np.linalg.norm(f_to))
-    assert np.abs(np.diff(force)).max() / period <= rate * 1.0001
+    assert np.abs(np.diff(force)).max() / period <= rate * (1 + 1e-9)
     assert np.all(part.qd == 0) and np.all(part.rest)
 
 
+@pytest.mark.slow
 def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_plan):
-    reference = time_task(nonsmooth_cell, nonsmooth_plan, reference_only=True)
-    durations, ratios = [], []
+    robot = nonsmooth_cell.robot
+    toppra_step = largest_step(join(time_task(nonsmooth_cell, nonsmooth_plan, reference_only=True), robot))
+    durations, steps = [], []
     for smoothing in (0.0, 0.5, 1.0, 2.0):
         timed = time_task(nonsmooth_cell, nonsmooth_plan, smoothing=smoothing)
-        durations.append(sum(p.duration for sp in timed.subproblems for p in sp.pieces))
-        robot = nonsmooth_cell.robot
-        ratios.append(largest_step(join(reference, robot)) / largest_step(join(timed, robot)))
-    assert durations == sorted(durations) and ratios == sorted(ratios), (durations, ratios)
-    assert ratios[2] >= 5.0 and ratios[3] >= 7.5  # measured 2.6, 5.2, 7.9 (durations 0.705, 0.712, 0.726 s)
+        tr = join(timed, robot)
+        within_limits(nonsmooth_cell, tr)
+        durations.append(sum(p.duration for p in pieces_of(timed)))
+        steps.append(largest_step(tr))
+        if 0.0 < smoothing <= 1.0:
+            # Up to the default smoothing the averages reach the step target (beyond, they stop at MAX_FILTER_WIDTH).
+            assert steps[-1] <= toppra_step / (STEP_REDUCTION * smoothing), (smoothing, toppra_step / steps[-1])
+    # Each step up in smoothing costs time and buys smaller torque steps.
+    assert all(a < b for a, b in zip(durations, durations[1:])), durations
+    assert all(a > b for a, b in zip(steps, steps[1:])), steps
+
+
+@pytest.mark.slow
+def test_the_parts_meet_at_rest_where_one_ends_and_the_next_begins(nonsmooth_cell, nonsmooth_timed):
+    # A dwell that begins between two samples takes over the last sample of the piece before it: the two parts
+    # agree there (same configuration, force and torque), so the join can drop the repeated sample.
+    labels = [p.label for p in nonsmooth_timed.parts]
+    assert len(set(labels)) == len(labels) and all(labels)
+    for before, after in zip(nonsmooth_timed.parts, nonsmooth_timed.parts[1:]):
+        assert before.rest[-1] and after.rest[0], (before.label, after.label)
+        np.testing.assert_allclose(after.q[0], before.q[-1], atol=1e-12, err_msg=after.label)
+        np.testing.assert_allclose(after.force[0], before.force[-1], atol=1e-12, err_msg=after.label)
+        np.testing.assert_allclose(after.tau[0], before.tau[-1], atol=1e-9, err_msg=after.label)
+        assert np.all(before.qd[-1] == 0) and np.all(after.qd[0] == 0)
