@@ -308,10 +308,10 @@ def time_task(
     notes: list[str] = []
     lag = 0.0
     for (sub, pieces), result in zip(split, plan.results):
-        timed = _time_subproblem(cell, sub, pieces, prepared, target, law, parts, lag)
-        parts, lag = timed.parts, timed.lag
-        timings.append(timed.timing)
-        notes += timed.notes
+        subproblem = _time_subproblem(cell, sub, pieces, prepared, target, law, parts, lag)
+        parts, lag = subproblem.parts, subproblem.lag
+        timings.append(subproblem.timing)
+        notes += subproblem.notes
         if sub is not cell.subproblems[-1]:
             change = _force_change(cell, sub, result.path.q[-1], period, lag)
             if change is not None:
