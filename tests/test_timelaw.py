@@ -291,3 +291,13 @@ def test_the_parts_meet_at_rest_where_one_ends_and_the_next_begins(nonsmooth_cel
         np.testing.assert_allclose(after.force[0], before.force[-1], atol=1e-12, err_msg=after.label)
         np.testing.assert_allclose(after.tau[0], before.tau[-1], atol=1e-9, err_msg=after.label)
         assert np.all(before.qd[-1] == 0) and np.all(after.qd[0] == 0)
+
+
+def test_a_subproblem_without_a_planned_path_is_reported_not_timed(smooth_cell):
+    from tcmpc.plan.driver import TaskPlan
+    from tcmpc.plan.result import PlanResult, PlanStatus
+
+    failed = PlanResult(PlanStatus.TIMEOUT, "kinematic", 0, None, 0, 0, 0, 0, 0.0)
+    plan = TaskPlan("kinematic", 0, np.zeros(smooth_cell.robot.nq), (failed,), 0.0)
+    with pytest.raises(TimeLawInfeasible, match="subproblem 1 has no planned path"):
+        time_task(smooth_cell, plan)

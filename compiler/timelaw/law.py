@@ -16,6 +16,7 @@ import numpy as np
 from tcmpc.model.split import Subproblem
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
+from tcmpc.plan.result import PlannedPath
 from tcmpc.trajectory import TrajectoryPart
 
 from .coefficients import segments_of
@@ -32,6 +33,7 @@ from .piece import (
     prepare_piece,
     time_piece,
 )
+from .reference import TimeLawInfeasible
 from .sampling import periods
 
 
@@ -279,6 +281,20 @@ def _end(
     return parts
 
 
+def _planned_paths(cell: Workcell, plan: TaskPlan) -> list[PlannedPath]:
+    """Every subproblem's planned path, in order.
+
+    Raises:
+        TimeLawInfeasible: a subproblem has no planned path (the planner failed there; plan again first).
+    """
+    paths = []
+    for sub, result in zip(cell.subproblems, plan.results):
+        if result.path is None:
+            raise TimeLawInfeasible(f"subproblem {sub.index + 1} has no planned path to time; plan the task again")
+        paths.append(result.path)
+    return paths
+
+
 def time_task(
     cell: Workcell,
     plan: TaskPlan,
@@ -299,22 +315,23 @@ def time_task(
     # First toppra on every piece: the largest torque step of the time-optimal laws sets how much each piece's
     # moving average must spread its steps at the rests (a piece whose rest steps are small needs a short one; the
     # steps between the rests the law keeps small itself).
-    split = [(sub, split_pieces(result.path)) for sub, result in zip(cell.subproblems, plan.results)]
+    paths = _planned_paths(cell, plan)
+    split = [(sub, split_pieces(path)) for sub, path in zip(cell.subproblems, paths)]
     prepared = _prepared_pieces(cell, split, period)
     target = _StepTarget(max((p.step for p in prepared.values()), default=0.0), smoothing, period)
     law = LawOptions(smoothing, period, reference_only, target.largest_step)
-    parts = _start(cell, plan.results[0].path.q[0], period)
+    parts = _start(cell, paths[0].q[0], period)
     timings: list[SubproblemTiming] = []
     notes: list[str] = []
     lag = 0.0
-    for (sub, pieces), result in zip(split, plan.results):
+    for (sub, pieces), path in zip(split, paths):
         subproblem = _time_subproblem(cell, sub, pieces, prepared, target, law, parts, lag)
         parts, lag = subproblem.parts, subproblem.lag
         timings.append(subproblem.timing)
         notes += subproblem.notes
         if sub is not cell.subproblems[-1]:
-            change = _force_change(cell, sub, result.path.q[-1], period, lag)
+            change = _force_change(cell, sub, path.q[-1], period, lag)
             if change is not None:
                 parts, lag = _followed_by(parts, lag, change), 0.0
-    parts = _end(cell, plan.results[-1].path.q[-1], period, parts, lag)
+    parts = _end(cell, paths[-1].q[-1], period, parts, lag)
     return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes))
