@@ -19,6 +19,7 @@ from tcmpc.lint.driver import lint_file
 from tcmpc.manifest import TASK_COPY, manifest, sha256, write_manifest
 from tcmpc.model.workcell import NoStartConfiguration, Workcell, build_workcell
 from tcmpc.plan.driver import TaskPlan, plan_task
+from tcmpc.plan.registry import default_method
 from tcmpc.task.diagnostics import Diagnostic, has_errors
 from tcmpc.task.model import OUTPUT_FORMATS
 from tcmpc.timelaw.law import TimedTask, time_task
@@ -170,7 +171,7 @@ def build(  # noqa: C901, PLR0915 -- to be split up
     started = time.perf_counter()
     cell = build_workcell(task)
     log(
-        f"{task.title}: {len(cell.subproblems)} subproblem(s), planner {cell.method}, seed "
+        f"{task.title}: {len(cell.subproblems)} subproblem(s), planner {default_method(cell)}, seed "
         f"{task.planner.seed if seed is None else seed}"
     )
     try:

@@ -1,4 +1,4 @@
-"""A task turned into the objects the planning stages work on: robot, scene, collision world, path, forces.
+"""A task turned into the objects the planning stages work on: robot, scene, collision world, path, forces, limits.
 
 Built once per task, after lint: `build_workcell` assumes a task that lints clean.
 """
@@ -18,6 +18,7 @@ from .collision import CollisionWorld
 from .forces import ForceProfile
 from .ik import initial_configuration, solve_position_ik
 from .kinematics import Kinematics
+from .limits import PathLimits, path_limits
 from .paths import Path, build_path
 from .robot import Robot, load_robot
 from .scene import Scene, build_scene
@@ -39,17 +40,7 @@ class Workcell:
     path: Path
     forces: ForceProfile
     subproblems: tuple[Subproblem, ...]
-
-    @property
-    def method(self) -> str:
-        """The planner method: the task's, else kinematic for cyclic tasks (C-TCMP is first order), else dynamic when
-        it presses a force or avoids moving obstacles, else kinematic."""
-        chosen = self.task.planner.method
-        if chosen is not None:
-            return chosen
-        if self.task.task.cyclic:
-            return "kinematic"
-        return "dynamic" if (self.forces.any or self.scene.moving) else "kinematic"
+    limits: PathLimits
 
 
 def build_workcell(task: Task) -> Workcell:
@@ -58,7 +49,14 @@ def build_workcell(task: Task) -> Workcell:
     scene = build_scene(task.scene)
     path = build_path(task.task)
     return Workcell(
-        task, robot, scene, CollisionWorld(robot, scene, task), path, ForceProfile(task, path), tuple(split(task, path))
+        task,
+        robot,
+        scene,
+        CollisionWorld(robot, scene, task),
+        path,
+        ForceProfile(task, path),
+        tuple(split(task, path)),
+        path_limits(task, robot),
     )
 
 

@@ -1,9 +1,11 @@
-"""The task-constrained motion planners.
+"""The plan stage: `driver.plan(cell, options) -> TaskPlan`, each subproblem searched, then refined.
 
-`tcmp.plan_kinematic` is the first-order TCMP planner (with moving obstacles and, through `cyclic`, cyclic tasks);
-`dynamic.plan_dynamic` the second-order motion-force planner in state-time space; `naive.plan_naive` the pure
-pseudoinverse baseline. Each takes a `Problem` (one subproblem of a task) and a seeded random generator and
-returns a `PlanResult`.
+The planners are in `registry` by name: `kinematic` (`tcmp`, the first-order TCMP planner, with moving
+obstacles), `cyclic` (its loop closure for a cyclic task's last subproblem), `dynamic` (the second-order
+motion-force planner in state-time space) and `naive` (the pure pseudoinverse baseline). Each searches a `Problem`
+(one subproblem of a task) within a `Budget` with a seeded random generator and returns a `PlanResult`; the tree
+planners share one loop (`search.grow`). `refine` then shortcuts and relaxes the paths found. Edges are typed
+(`edges.MotionKind`, frozen `Edge` and `SecondOrderEdge`).
 """
 
 from .problem import Problem, build_problem

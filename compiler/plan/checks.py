@@ -9,6 +9,7 @@ import numpy as np
 
 from tcmpc.model.robot import Robot
 
+from .budget import CHECK_EVERY, NEVER, Deadline
 from .problem import Problem
 
 
@@ -36,10 +37,12 @@ def robot_reach(robot: Robot) -> float:
 
 
 class SampleChecker:
-    """Checks samples of one problem; keeps the Pinocchio data it needs."""
+    """Checks samples of one problem; keeps the Pinocchio data it needs, and the deadline every loop that checks a
+    motion looks at (`deadline.check()` raises `TimeLimitReached` once it has passed)."""
 
-    def __init__(self, problem: Problem) -> None:
+    def __init__(self, problem: Problem, deadline: Deadline = NEVER) -> None:
         self.problem = problem
+        self.deadline = deadline
         self.robot = problem.robot
         self.world = problem.world
         self.data = problem.robot.model.createData()
@@ -71,6 +74,8 @@ class SampleChecker:
             displacement += self.max_obstacle_speed * moving
         n = max(1, int(math.ceil(displacement / self.resolution)))
         for i in range(1, n + 1):
+            if i % CHECK_EVERY == 0:
+                self.deadline.check()
             a = i / n
             q = q_from + a * (q_to - q_from)
             hit = self.world.first_collision(q, segment, t_from + a * (t_to - t_from), self.data)

@@ -1,26 +1,32 @@
-"""The plan stage: every subproblem of a task, in order, each starting where the previous one stopped."""
+"""The plan stage: every subproblem of a task, in order, each starting where the previous one stopped.
+
+plan = search then refine: each subproblem is searched by the planner of its method (`registry`) and its path
+refined (`refine`) before the next one starts from where it ends; then the paths are refined across subproblems.
+The stage is `plan(cell, options) -> TaskPlan`; `plan_task` is the same with the options as keywords.
+"""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from tcmpc.model.kinematics import Kinematics
 from tcmpc.model.workcell import Workcell, start_configuration
+from tcmpc.task import model as tm
 
-from .checks import SampleChecker
-from .cyclic import plan_cyclic
-from .dynamic import plan_dynamic
-from .naive import plan_naive
+from .budget import Budget, Deadline
 from .problem import Problem, build_problem
-from .relax import relax
-from .result import PlanResult, PlanStatus
-from .shortcut import across_subproblems
-from .tcmp import Progress, plan_kinematic
+from .refine import refine, refine_across
+from .registry import METHODS, PlanRequest, cannot_close_cycle, default_method, planner, subproblem_planner
+from .result import PlanResult
+from .search import Progress
 
-METHODS = ("kinematic", "dynamic", "naive")
+__all__ = ["METHODS", "PlanOptions", "TaskPlan", "TaskProgress", "plan", "plan_options", "plan_task"]
+
+#: progress(leaf, leaves, vertices, elapsed [s], subproblem, subproblems), called now and then while planning.
+TaskProgress = Callable[[int, int, int, float, int, int], None]
 
 
 @dataclass(frozen=True)
@@ -53,118 +59,95 @@ class TaskPlan:
         return float(np.linalg.norm(self.results[-1].path.q[-1] - self.q_start))
 
 
+@dataclass(frozen=True)
+class PlanOptions:
+    """What the plan stage is asked for: the planner method, the seed of its one generator, the task's planner
+    options (with any override; `planner.time_limit` [s] is for the whole task) and a progress callback."""
+
+    method: str
+    seed: int
+    planner: tm.PlannerOptions
+    progress: TaskProgress | None = None
+
+
+def plan_options(
+    cell: Workcell,
+    seed: int | None = None,
+    *,
+    method: str | None = None,
+    time_limit: float | None = None,
+    progress: TaskProgress | None = None,
+) -> PlanOptions:
+    """The task's planner settings with the given overrides."""
+    task = cell.task
+    options = task.planner if time_limit is None else replace(task.planner, time_limit=time_limit)
+    return PlanOptions(method or default_method(cell), task.planner.seed if seed is None else seed, options, progress)
+
+
+def plan(cell: Workcell, options: PlanOptions) -> TaskPlan:
+    """Plan every subproblem of the workcell's task with one generator seeded by options.seed.
+
+    Raises:
+        UnknownPlanner: options.method is not a planner method.
+        NoStartConfiguration: q_init is left out and no start configuration was found.
+    """
+    planner(options.method)  # an unknown method fails before any planning
+    started = time.perf_counter()
+    limit = options.planner.time_limit
+    rng = np.random.default_rng(options.seed)
+    q = start_configuration(cell, rng)
+    q_start = q.copy()
+    t = 0.0
+    results: list[PlanResult] = []
+    problems: list[Problem] = []
+    count = len(cell.subproblems)
+    for sub in cell.subproblems:
+        remaining = limit - (time.perf_counter() - started)
+        if options.progress is not None:
+            options.progress(0, options.planner.samples, 0, 0.0, sub.index, count)
+        problem = build_problem(cell, sub, q, t, options.planner)
+        chosen = subproblem_planner(options.method, cell.task.task.cyclic and sub is cell.subproblems[-1])
+        if chosen is None:
+            result = cannot_close_cycle(options.method, options.seed)
+        else:
+            deadline = Deadline.after(max(remaining, 1e-3))
+            request = PlanRequest(
+                problem,
+                Budget(deadline, options.planner.max_iterations),
+                options.seed,
+                q_start,
+                _subproblem_progress(options.progress, sub.index, count),
+            )
+            result = refine(problem, chosen.search(request, rng), chosen.refinements, deadline)
+        results.append(result)
+        problems.append(problem)
+        if not result.ok:
+            break
+        q, t = result.path.q[-1], float(result.path.t[-1])
+    if not cell.task.task.cyclic:
+        refinements = planner(options.method).refinements
+        results = refine_across(problems, results, refinements, Deadline(started + limit, limit))
+    return TaskPlan(options.method, options.seed, q_start, tuple(results), time.perf_counter() - started)
+
+
+def _subproblem_progress(progress: TaskProgress | None, index: int, count: int) -> Progress | None:
+    if progress is None:
+        return None
+
+    def report(leaf: int, leaves: int, vertices: int, elapsed: float) -> None:
+        progress(leaf, leaves, vertices, elapsed, index, count)
+
+    return report
+
+
 def plan_task(
     cell: Workcell,
     seed: int | None = None,
     *,
     method: str | None = None,
     time_limit: float | None = None,
-    progress: Progress | None = None,
+    progress: TaskProgress | None = None,
 ) -> TaskPlan:
-    """Plan every subproblem of the workcell's task with one seeded generator.
-
-    `seed`, `method` and `time_limit` override the task's planner settings; the time limit is for the whole task.
-    `progress(leaf, leaves, vertices, elapsed, subproblem, subproblems)` is called now and then while planning.
-    """
-    task = cell.task
-    seed = task.planner.seed if seed is None else seed
-    method = method or cell.method
-    options = task.planner if time_limit is None else replace(task.planner, time_limit=time_limit)
-    rng = np.random.default_rng(seed)
-    started = time.perf_counter()
-    q = start_configuration(cell, rng)
-    q_start = q.copy()
-    t = 0.0
-    results = []
-    problems = []
-    for sub in cell.subproblems:
-        remaining = options.time_limit - (time.perf_counter() - started)
-        if progress is not None:
-            progress(0, task.planner.samples, 0, 0.0, sub.index, len(cell.subproblems))
-        problem = build_problem(
-            task,
-            cell.robot,
-            cell.scene,
-            cell.world,
-            cell.path,
-            cell.forces,
-            sub,
-            q,
-            t,
-            replace(options, time_limit=max(remaining, 1e-3)),
-        )
-        report = (
-            None
-            if progress is None
-            else (
-                lambda leaf, leaves, vertices, elapsed, k=sub.index: progress(
-                    leaf, leaves, vertices, elapsed, k, len(cell.subproblems)
-                )
-            )
-        )
-        cyclic_end = task.task.cyclic and sub is cell.subproblems[-1]
-        if cyclic_end and method == "kinematic":
-            result = plan_cyclic(problem, q_start, rng, seed=seed, progress=report)
-        elif cyclic_end and method == "dynamic":
-            result = PlanResult(
-                PlanStatus.INFEASIBLE,
-                method,
-                seed,
-                None,
-                0,
-                0,
-                0,
-                0,
-                0.0,
-                message=(
-                    "cyclic tasks are planned by the first-order planner and its loop closure: set planner.method: "
-                    "kinematic (the time law then respects the torque limits)"
-                ),
-            )
-        elif method == "kinematic":
-            result = plan_kinematic(problem, rng, seed=seed, progress=report)
-        elif method == "dynamic":
-            result = plan_dynamic(problem, rng, seed=seed, progress=report)
-        elif method == "naive":
-            result = plan_naive(problem, seed=seed)
-        else:
-            raise ValueError(f"unknown planner method {method!r} (one of {', '.join(METHODS)})")
-        results.append(result)
-        problems.append(problem)
-        if not result.ok:
-            break
-        q, t = result.path.q[-1], float(result.path.t[-1])
-    if (
-        method in ("kinematic", "dynamic")
-        and not cell.scene.moving
-        and not task.task.cyclic
-        and all(r.ok for r in results)
-    ):
-        results = _reconfigured_on_the_way(problems, results, method)
-    return TaskPlan(method, seed, q_start, tuple(results), time.perf_counter() - started)
-
-
-def _reconfigured_on_the_way(problems: list[Problem], results: list[PlanResult], method: str) -> list[PlanResult]:
-    """The results with every self-motion that starts a subproblem made on the way there, where that gets through
-    (`shortcut.across_subproblems`; static scenes, where the time law re-times the paths anyway)."""
-    kins = [Kinematics(p.robot) for p in problems]
-    checkers = [SampleChecker(p) for p in problems]
-    paths = across_subproblems(problems, kins, checkers, [r.path for r in results])
-    if paths is None:
-        return results
-    out = []
-    for problem, kin, checker, result, path in zip(problems, kins, checkers, results, paths):
-        if path is result.path:
-            out.append(result)
-            continue
-        if method == "kinematic":
-            path = relax(problem, kin, checker, path)
-        out.append(
-            replace(
-                result,
-                path=path,
-                message=result.message + "; followed again (a reconfiguration a "
-                "subproblem started with is now made on the way there)",
-            )
-        )
-    return out
+    """`plan` with the options given as keywords: `seed`, `method` and `time_limit` [s] override the task's planner
+    settings (the time limit is for the whole task)."""
+    return plan(cell, plan_options(cell, seed, method=method, time_limit=time_limit, progress=progress))

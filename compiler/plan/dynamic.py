@@ -15,27 +15,43 @@ result's `path` is the branch with as many stops as possible replaced by one smo
 
 from __future__ import annotations
 
-import time
 from collections import Counter
 from dataclasses import replace
+from enum import Enum
 
 import numpy as np
 
 from tcmpc.model.kinematics import Kinematics
 
+from .budget import Budget
 from .checks import Rejection, SampleChecker
-from .motion import Edge, loop_closure, self_motion_edge, wait_edge
+from .edges import Edge, MotionKind, SecondOrderEdge
+from .motion import loop_closure, self_motion_edge, wait_edge
 from .problem import Problem
-from .result import PlannedPath, PlanResult, PlanStatus
+from .result import PlannedPath, PlanResult
+from .search import GROWN, REJECTED, Frontier, Goals, Progress, Step, choose_leaf, grow, joint_weights
 from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
-from .shortcut import shortcut
-from .tcmp import Frontier, Goals, Progress, choose_leaf, failure, joint_weights, preflight
 from .tree import Tree, Vertex
+
+
+class SddotChoice(Enum):
+    """How s-ddot is drawn for a vertex in motion."""
+
+    UNIFORM = "uniform"
+    TARGET_SPEED = "target speed"
+    BRAKE_TO_END = "brake to end"
+    BRAKE_TO_NEXT = "brake to next"
+
 
 #: How s-ddot is drawn when the motion may go on past the next leaf: uniformly in [-c_max, c_max], to reach a random
 #: speed at the next leaf, to brake to rest at the end of the subproblem, or to brake to rest at the next leaf
 #: (where the arm may then reconfigure in the null space or wait).
-SDDOT_CHOICES = {"uniform": 0.4, "target speed": 0.33, "brake to end": 0.2, "brake to next": 0.07}
+SDDOT_CHOICES = {
+    SddotChoice.UNIFORM: 0.4,
+    SddotChoice.TARGET_SPEED: 0.33,
+    SddotChoice.BRAKE_TO_END: 0.2,
+    SddotChoice.BRAKE_TO_NEXT: 0.07,
+}
 #: At a leaf next to an end of the subproblem, the motion must land there at rest or turn back before it:
 #: probability of the exact braking value (else a stronger deceleration, which turns the motion around).
 BRAKE_AT_END = 0.7
@@ -102,15 +118,15 @@ def _draw(
     leaves = problem.leaves
     kinds = list(SDDOT_CHOICES)
     kind = kinds[int(rng.choice(len(kinds), p=np.array(list(SDDOT_CHOICES.values()))))]
-    if kind == "brake to end":
+    if kind is SddotChoice.BRAKE_TO_END:
         brake = _braking(sdot, abs((leaves[-1] if sign > 0 else leaves[0]) - leaves[leaf]))
         if abs(brake) <= c:
             return brake
-    elif kind == "brake to next":
+    elif kind is SddotChoice.BRAKE_TO_NEXT:
         brake = _braking(sdot, spacing)
         if abs(brake) <= c:
             return brake
-    elif kind == "target speed":
+    elif kind is SddotChoice.TARGET_SPEED:
         top = float(np.sqrt(sdot * sdot + 2 * c * spacing))
         target = float(rng.uniform(0.0, top))
         return float(np.clip((target * target - sdot * sdot) / (2 * spacing) * sign, -c, c))
@@ -124,241 +140,240 @@ def _null_input(problem: Problem, q: np.ndarray, rng: np.random.Generator) -> np
     return direction / max(np.linalg.norm(direction), 1e-12) * float(rng.uniform(0.0, 50.0))
 
 
-def _dynamic_path(edges: list[Edge], t_start: float) -> PlannedPath:
+def _dynamic_path(edges: list[SecondOrderEdge], t_start: float) -> PlannedPath:
     """The dense state-time path of a branch: samples of every edge, each vertex once."""
-    keys = ("sdot", "sddot", "qd", "qdd", "tau")
-    s = [edges[0].s[:1]]
-    q = [edges[0].q[:1]]
-    t = [edges[0].t[:1]]
-    extra = {k: [edges[0].extra[k][:1]] for k in keys}
+    keys = ("s", "q", "t", "sdot", "sddot", "qd", "qdd", "tau")
+    samples = {k: [getattr(edges[0], k)[:1]] for k in keys}
     for edge in edges:
-        s.append(edge.s[1:])
-        q.append(edge.q[1:])
-        t.append(edge.t[1:])
         for k in keys:
-            extra[k].append(edge.extra[k][1:])
-    sdot = np.concatenate(extra["sdot"])
-    qd = np.concatenate(extra["qd"])
+            samples[k].append(getattr(edge, k)[1:])
+    joined = {k: np.concatenate(v) for k, v in samples.items()}
+    sdot, qd = joined["sdot"], joined["qd"]
     # At rest: the tip stands still and so do the joints (a self-motion at rest keeps s-dot = 0 but moves them).
     rest = (sdot == 0.0) & np.all(qd == 0.0, axis=1)
     # ... except where an edge goes on the way the one before it came (q' continuous there): the planner's own
     # timing stops there, the path need not.
     junction = 0
     for edge in edges:
-        if edge.extra.get("continues"):
+        if edge.continues:
             rest[junction] = False
         junction += len(edge.s) - 1
     rest[0] = rest[-1] = True
-    t_all = np.concatenate(t)
+    t_all = joined["t"]
     return PlannedPath(
-        np.concatenate(s),
-        np.concatenate(q),
+        joined["s"],
+        joined["q"],
         t_all - t_all[0] + t_start,
         rest,
         sdot=sdot,
-        sddot=np.concatenate(extra["sddot"]),
+        sddot=joined["sddot"],
         qd=qd,
-        qdd=np.concatenate(extra["qdd"]),
-        tau=np.concatenate(extra["tau"]),
+        qdd=joined["qdd"],
+        tau=joined["tau"],
     )
 
 
-def merge_self_motions(problem: Problem, kin: Kinematics, checker: SampleChecker, edges: list[Edge]) -> list[Edge]:
+def merge_self_motions(
+    problem: Problem, kin: Kinematics, checker: SampleChecker, edges: list[SecondOrderEdge]
+) -> list[SecondOrderEdge]:
     """Replace each run of consecutive self-motions at rest on one leaf by one (a closure from the run's first
     configuration to its last), where that passes the checks: each self-motion is a stop, one is enough."""
-    out: list[Edge] = []
+    out: list[SecondOrderEdge] = []
     shift = 0.0  # the edges after a merged run start earlier (or later) by this much [s]
     k = 0
     while k < len(edges):
-        j = k
-        while (
-            j + 1 < len(edges)
-            and edges[j + 1].kind == "self"
-            and edges[k].kind == "self"
-            and edges[j + 1].leaf_from == edges[k].leaf_from
-        ):
-            j += 1
+        j = _run_of_self_motions(edges, k)
         if j > k:
-            closure = loop_closure(problem, kin, checker, edges[k].q[0], edges[j].q[-1], edges[k].leaf_from)
-            if isinstance(closure, Edge) and len(closure.q) > 2:
-                closure.t = np.full(len(closure.q), edges[k].t[0] + shift)
-                timed = timed_self_motion(problem, kin, checker, closure)
-                if isinstance(timed, Edge):
-                    out.append(timed)
-                    shift = float(timed.t[-1] - edges[j].t[-1])
-                    k = j + 1
-                    continue
+            timed = _merged(problem, kin, checker, edges[k], edges[j], shift)
+            if timed is not None:
+                out.append(timed)
+                shift = float(timed.t[-1] - edges[j].t[-1])
+                k = j + 1
+                continue
         out.append(edges[k] if shift == 0.0 else replace(edges[k], t=edges[k].t + shift))
         k += 1
     return out
 
 
-def _wait_as_dynamic(edge: Edge, kin: Kinematics, problem: Problem) -> Edge:
-    """Give a wait edge the state-time samples of standing still (q-dot = q-ddot = 0, holding torque)."""
+def _run_of_self_motions(edges: list[SecondOrderEdge], k: int) -> int:
+    """The last index of the run of self-motions on one leaf that starts at k (k itself when there is none)."""
+    j = k
+    while (
+        j + 1 < len(edges)
+        and edges[j + 1].kind is MotionKind.SELF_MOTION
+        and edges[k].kind is MotionKind.SELF_MOTION
+        and edges[j + 1].leaf_from == edges[k].leaf_from
+    ):
+        j += 1
+    return j
+
+
+def _merged(
+    problem: Problem,
+    kin: Kinematics,
+    checker: SampleChecker,
+    first: SecondOrderEdge,
+    last: SecondOrderEdge,
+    shift: float,
+) -> SecondOrderEdge | None:
+    """One timed self-motion from `first`'s start to `last`'s end, starting `shift` [s] later than `first`; None
+    where no closure gets there or it cannot be timed."""
+    closure = loop_closure(problem, kin, checker, first.q[0], last.q[-1], first.leaf_from)
+    if not isinstance(closure, Edge) or len(closure.q) <= 2:
+        return None
+    closure = replace(closure, t=np.full(len(closure.q), first.t[0] + shift))
+    timed = timed_self_motion(problem, kin, checker, closure)
+    return timed if isinstance(timed, SecondOrderEdge) else None
+
+
+def _wait_as_dynamic(edge: Edge, kin: Kinematics, problem: Problem) -> SecondOrderEdge:
+    """A wait edge with the state-time samples of standing still (q-dot = q-ddot = 0, holding torque)."""
     g = int(problem.leaf_index[edge.leaf_from])
     tau = kin.holding_torques(edge.q[0], problem.force[g])
     m = len(edge.s)
     zeros = np.zeros((m, kin.nq))
-    edge.extra = {
-        "sdot": np.zeros(m),
-        "sddot": np.zeros(m),
-        "qd": zeros,
-        "qdd": zeros,
-        "tau": np.tile(tau, (m, 1)),
-        "q_prime": np.zeros((m, kin.nq)),
-        "reversal": False,
-    }
-    return edge
+    return SecondOrderEdge(
+        edge.kind,
+        edge.leaf_from,
+        edge.leaf_to,
+        edge.s,
+        edge.q,
+        edge.t,
+        edge.w_end,
+        sdot=np.zeros(m),
+        sddot=np.zeros(m),
+        qd=zeros,
+        qdd=zeros,
+        tau=np.tile(tau, (m, 1)),
+        q_prime=np.zeros((m, kin.nq)),
+    )
 
 
-def plan_dynamic(  # noqa: C901, PLR0915 -- to be split up
-    problem: Problem, rng: np.random.Generator, *, seed: int = 0, progress: Progress | None = None
-) -> PlanResult:
-    """Grow the state-time tree from (q_start, 0, t_start) until a vertex at rest on the last leaf."""
-    started = time.perf_counter()
-    options = problem.options
-    kin = Kinematics(problem.robot)
-    checker = SampleChecker(problem)
-    early = preflight(problem, kin, checker, rng, "dynamic", seed, started)
-    if early is not None:
-        return early
-    n = problem.n_leaves
-    nq = problem.robot.nq
-    root = Vertex(problem.q_start.copy(), 0, problem.t_start, -1, None, np.zeros(nq), None, 0.0)
-    tree = Tree(root, n, joint_weights(problem))
-    rejections: Counter = Counter()
-    moving = problem.scene.moving
-    lower, upper = problem.robot.limits.lower, problem.robot.limits.upper
-    goals = Goals()
-    frontier = Frontier()
-    stalled = np.zeros(n, dtype=int)  # rejected extensions from each leaf
+class DynamicSearch:
+    """The state-time tree of one subproblem, grown from (q_start, at rest, t_start)."""
 
-    def reject(leaf: int, key: tuple, rejection: Rejection | None = None) -> None:
+    def __init__(self, problem: Problem, kin: Kinematics, checker: SampleChecker, rng: np.random.Generator) -> None:
+        self.problem, self.kin, self.checker, self.rng = problem, kin, checker, rng
+        n, nq = problem.n_leaves, problem.robot.nq
+        root = Vertex(problem.q_start.copy(), 0, problem.t_start, -1, None, np.zeros(nq), None, 0.0)
+        self.tree = Tree(root, n, joint_weights(problem))
+        self.rejections: Counter = Counter()
+        self.frontier = Frontier()
+        self.stalled = np.zeros(n, dtype=int)  # rejected extensions from each leaf
+
+    @property
+    def vertices(self) -> int:
+        return len(self.tree)
+
+    def _reject(self, leaf: int, key: tuple, rejection: Rejection | None = None) -> Step:
         """Count a rejected extension from `leaf`: by cause, by leaf, and at the frontier when it has a Rejection."""
-        rejections[key] += 1
-        stalled[leaf] += 1
+        self.rejections[key] += 1
+        self.stalled[leaf] += 1
         if rejection is not None:
-            frontier.record(tree, leaf, rejection)
+            self.frontier.record(self.tree, leaf, rejection)
+        return REJECTED
 
-    for tried in range(1, options.max_iterations + 1):
-        if goals.done(tried) or (goals.paths and time.perf_counter() - started > options.time_limit):
-            break
-        if time.perf_counter() - started > options.time_limit:
-            return failure(problem, PlanStatus.TIMEOUT, tree, tried - 1, started, rejections, seed, "dynamic", frontier)
+    def extend(self, tried: int) -> Step:
+        problem, rng, tree = self.problem, self.rng, self.tree
+        limits = problem.robot.limits
         leaf = choose_leaf(tree, rng)
-        parent = tree.nearest(leaf, rng.uniform(lower, upper))
+        parent = tree.nearest(leaf, rng.uniform(limits.lower, limits.upper))
         vertex = tree.vertices[parent]
+        if vertex.sdot == 0.0 and problem.scene.moving and rng.random() < WAIT_PROBABILITY:
+            return self._wait(leaf, parent, vertex)
+        if vertex.sdot == 0.0 and self.stalled[leaf] >= SELF_MOTION_AFTER and rng.random() < SELF_MOTION_PROBABILITY:
+            return self._self_motion(leaf, parent, vertex)
+        return self._along_the_path(leaf, parent, vertex)
+
+    def _wait(self, leaf: int, parent: int, vertex: Vertex) -> Step:
+        """Stand still at a vertex at rest while the obstacles move."""
+        problem = self.problem
+        duration = float(self.rng.uniform(*WAIT_DURATION))
+        result = wait_edge(problem, self.checker, vertex.q, vertex.t, leaf, duration)
+        if isinstance(result, Rejection):
+            return self._reject(leaf, result.key, result)
+        edge = _wait_as_dynamic(result, self.kin, problem)
+        nq = problem.robot.nq
+        self.tree.add(Vertex(vertex.q.copy(), leaf, float(edge.t[-1]), parent, edge, np.zeros(nq), vertex.q_prime, 0.0))
+        return GROWN
+
+    def _self_motion(self, leaf: int, parent: int, vertex: Vertex) -> Step:
+        """Reconfigure the arm in the null space at a vertex at rest, timed from rest to rest."""
+        problem, kin, checker, rng = self.problem, self.kin, self.checker, self.rng
+        direction = _null_input(problem, vertex.q, rng)
+        length = float(rng.uniform(*SELF_MOTION_LENGTH))
+        geometric = self_motion_edge(problem, kin, checker, vertex.q, vertex.t, leaf, direction, length)
+        timed = geometric if isinstance(geometric, Rejection) else timed_self_motion(problem, kin, checker, geometric)
+        if isinstance(timed, Rejection):
+            return self._reject(leaf, timed.key, timed)
+        nq = problem.robot.nq
+        self.tree.add(Vertex(timed.end.copy(), leaf, float(timed.t[-1]), parent, timed, np.zeros(nq), None, 0.0))
+        return GROWN
+
+    def _start_velocity(self, vertex: Vertex, g: int, sddot: float) -> tuple[np.ndarray, bool]:
+        """q' to leave `vertex` with, and whether that goes on the way the edge into it came."""
+        problem, kin, rng = self.problem, self.kin, self.rng
+        q_prime = vertex.q_prime
+        if vertex.sdot != 0.0 and q_prime is not None:
+            return q_prime, False
+        edge = vertex.edge
+        came_forward = (
+            isinstance(edge, SecondOrderEdge)
+            and edge.kind is MotionKind.SECOND_ORDER
+            and edge.leaf_to > edge.leaf_from
+            and not edge.reversal
+        )
+        if came_forward and q_prime is not None and sddot > 0 and rng.random() < KEEP_DIRECTION:
+            # Go on the way the braking edge came: the joint path stays smooth (C1) through this rest, so the
+            # time law need not stop here.
+            return q_prime, True
+        # At rest q' is free (q-dot = 0 whatever it is): start along the task, random null-space part.
+        w = _null_input(problem, vertex.q, rng) * 0.02
+        return rest_velocity(kin, vertex.q, problem.dy[g], w), False
+
+    def _along_the_path(self, leaf: int, parent: int, vertex: Vertex) -> Step:
+        """A second-order edge with a random constant s-ddot to the next leaf (or back to the one behind)."""
+        problem, rng, n = self.problem, self.rng, self.problem.n_leaves
         g = int(problem.leaf_index[leaf])
-        if vertex.sdot == 0.0 and moving and rng.random() < WAIT_PROBABILITY:
-            result = wait_edge(problem, checker, vertex.q, vertex.t, leaf, float(rng.uniform(*WAIT_DURATION)))
-            if isinstance(result, Rejection):
-                reject(leaf, result.key, result)
-                continue
-            result = _wait_as_dynamic(result, kin, problem)
-            tree.add(
-                Vertex(vertex.q.copy(), leaf, float(result.t[-1]), parent, result, np.zeros(nq), vertex.q_prime, 0.0)
-            )
-            continue
-        if vertex.sdot == 0.0 and stalled[leaf] >= SELF_MOTION_AFTER and rng.random() < SELF_MOTION_PROBABILITY:
-            direction = _null_input(problem, vertex.q, rng)
-            geometric = self_motion_edge(
-                problem, kin, checker, vertex.q, vertex.t, leaf, direction, float(rng.uniform(*SELF_MOTION_LENGTH))
-            )
-            if not isinstance(geometric, Rejection):
-                geometric = timed_self_motion(problem, kin, checker, geometric)
-            if isinstance(geometric, Rejection):
-                reject(leaf, geometric.key, geometric)
-                continue
-            tree.add(
-                Vertex(geometric.end.copy(), leaf, float(geometric.t[-1]), parent, geometric, np.zeros(nq), None, 0.0)
-            )
-            continue
         sddot = choose_sddot(problem, vertex, rng)
         if sddot is None or (sddot == 0.0 and vertex.sdot == 0.0):
             rejection = Rejection("cannot brake", "", int(problem.segment[g]), float(problem.leaves[leaf]))
-            reject(leaf, rejection.key, rejection)
-            continue
-        q_prime = vertex.q_prime
-        continues = False
-        if vertex.sdot == 0.0 or q_prime is None:
-            came_forward = (
-                vertex.edge is not None
-                and vertex.edge.kind == "dynamic"
-                and vertex.edge.leaf_to > vertex.edge.leaf_from
-                and not vertex.edge.extra["reversal"]
-            )
-            if came_forward and q_prime is not None and sddot > 0 and rng.random() < KEEP_DIRECTION:
-                # Go on the way the braking edge came: the joint path stays smooth (C1) through this rest, so the
-                # time law need not stop here.
-                continues = True
-            else:
-                # At rest q' is free (q-dot = 0 whatever it is): start along the task, random null-space part.
-                w = _null_input(problem, vertex.q, rng) * 0.02
-                q_prime = rest_velocity(kin, vertex.q, problem.dy[g], w)
+            return self._reject(leaf, rejection.key, rejection)
+        q_prime, continues = self._start_velocity(vertex, g, sddot)
         start = DynamicState(vertex.q, q_prime, float(problem.leaves[leaf]), vertex.sdot, vertex.t)
-        result = second_order_edge(
-            problem,
-            kin,
-            checker,
-            start,
-            leaf,
-            sddot,
-            _null_input(problem, vertex.q, rng),
-            _null_input(problem, vertex.q, rng),
-        )
+        a, a_after = _null_input(problem, vertex.q, rng), _null_input(problem, vertex.q, rng)
+        result = second_order_edge(problem, self.kin, self.checker, start, leaf, sddot, a, a_after)
         if isinstance(result, Rejection):
-            reject(leaf, result.key, result)
-            continue
-        result.extra["continues"] = continues
-        end_sdot = float(result.extra["sdot"][-1])
-        if result.leaf_to in (0, n - 1) and end_sdot != 0.0:
+            return self._reject(leaf, result.key, result)
+        edge = replace(result, continues=continues)
+        end_sdot = float(edge.sdot[-1])
+        if edge.leaf_to in (0, n - 1) and end_sdot != 0.0:
             # Past the first or the last leaf there is no path: an edge may only land there at rest.
-            reject(leaf, ("not at rest at an end", "", int(problem.segment[problem.leaf_index[result.leaf_to]])))
-            continue
-        index = tree.add(
-            Vertex(
-                result.end.copy(),
-                result.leaf_to,
-                float(result.t[-1]),
-                parent,
-                result,
-                np.zeros(nq),
-                result.extra["q_prime"][-1].copy(),
-                end_sdot,
-            )
+            segment = int(problem.segment[problem.leaf_index[edge.leaf_to]])
+            return self._reject(leaf, ("not at rest at an end", "", segment))
+        zeros, q_prime_end = np.zeros(problem.robot.nq), edge.q_prime[-1].copy()
+        index = self.tree.add(
+            Vertex(edge.end.copy(), edge.leaf_to, float(edge.t[-1]), parent, edge, zeros, q_prime_end, end_sdot)
         )
-        if progress is not None and tried % 50 == 0:
-            progress(tree.leaves_reached[-1], n, len(tree), time.perf_counter() - started)
-        if result.leaf_to == n - 1:
-            edges = [v.edge for v in tree.branch(index)[1:]]
-            if not moving:  # with moving obstacles the timing of each self-motion matters
-                edges = merge_self_motions(problem, kin, checker, edges)
-            goals.add(_dynamic_path(edges, problem.t_start), tried)
-    if goals.paths:
-        best = goals.best()
-        path, message = best, f"exact solution (best of {len(goals.paths)})"
-        if not moving:
-            # Among static obstacles the time law re-times the path anyway: every stop a forward motion can replace
-            # is time the robot need not spend braking and starting again.
-            path = shortcut(problem, kin, checker, best)
-            if path is not best:
-                message += (
-                    f"; {int(best.rest.sum() - path.rest.sum())} of its stops replaced by a first-order forward motion"
-                )
-        return PlanResult(
-            PlanStatus.EXACT,
-            "dynamic",
-            seed,
-            path,
-            len(tree),
-            tried,
-            n,
-            n - 1,
-            time.perf_counter() - started,
-            rejections,
-            message,
-            state_time=best,
-        )
-    return failure(
-        problem, PlanStatus.EXHAUSTED, tree, options.max_iterations, started, rejections, seed, "dynamic", frontier
-    )
+        if edge.leaf_to < n - 1:
+            return GROWN
+        edges = [v.edge for v in self.tree.branch(index)[1:]]
+        if not problem.scene.moving:  # with moving obstacles the timing of each self-motion matters
+            edges = merge_self_motions(problem, self.kin, self.checker, edges)
+        return Step(True, _dynamic_path(edges, problem.t_start))
+
+    def solution(self, goals: Goals) -> tuple[PlannedPath, str]:
+        return goals.best(), f"exact solution (best of {len(goals.paths)})"
+
+
+def plan_dynamic(
+    problem: Problem,
+    rng: np.random.Generator,
+    budget: Budget,
+    *,
+    seed: int = 0,
+    progress: Progress | None = None,
+) -> PlanResult:
+    """Grow the state-time tree from (q_start, 0, t_start) until a vertex at rest on the last leaf (the search,
+    before any refinement)."""
+    return grow(problem, rng, budget, DynamicSearch, method="dynamic", seed=seed, progress=progress)

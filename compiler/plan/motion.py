@@ -11,14 +11,16 @@ torque |g + J^T f_d| <= tau_M.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from tcmpc.model.forces import smoothstep
 from tcmpc.model.kinematics import Kinematics
 
+from .budget import CHECK_EVERY
 from .checks import Rejection, SampleChecker
+from .edges import Edge, MotionKind
 from .problem import Problem
 
 #: A correction larger than this is checked again (one Newton step leaves an error quadratic in it) [m].
@@ -36,22 +38,23 @@ CLOSURE_STEPS = 400
 CLOSURE_TOLERANCE = 1e-10
 
 
-@dataclass
-class Edge:
-    """A subpath from one vertex to a new one: samples s [m], q [rad] (shape (m+1, nq)), t [s]."""
+@dataclass(frozen=True)
+class Steering:
+    """How a first-order edge uses the null space, and how fast the planner's timing moves along it.
 
-    kind: str
-    leaf_from: int
-    leaf_to: int
-    s: np.ndarray
-    q: np.ndarray
-    t: np.ndarray
-    w_end: np.ndarray
-    extra: dict = field(default_factory=dict)
+    The residual input w blends smoothly from `w_start` to `w_target` [rad/m]. With `reference` (a configuration
+    per grid point, shape (grid, nq)) it follows the feedback `gain` (reference - q) [1/m] through a first-order
+    filter over REFERENCE_FILTER of path, starting from w_start, instead. `speed` is the fraction of the joint
+    velocity limits the timing uses; `null_space_ratio` overrides the planner's cap on |null-space term| /
+    |range-space term| (math.inf: none).
+    """
 
-    @property
-    def end(self) -> np.ndarray:
-        return self.q[-1]
+    w_start: np.ndarray
+    w_target: np.ndarray
+    speed: float = 1.0
+    reference: np.ndarray | None = None
+    gain: float = 0.0
+    null_space_ratio: float | None = None
 
 
 @dataclass
@@ -130,20 +133,12 @@ def first_order_edge(
     t0: float,
     leaf: int,
     direction: int,
-    w_start: np.ndarray,
-    w_target: np.ndarray,
-    speed: float = 1.0,
-    reference: np.ndarray | None = None,
-    gain: float = 0.0,
-    null_space_ratio: float | None = None,
+    steering: Steering,
 ) -> Edge | Rejection:
-    """A forward (direction +1) or backward (-1) subpath from q0 on leaf `leaf` to the adjacent leaf.
+    """A forward (direction +1) or backward (-1) subpath from q0 [rad] at t0 [s] on leaf `leaf` to the adjacent leaf.
 
-    With `reference` (a configuration per grid point, shape (grid, nq)) the residual input follows the feedback
-    gain (reference - q) [1/m] through a first-order filter over REFERENCE_FILTER of path, starting from w_start,
-    instead of the blend to w_target: the subpath follows the reference through the null space as far as the cap
-    allows, and where the reference jumps (a detour it made at rest) the joint path still turns smoothly.
-    `null_space_ratio` overrides the planner's cap on |null-space term| / |range-space term| (math.inf: none).
+    With a reference in `steering` the subpath follows it through the null space as far as the cap allows, and
+    where the reference jumps (a detour it made at rest) the joint path still turns smoothly.
     """
     options = problem.options
     g0 = int(problem.leaf_index[leaf])
@@ -156,20 +151,14 @@ def first_order_edge(
     state = evaluate(kin, q0)
     if kin.singular(state.sigma_min):
         return Rejection("singularity", "", int(problem.segment[g0]), float(problem.grid[g0]))
-    ratio = options.null_space_ratio if null_space_ratio is None else null_space_ratio
+    ratio = options.null_space_ratio if steering.null_space_ratio is None else steering.null_space_ratio
+    w = steering.w_start
     t = t0
     for j in range(m):
+        if j % CHECK_EVERY == 0:
+            checker.deadline.check()
         g, g_next = indices[j], indices[j + 1]
-        ds = abs(problem.grid[g_next] - problem.grid[g])
-        segment = int(problem.segment[min(g, g_next)])
-        if reference is None:
-            w = w_start + (w_target - w_start) * smoothstep((j + 0.5) / m)
-        else:
-            w_prev = w_start if j == 0 else w
-            # The reference's own rate is fed forward (a smooth reference is followed without lag), except across
-            # a jump in it, which the feedback smooths; the filter rounds the corners where the rate jumps.
-            rate = reference_rate(problem, reference, g, g_next)
-            w = w_prev + (ds / (ds + REFERENCE_FILTER)) * (gain * (reference[g] - state.q) + rate - w_prev)
+        w = _residual_input(problem, steering, state.q, w, j, m, g, g_next)
         e = problem.y[g] - state.tip
         range_term = state.J_pinv @ (direction * problem.dy[g] + options.kt * e)
         null_term = w - state.J_pinv @ (state.J @ w)
@@ -177,19 +166,35 @@ def first_order_edge(
         norm = float(np.linalg.norm(null_term))
         if norm > cap:
             null_term *= cap / norm
+        ds = abs(problem.grid[g_next] - problem.grid[g])
         q_pred = state.q + (range_term + null_term) * ds
         new = project(kin, q_pred, problem.y[g_next])
         s_next = float(problem.grid[g_next])
-        dt = _time_step(new.q - state.q, problem.velocity_limit[g_next], speed)
+        segment = int(problem.segment[min(g, g_next)])
+        dt = _time_step(new.q - state.q, problem.velocity_limit[g_next], steering.speed)
         rejection = check_step(problem, kin, checker, state.q, new, g_next, t, t + dt, segment, s_next)
         if rejection is not None:
             return rejection
         t += dt
         qs[j + 1], ts[j + 1] = new.q, t
         state = new
-    kind = "forward" if direction > 0 else "backward"
-    w_end = w_target.copy() if reference is None else w.copy()
+    kind = MotionKind.FORWARD if direction > 0 else MotionKind.BACKWARD
+    w_end = steering.w_target.copy() if steering.reference is None else w.copy()
     return Edge(kind, leaf, leaf + direction, problem.grid[indices].copy(), qs, ts, w_end)
+
+
+def _residual_input(
+    problem: Problem, steering: Steering, q: np.ndarray, w_prev: np.ndarray, j: int, m: int, g: int, g_next: int
+) -> np.ndarray:
+    """The residual input w of step j of m (from grid point g to g_next), given the one of the step before."""
+    if steering.reference is None:
+        return steering.w_start + (steering.w_target - steering.w_start) * smoothstep((j + 0.5) / m)
+    reference = steering.reference
+    ds = abs(problem.grid[g_next] - problem.grid[g])
+    # The reference's own rate is fed forward (a smooth reference is followed without lag), except across a jump
+    # in it, which the feedback smooths; the filter rounds the corners where the rate jumps.
+    rate = reference_rate(problem, reference, g, g_next)
+    return w_prev + (ds / (ds + REFERENCE_FILTER)) * (steering.gain * (reference[g] - q) + rate - w_prev)
 
 
 def self_motion_edge(
@@ -213,6 +218,7 @@ def self_motion_edge(
     ts = [t0]
     state = evaluate(kin, q0)
     for _ in range(steps):
+        checker.deadline.check()
         null_term = w - state.J_pinv @ (state.J @ w)
         norm = float(np.linalg.norm(null_term))
         if norm < 1e-9:
@@ -225,7 +231,7 @@ def self_motion_edge(
         qs.append(new.q)
         ts.append(ts[-1] + dt)
         state = new
-    return Edge("self", leaf, leaf, np.full(len(qs), s), np.array(qs), np.array(ts), np.zeros(kin.nq))
+    return Edge(MotionKind.SELF_MOTION, leaf, leaf, np.full(len(qs), s), np.array(qs), np.array(ts), np.zeros(kin.nq))
 
 
 def wait_edge(
@@ -238,11 +244,13 @@ def wait_edge(
     speed = max(checker.max_obstacle_speed, 1e-9)
     n = max(1, int(np.ceil(duration * speed / checker.resolution)))
     times = t0 + duration * np.arange(n + 1) / n
-    for t in times[1:]:
+    for i, t in enumerate(times[1:]):
+        if i % CHECK_EVERY == 0:
+            checker.deadline.check()
         hit = checker.world.first_collision(q0, segment, float(t), checker.data)
         if hit is not None:
             return Rejection("collision", hit, segment, s)
-    return Edge("wait", leaf, leaf, np.full(n + 1, s), np.tile(q0, (n + 1, 1)), times, np.zeros(len(q0)))
+    return Edge(MotionKind.WAIT, leaf, leaf, np.full(n + 1, s), np.tile(q0, (n + 1, 1)), times, np.zeros(len(q0)))
 
 
 def loop_closure(
@@ -256,6 +264,7 @@ def loop_closure(
     qs = [q_from.copy()]
     state = evaluate(kin, q_from)
     for _ in range(CLOSURE_STEPS):
+        checker.deadline.check()
         error = q_to - state.q
         distance = float(np.linalg.norm(error))
         if distance <= CLOSURE_TOLERANCE:
@@ -278,4 +287,4 @@ def loop_closure(
     else:
         qs.append(q_to.copy())
     n = len(qs)
-    return Edge("closure", leaf, leaf, np.full(n, s), np.array(qs), np.zeros(n), np.zeros(kin.nq))
+    return Edge(MotionKind.CLOSURE, leaf, leaf, np.full(n, s), np.array(qs), np.zeros(n), np.zeros(kin.nq))

@@ -14,26 +14,36 @@ import numpy as np
 
 from tcmpc.model.kinematics import Kinematics
 
+from .budget import Budget, TimeLimitReached
 from .checks import Rejection, SampleChecker
-from .motion import first_order_edge
+from .motion import Steering, first_order_edge
 from .problem import Problem
 from .result import PlanResult, PlanStatus
-from .tcmp import path_from_edges, preflight
+from .search import path_from_edges, preflight
 
 
-def plan_naive(problem: Problem, *, seed: int = 0) -> PlanResult:
-    """Track the whole subproblem with the pseudoinverse from problem.q_start; INFEASIBLE at the first failed check."""
+def plan_naive(problem: Problem, budget: Budget, *, seed: int = 0) -> PlanResult:
+    """Track the whole subproblem with the pseudoinverse from problem.q_start; INFEASIBLE at the first failed check,
+    TIMEOUT when the deadline passes first."""
     started = time.perf_counter()
     kin = Kinematics(problem.robot)
-    checker = SampleChecker(problem)
+    checker = SampleChecker(problem, budget.deadline)
     early = preflight(problem, kin, checker, None, "naive", seed, started)
     if early is not None:
         return early
     zero = np.zeros(problem.robot.nq)
     q, t = problem.q_start, problem.t_start
     edges = []
-    for leaf in range(problem.n_leaves - 1):
-        result = first_order_edge(problem, kin, checker, q, t, leaf, 1, zero, zero)
+    n = problem.n_leaves
+    for leaf in range(n - 1):
+        try:
+            result = first_order_edge(problem, kin, checker, q, t, leaf, 1, Steering(zero, zero))
+        except TimeLimitReached as exc:
+            elapsed = time.perf_counter() - started
+            message = f"{PlanStatus.TIMEOUT.value}: the pseudoinverse solution reached leaf {leaf + 1} of {n}; {exc}"
+            return PlanResult(
+                PlanStatus.TIMEOUT, "naive", seed, None, leaf + 1, leaf, n, leaf, elapsed, message=message
+            )
         if isinstance(result, Rejection):
             where = f"at s = {result.s:.4f} m (segment {result.segment + 1})"
             return PlanResult(
@@ -43,7 +53,7 @@ def plan_naive(problem: Problem, *, seed: int = 0) -> PlanResult:
                 None,
                 leaf + 1,
                 leaf + 1,
-                problem.n_leaves,
+                n,
                 leaf,
                 time.perf_counter() - started,
                 Counter({result.key: 1}),
@@ -56,10 +66,10 @@ def plan_naive(problem: Problem, *, seed: int = 0) -> PlanResult:
         "naive",
         seed,
         path_from_edges(edges, problem.t_start),
-        problem.n_leaves,
-        problem.n_leaves - 1,
-        problem.n_leaves,
-        problem.n_leaves - 1,
+        n,
+        n - 1,
+        n,
+        n - 1,
         time.perf_counter() - started,
         Counter(),
         "exact solution",

@@ -9,10 +9,12 @@ import numpy as np
 
 from tcmpc.model.collision import CollisionWorld
 from tcmpc.model.forces import ForceProfile
+from tcmpc.model.limits import PathLimits
 from tcmpc.model.paths import Path
 from tcmpc.model.robot import Robot
 from tcmpc.model.scene import Scene
 from tcmpc.model.split import Subproblem
+from tcmpc.model.workcell import Workcell
 from tcmpc.task import model as tm
 
 
@@ -23,8 +25,9 @@ class Problem:
     The N leaves L_k sit at `leaves` [m]; `grid` holds every integration step between them (at most
     `options.step` apart, each leaf interval divided evenly, so that `grid[leaf_index[k]] == leaves[k]`).
     `y`, `dy`, `ddy` are y_d, y_d', y_d'' on the grid (shape (n, 3)), `force` f_d [N] (world frame, shape (n, 3)),
-    `segment` the segment index of each grid interval's start. Limits are per grid point, with the segments'
-    `limits` scales applied: `velocity_limit` (active joints, [rad/s]) and `torque_limit` (every joint, [Nm]).
+    `segment` the segment index of each grid interval's start. Limits are per grid point, read from the task's
+    `PathLimits` (the segments' scales applied): `velocity_limit` (active joints, [rad/s], shape (n, nq)) and
+    `torque_limit` (every joint, [Nm], shape (n, nv)).
     """
 
     task: tm.Task
@@ -47,6 +50,7 @@ class Problem:
     torque_limit: np.ndarray
     q_start: np.ndarray
     t_start: float
+    limits: PathLimits
 
     @property
     def n_leaves(self) -> int:
@@ -54,18 +58,18 @@ class Problem:
 
 
 def build_problem(
-    task: tm.Task,
-    robot: Robot,
-    scene: Scene,
-    world: CollisionWorld,
-    path: Path,
-    forces: ForceProfile,
+    cell: Workcell,
     subproblem: Subproblem,
     q_start: np.ndarray,
     t_start: float = 0.0,
     options: tm.PlannerOptions | None = None,
 ) -> Problem:
-    """Set up a subproblem: N leaves equispaced in s over its range, the step grid, the path and force samples."""
+    """Set up a subproblem: N leaves equispaced in s over its range, the step grid, the path and force samples.
+
+    `q_start` [rad] and `t_start` [s] are where and when the subproblem starts; `options` replace the task's
+    planner options.
+    """
+    task, path = cell.task, cell.path
     options = options or task.planner
     n = options.samples
     leaves = np.linspace(subproblem.s_start, subproblem.s_end, n)
@@ -78,22 +82,15 @@ def build_problem(
     segment = path.segment_index(grid)
     # A grid point on a junction belongs to the segment that starts there; the last point to the last segment.
     segment = np.minimum(segment, subproblem.last)
-    force = forces(grid, segment)
-    limits = robot.full_limits
-    velocity = np.tile(robot.limits.velocity, (len(grid), 1))
-    torque = np.tile(limits.torque, (len(grid), 1))
-    for k, seg in enumerate(task.task.path):
-        if seg.limits is not None:
-            mask = segment == k
-            velocity[mask] *= seg.limits.velocity_scale
-            torque[mask] *= seg.limits.torque_scale
+    force = cell.forces(grid, segment)
+    velocity, torque = cell.limits.along(segment)
     return Problem(
         task,
-        robot,
-        scene,
-        world,
+        cell.robot,
+        cell.scene,
+        cell.world,
         path,
-        forces,
+        cell.forces,
         subproblem,
         options,
         leaves,
@@ -108,4 +105,5 @@ def build_problem(
         torque,
         np.asarray(q_start, dtype=float),
         float(t_start),
+        cell.limits,
     )

@@ -13,6 +13,7 @@ import numpy as np
 
 from tcmpc.model.kinematics import Kinematics
 
+from .budget import CHECK_EVERY
 from .checks import SampleChecker
 from .motion import check_step, evaluate, project
 from .problem import Problem
@@ -36,14 +37,18 @@ def relax(problem: Problem, kin: Kinematics, checker: SampleChecker, path: Plann
         target = 0.5 * (q[index - 1] + q[index + 1]) - q[index]
         moved = q.copy()
         states = {}
-        for k, delta in zip(index, target):
+        for i, (k, delta) in enumerate(zip(index, target)):
+            if i % CHECK_EVERY == 0:
+                checker.deadline.check()
             g = int(grid_of[k])
             state = evaluate(kin, q[k])
             null = delta - state.J_pinv @ (state.J @ delta)
             states[k] = project(kin, q[k] + STEP * null, problem.y[g])
             moved[k] = states[k].q
         ok = np.ones(len(q), dtype=bool)
-        for k in index:
+        for i, k in enumerate(index):
+            if i % CHECK_EVERY == 0:
+                checker.deadline.check()
             g = int(grid_of[k])
             segment = int(problem.segment[g])
             s = float(problem.grid[g])

@@ -21,8 +21,10 @@ import numpy as np
 
 from tcmpc.model.kinematics import Kinematics
 
+from .budget import CHECK_EVERY
 from .checks import Rejection, SampleChecker
-from .motion import Edge, evaluate, project
+from .edges import Edge, MotionKind, SecondOrderEdge
+from .motion import _State, evaluate, project
 from .problem import Problem
 
 #: A subtrajectory that would take longer than this is discarded as too slow [s] (s-dot near zero with s-ddot
@@ -49,6 +51,8 @@ def rest_velocity(kin: Kinematics, q: np.ndarray, dy: np.ndarray, w: np.ndarray)
 
 
 class _Samples:
+    """The samples of an edge as it is integrated."""
+
     def __init__(self) -> None:
         self.s, self.q, self.t, self.sdot, self.sddot, self.qd, self.qdd, self.tau, self.q_prime = (
             [] for _ in range(9)
@@ -62,10 +66,24 @@ class _Samples:
             store.append(value)
 
 
-def _path_at(problem: Problem, g: int | None, s: float):
-    """y_d, y_d', y_d'', f_d, segment, limits at grid index g (or at an off-grid s when g is None)."""
+@dataclass(frozen=True)
+class _PathPoint:
+    """The task at one s: y_d [m], y_d' [-], y_d'' [1/m] (shape (3,)), f_d [N], the segment and its limits
+    (velocity of the active joints [rad/s], torque of every joint [Nm])."""
+
+    y: np.ndarray
+    dy: np.ndarray
+    ddy: np.ndarray
+    force: np.ndarray
+    segment: int
+    velocity: np.ndarray
+    torque: np.ndarray
+
+
+def _path_at(problem: Problem, g: int | None, s: float) -> _PathPoint:
+    """The task at grid index g (or at an off-grid s when g is None)."""
     if g is not None:
-        return (
+        return _PathPoint(
             problem.y[g],
             problem.dy[g],
             problem.ddy[g],
@@ -78,10 +96,156 @@ def _path_at(problem: Problem, g: int | None, s: float):
     segment = int(min(problem.path.segment_index(np.array([s]))[0], problem.subproblem.last))
     force = problem.forces(s, segment)
     k = int(np.clip(np.searchsorted(problem.grid, s), 0, len(problem.grid) - 1))
-    return y, dy, ddy, force, segment, problem.velocity_limit[k], problem.torque_limit[k]
+    return _PathPoint(y, dy, ddy, force, segment, problem.velocity_limit[k], problem.torque_limit[k])
 
 
-def second_order_edge(  # noqa: C901, PLR0915 -- to be split up
+#: The s values an edge visits: (grid index, s [m]), the grid index None at a reversal between grid points.
+_Visits = list[tuple[int | None, float]]
+
+
+def _visits(
+    problem: Problem, start: DynamicState, leaf: int, direction: int, sddot: float
+) -> tuple[_Visits, bool] | Rejection:
+    """The s values an edge from `start` on `leaf` visits with constant s-ddot, and whether it reverses: the grid
+    points in the first direction (up to the reversal), then back to the leaf behind."""
+    grid, leaf_index = problem.grid, problem.leaf_index
+    n = problem.n_leaves
+    if (direction > 0 and leaf == n - 1) or (direction < 0 and leaf == 0):
+        return Rejection("path end", "", int(problem.segment[leaf_index[leaf]]), start.s)
+    sdot2 = start.sdot * start.sdot
+    # Where would s-dot reach zero? A reversal inside the leaf interval turns the motion around.
+    s_rev = start.s + direction * sdot2 / (2 * abs(sddot)) if sddot * direction < 0 else None
+    g = int(leaf_index[leaf])
+    g_ahead = int(leaf_index[leaf + direction])
+    if s_rev is None or direction * (grid[g_ahead] - s_rev) <= 1e-12:
+        return [(int(i), float(grid[i])) for i in range(g + direction, g_ahead + direction, direction)], False
+    behind = leaf - direction
+    if behind < 0 or behind > n - 1:
+        return Rejection("path end", "", int(problem.segment[g]), start.s)
+    if start.sdot == 0.0:
+        return Rejection("no motion", "", int(problem.segment[g]), start.s)
+    visits: _Visits = []
+    i = g + direction
+    while direction * (grid[i] - s_rev) < -1e-12:
+        visits.append((i, float(grid[i])))
+        i += direction
+    visits.append((None, float(s_rev)))
+    i -= direction
+    g_behind = int(leaf_index[leaf - direction])
+    while True:
+        visits.append((i, float(grid[i])))
+        if i == g_behind:
+            break
+        i -= direction
+    return visits, True
+
+
+def _state_at(
+    problem: Problem,
+    kin: Kinematics,
+    state: _State,
+    q_prime: np.ndarray,
+    sdot: float,
+    sddot: float,
+    point: _PathPoint,
+    a: np.ndarray,
+    s: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | Rejection:
+    """At one sample: the geometric acceleration q'' (eq. 15), q-dot, q-ddot (12, 13) and the torques (16), or the
+    limit they break (singularity, velocity, torque)."""
+    options = problem.options
+    if kin.singular(state.sigma_min):
+        return Rejection("singularity", "", point.segment, s)
+    q = state.q
+    e = point.y - state.tip
+    e_prime = point.dy - state.J @ q_prime
+    drift = kin.drift(q, q_prime)
+    range_term = state.J_pinv @ (point.ddy - drift + options.kp * e + options.kd * e_prime)
+    null_term = a - state.J_pinv @ (state.J @ a)
+    cap = options.null_space_ratio * float(np.linalg.norm(range_term))
+    norm = float(np.linalg.norm(null_term))
+    if norm > cap:
+        null_term *= cap / norm if norm > 0 else 0.0
+    q_second = range_term + null_term
+    qd = q_prime * sdot
+    qdd = q_second * sdot * sdot + q_prime * sddot
+    over = np.abs(qd) > point.velocity
+    if over.any():
+        k = int(np.argmax(np.abs(qd) / point.velocity))
+        return Rejection("velocity", problem.robot.active_joints[k], point.segment, s)
+    tau = kin.torques(q, qd, qdd, point.force)
+    over = np.abs(tau) > point.torque
+    if over.any():
+        return _torque_rejection(problem, kin, q, tau, point, s)
+    return q_second, qd, qdd, tau
+
+
+def _torque_rejection(
+    problem: Problem, kin: Kinematics, q: np.ndarray, tau: np.ndarray, point: _PathPoint, s: float
+) -> Rejection:
+    """The joint furthest over its torque limit, and whether standing still there would already be over it."""
+    tlim = point.torque
+    k = int(np.argmax(np.abs(tau) / tlim))
+    holding = kin.holding_torques(q, point.force)
+    cause = "holding torque" if abs(holding[k]) > tlim[k] else "torque"
+    return Rejection(
+        cause,
+        problem.robot.joint_names[k],
+        point.segment,
+        s,
+        f"|tau| = {abs(tau[k]):.1f} Nm > {tlim[k]:.1f} Nm"
+        + (f" (|g + J^T f_d| = {abs(holding[k]):.1f} Nm)" if cause == "holding torque" else ""),
+    )
+
+
+@dataclass(frozen=True)
+class _Moved:
+    """The state after one integration step: on the leaf of the next s, with its time step [s] and task point."""
+
+    state: _State
+    q_prime: np.ndarray
+    sdot: float
+    dt: float
+    point: _PathPoint
+
+
+def _step(
+    problem: Problem,
+    kin: Kinematics,
+    checker: SampleChecker,
+    state: _State,
+    q_prime: np.ndarray,
+    q_second: np.ndarray,
+    s: float,
+    sdot: float,
+    sddot: float,
+    visit: tuple[int | None, float],
+) -> _Moved | Rejection:
+    """One step from s to the next visited s: s-dot from constant s-ddot, q and q' by the second-order Taylor step,
+    corrected onto the new leaf and its task velocity; joint limits checked."""
+    g_next, s_next = visit
+    delta = s_next - s
+    # d(s-dot^2)/ds = 2 s-ddot, whichever way s moves; s-dot takes the sign of the step.
+    sdot2_next = max(sdot * sdot + 2.0 * sddot * delta, 0.0)
+    sdot_next = 0.0 if g_next is None else math.copysign(math.sqrt(sdot2_next), delta)
+    if abs(sddot) > 1e-15:
+        dt = (sdot_next - sdot) / sddot
+    else:
+        dt = delta / sdot
+    q = state.q
+    q_pred = q + q_prime * delta + 0.5 * q_second * delta * delta
+    q_prime_pred = q_prime + q_second * delta
+    point = _path_at(problem, g_next, s_next)
+    new = project(kin, q_pred, point.y)
+    # Put q' back on the task velocity of the new leaf: J q' = y_d'.
+    q_prime_next = q_prime_pred + new.J_pinv @ (point.dy - new.J @ q_prime_pred)
+    rejection = checker.joint_limit(new.q, point.segment, s_next)
+    if rejection is not None:
+        return rejection
+    return _Moved(new, q_prime_next, sdot_next, dt, point)
+
+
+def second_order_edge(
     problem: Problem,
     kin: Kinematics,
     checker: SampleChecker,
@@ -90,130 +254,61 @@ def second_order_edge(  # noqa: C901, PLR0915 -- to be split up
     sddot: float,
     a: np.ndarray,
     a_after: np.ndarray,
-) -> Edge | Rejection:
+) -> SecondOrderEdge | Rejection:
     """Integrate from `start` on leaf `leaf` with constant s-ddot until landing on an adjacent leaf.
 
     `a` is the null-space input; `a_after` replaces it after a reversal of the motion (s-dot = 0 inside).
-    The edge's `extra` holds s-dot, s-ddot, q-dot, q-ddot, tau and q' per sample.
     """
-    options = problem.options
-    grid, leaf_index = problem.grid, problem.leaf_index
-    n = problem.n_leaves
     direction = 1 if start.sdot > 0 else -1 if start.sdot < 0 else (1 if sddot > 0 else -1)
-    if (direction > 0 and leaf == n - 1) or (direction < 0 and leaf == 0):
-        return Rejection("path end", "", int(problem.segment[leaf_index[leaf]]), start.s)
-    sdot2 = start.sdot * start.sdot
-    # Where would s-dot reach zero? A reversal inside the leaf interval turns the motion around.
-    s_rev = start.s + direction * sdot2 / (2 * abs(sddot)) if sddot * direction < 0 else None
-    g = int(leaf_index[leaf])
-    g_ahead = int(leaf_index[leaf + direction])
-    reverses = s_rev is not None and direction * (grid[g_ahead] - s_rev) > 1e-12
-    if reverses:
-        behind = leaf - direction
-        if behind < 0 or behind > n - 1:
-            return Rejection("path end", "", int(problem.segment[g]), start.s)
-        if start.sdot == 0.0:
-            return Rejection("no motion", "", int(problem.segment[g]), start.s)
-    # The s values to visit: grid points in the first direction (up to the reversal), then back to the leaf behind.
-    plan: list[tuple[int | None, float]] = []
-    if not reverses:
-        plan = [(int(i), float(grid[i])) for i in range(g + direction, g_ahead + direction, direction)]
-    else:
-        i = g + direction
-        while direction * (grid[i] - s_rev) < -1e-12:
-            plan.append((i, float(grid[i])))
-            i += direction
-        plan.append((None, float(s_rev)))
-        i -= direction
-        g_behind = int(leaf_index[leaf - direction])
-        while True:
-            plan.append((i, float(grid[i])))
-            if i == g_behind:
-                break
-            i -= direction
+    visited = _visits(problem, start, leaf, direction, sddot)
+    if isinstance(visited, Rejection):
+        return visited
+    visits, reverses = visited
     out = _Samples()
-    q, q_prime, s, sdot, t = start.q.copy(), start.q_prime.copy(), start.s, start.sdot, start.t
-    state = evaluate(kin, q)
-    y, dy, ddy, force, segment, vlim, tlim = _path_at(problem, g, s)
-    kp, kd, ratio = options.kp, options.kd, options.null_space_ratio
+    q_prime, s, sdot, t = start.q_prime.copy(), start.s, start.sdot, start.t
+    state = evaluate(kin, start.q.copy())
+    point = _path_at(problem, int(problem.leaf_index[leaf]), s)
     a_now = a
-    for step in range(len(plan) + 1):
-        # --- the sample at s: geometric acceleration, velocities, torques, checks -------------------------------
-        if kin.singular(state.sigma_min):
-            return Rejection("singularity", "", segment, s)
-        e = y - state.tip
-        e_prime = dy - state.J @ q_prime
-        drift = kin.drift(q, q_prime)
-        range_term = state.J_pinv @ (ddy - drift + kp * e + kd * e_prime)
-        null_term = a_now - state.J_pinv @ (state.J @ a_now)
-        cap = ratio * float(np.linalg.norm(range_term))
-        norm = float(np.linalg.norm(null_term))
-        if norm > cap:
-            null_term *= cap / norm if norm > 0 else 0.0
-        q_second = range_term + null_term
-        qd = q_prime * sdot
-        qdd = q_second * sdot * sdot + q_prime * sddot
-        over = np.abs(qd) > vlim
-        if over.any():
-            k = int(np.argmax(np.abs(qd) / vlim))
-            return Rejection("velocity", problem.robot.active_joints[k], segment, s)
-        tau = kin.torques(q, qd, qdd, force)
-        over = np.abs(tau) > tlim
-        if over.any():
-            k = int(np.argmax(np.abs(tau) / tlim))
-            holding = kin.holding_torques(q, force)
-            cause = "holding torque" if abs(holding[k]) > tlim[k] else "torque"
-            return Rejection(
-                cause,
-                problem.robot.joint_names[k],
-                segment,
-                s,
-                f"|tau| = {abs(tau[k]):.1f} Nm > {tlim[k]:.1f} Nm"
-                + (f" (|g + J^T f_d| = {abs(holding[k]):.1f} Nm)" if cause == "holding torque" else ""),
-            )
-        out.add(s, q.copy(), t, sdot, sddot, qd, qdd, tau, q_prime.copy())
-        if step == len(plan):
+    for step in range(len(visits) + 1):
+        if step % CHECK_EVERY == 0:
+            checker.deadline.check()
+        sample = _state_at(problem, kin, state, q_prime, sdot, sddot, point, a_now, s)
+        if isinstance(sample, Rejection):
+            return sample
+        q_second, qd, qdd, tau = sample
+        out.add(s, state.q.copy(), t, sdot, sddot, qd, qdd, tau, q_prime.copy())
+        if step == len(visits):
             break
-        # --- one step to the next s -------------------------------------------------------------------------------
-        g_next, s_next = plan[step]
-        delta = s_next - s
-        # d(s-dot^2)/ds = 2 s-ddot, whichever way s moves; s-dot takes the sign of the step.
-        sdot2_next = max(sdot * sdot + 2.0 * sddot * delta, 0.0)
-        sdot_next = 0.0 if g_next is None else math.copysign(math.sqrt(sdot2_next), delta)
-        if abs(sddot) > 1e-15:
-            dt = (sdot_next - sdot) / sddot
-        else:
-            dt = delta / sdot
-        q_pred = q + q_prime * delta + 0.5 * q_second * delta * delta
-        q_prime_pred = q_prime + q_second * delta
-        y, dy, ddy, force, segment, vlim, tlim = _path_at(problem, g_next, s_next)
-        new = project(kin, q_pred, y)
-        # Put q' back on the task velocity of the new leaf: J q' = y_d'.
-        q_prime_next = q_prime_pred + new.J_pinv @ (dy - new.J @ q_prime_pred)
-        rejection = checker.joint_limit(new.q, segment, s_next)
+        moved = _step(problem, kin, checker, state, q_prime, q_second, s, sdot, sddot, visits[step])
+        if isinstance(moved, Rejection):
+            return moved
+        s_next = visits[step][1]
+        if t + moved.dt - start.t > MAX_EDGE_DURATION:
+            return Rejection("too slow", "", moved.point.segment, s_next)
+        rejection = checker.collision(state.q, moved.state.q, t, t + moved.dt, moved.point.segment, s_next)
         if rejection is not None:
             return rejection
-        if t + dt - start.t > MAX_EDGE_DURATION:
-            return Rejection("too slow", "", segment, s_next)
-        rejection = checker.collision(q, new.q, t, t + dt, segment, s_next)
-        if rejection is not None:
-            return rejection
-        q, q_prime, s, sdot, t, state = new.q, q_prime_next, s_next, sdot_next, t + dt, new
-        if g_next is None:
+        state, q_prime, s, sdot, t, point = moved.state, moved.q_prime, s_next, moved.sdot, t + moved.dt, moved.point
+        if visits[step][0] is None:
             # After the reversal the motion goes the other way, with a new null-space input.
             a_now = a_after
-    kind = "dynamic"
     leaf_to = leaf - direction if reverses else leaf + direction
-    extra = {
-        "sdot": np.array(out.sdot),
-        "sddot": np.array(out.sddot),
-        "qd": np.array(out.qd),
-        "qdd": np.array(out.qdd),
-        "tau": np.array(out.tau),
-        "q_prime": np.array(out.q_prime),
-        "reversal": reverses,
-    }
-    return Edge(kind, leaf, leaf_to, np.array(out.s), np.array(out.q), np.array(out.t), np.zeros(kin.nq), extra)
+    return SecondOrderEdge(
+        MotionKind.SECOND_ORDER,
+        leaf,
+        leaf_to,
+        np.array(out.s),
+        np.array(out.q),
+        np.array(out.t),
+        np.zeros(kin.nq),
+        sdot=np.array(out.sdot),
+        sddot=np.array(out.sddot),
+        qd=np.array(out.qd),
+        qdd=np.array(out.qdd),
+        tau=np.array(out.tau),
+        q_prime=np.array(out.q_prime),
+        reversal=reverses,
+    )
 
 
 #: Tries at timing a self-motion at rest: each lengthens the duration by this factor when a torque limit is hit.
@@ -225,7 +320,9 @@ def _quintic(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (x**3 * (10 - 15 * x + 6 * x * x), 30 * x * x * (1 - x) ** 2, 60 * x * (1 - x) * (1 - 2 * x))
 
 
-def timed_self_motion(problem: Problem, kin: Kinematics, checker: SampleChecker, geometric: Edge) -> Edge | Rejection:
+def timed_self_motion(
+    problem: Problem, kin: Kinematics, checker: SampleChecker, geometric: Edge
+) -> SecondOrderEdge | Rejection:
     """Time a self-motion between two rests: q(lambda(t)) with a quintic lambda, slow enough for every limit.
 
     The state-time planner reconfigures the arm in the null space only at rest (s-dot = 0: the tip stands still,
@@ -271,19 +368,24 @@ def timed_self_motion(problem: Problem, kin: Kinematics, checker: SampleChecker,
     t = geometric.t[0] + x_of_lambda * duration
     if problem.scene.moving:
         for j in range(m):
+            if j % CHECK_EVERY == 0:
+                checker.deadline.check()
             rejection = checker.collision(q[j], q[j + 1], float(t[j]), float(t[j + 1]), segment, s)
             if rejection is not None:
                 return rejection
     zeros = np.zeros(m + 1)
-    extra = {
-        "sdot": zeros,
-        "sddot": zeros,
-        "qd": qd,
-        "qdd": qdd,
-        "tau": tau,
-        "q_prime": np.zeros_like(q),
-        "reversal": False,
-    }
-    return Edge(
-        "self", geometric.leaf_from, geometric.leaf_to, geometric.s.copy(), q.copy(), t, np.zeros(kin.nq), extra
+    return SecondOrderEdge(
+        MotionKind.SELF_MOTION,
+        geometric.leaf_from,
+        geometric.leaf_to,
+        geometric.s.copy(),
+        q.copy(),
+        t,
+        np.zeros(kin.nq),
+        sdot=zeros,
+        sddot=zeros,
+        qd=qd,
+        qdd=qdd,
+        tau=tau,
+        q_prime=np.zeros_like(q),
     )

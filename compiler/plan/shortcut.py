@@ -29,7 +29,8 @@ from tcmpc.model.geometry import turn_cosines
 from tcmpc.model.kinematics import Kinematics
 
 from .checks import SampleChecker
-from .motion import Edge, first_order_edge, reference_rate
+from .edges import Edge
+from .motion import Steering, first_order_edge, reference_rate
 from .problem import Problem
 from .result import PlannedPath
 
@@ -240,9 +241,8 @@ def _follow(
     w = reference_rate(problem, reference, g0, g0 + 1)
     edges: list[Edge] = []
     for k in range(leaf, problem.n_leaves - 1):
-        edge = first_order_edge(
-            problem, kin, checker, q, t, k, 1, w, w, reference=reference, gain=GAIN, null_space_ratio=math.inf
-        )
+        steering = Steering(w, w, reference=reference, gain=GAIN, null_space_ratio=math.inf)
+        edge = first_order_edge(problem, kin, checker, q, t, k, 1, steering)
         if not isinstance(edge, Edge):
             return None
         edges.append(edge)

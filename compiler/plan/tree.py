@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motion import Edge
+from .edges import Edge
 
 
 @dataclass

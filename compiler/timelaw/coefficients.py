@@ -14,16 +14,13 @@ import numpy as np
 import pinocchio as pin
 
 from tcmpc.model.forces import ForceProfile
+from tcmpc.model.limits import PathLimits, path_limits
 from tcmpc.model.paths import Path
 from tcmpc.model.robot import Robot
 from tcmpc.model.split import Subproblem
 from tcmpc.task import model as tm
 
 from .geometric import JointPath
-
-#: Fraction of each velocity limit kept in reserve by the time laws: they bound the velocity at grid points only,
-#: and between them |q'(lambda)| varies; this absorbs that (the sampled law is checked against the full limits).
-VELOCITY_MARGIN = 1e-3
 
 
 @dataclass(frozen=True)
@@ -50,15 +47,9 @@ class PathDynamics:
 
 
 def segment_limits(task: tm.Task, robot: Robot, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Velocity (active joints) and torque (every joint) limits at samples on the given segments."""
-    velocity = np.tile(robot.limits.velocity, (len(segments), 1))
-    torque = np.tile(robot.full_limits.torque, (len(segments), 1))
-    for k, segment in enumerate(task.task.path):
-        if segment.limits is not None:
-            mask = segments == k
-            velocity[mask] *= segment.limits.velocity_scale
-            torque[mask] *= segment.limits.torque_scale
-    return velocity, torque
+    """Velocity (active joints) [rad/s] and torque (every joint) [Nm] limits at samples on the given segments
+    (`PathLimits.along`; the workcell holds the task's `PathLimits` built once)."""
+    return path_limits(task, robot).along(segments)
 
 
 def segments_of(path: Path, sub: Subproblem, s: np.ndarray) -> np.ndarray:
@@ -74,8 +65,11 @@ def path_dynamics(
     sub: Subproblem,
     joint_path: JointPath,
     lam: np.ndarray,
+    limits: PathLimits | None = None,
 ) -> PathDynamics:
-    """The coefficients of a joint path at the grid points `lam` [rad]."""
+    """The coefficients of a joint path at the grid points `lam` [rad]; `limits` those of the task for the robot
+    (built from them when left out)."""
+    limits = path_limits(task, robot) if limits is None else limits
     model, data = robot.full_model, robot.full_model.createData()
     q = joint_path.q(lam)
     q1 = joint_path.q(lam, 1)
@@ -95,13 +89,12 @@ def path_dynamics(
         if f[k].any():
             J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
             C[k] += J.T @ f[k]
-    velocity, torque = segment_limits(task, robot, segments)
-    margin = 1.0 - task.time_law.torque_margin
+    velocity, torque = limits.along(segments)
     speed = np.abs(q1)
     with np.errstate(divide="ignore"):
-        allowed = velocity * (1.0 - VELOCITY_MARGIN) / np.maximum(speed, 1e-12)
+        allowed = velocity * (1.0 - limits.velocity_margin) / np.maximum(speed, 1e-12)
         xmax = np.min(np.where(speed > 1e-12, allowed**2, np.inf), axis=1)
-    return PathDynamics(lam, A, B, C, torque * margin, xmax, q1)
+    return PathDynamics(lam, A, B, C, limits.time_law_torque(torque), xmax, q1)
 
 
 def static_torque_violation(dynamics: PathDynamics, names: tuple[str, ...]) -> tuple[int, int, float, float] | None:
