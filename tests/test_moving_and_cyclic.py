@@ -22,19 +22,24 @@ def moving_cell():
     return build_workcell(task)
 
 
+def assert_the_part_has_passed(cell, t: float) -> None:
+    """At time t [s], when the tip is on the conveyor's line (s = CROSSING), the part has gone past the path: its
+    centre downstream of the tip, its surface at least the clearance away from the tip."""
+    part = cell.scene.obstacle("part")
+    tip = cell.path(np.array([CROSSING]))[0]
+    centre = part.placement(t).translation
+    assert centre[0] > tip[0], (t, centre)  # the part moves along +x
+    assert part.signed_distance(tip[None, :], t)[0] >= cell.scene.clearance - 1e-9
+
+
 @pytest.mark.parametrize("method", ["kinematic", "dynamic"])
 def test_the_robot_lets_the_part_pass(moving_cell, method):
     plan = plan_task(moving_cell, 0, method=method)
     assert plan.ok, plan.failed.message
     path = plan.results[0].path
-    # The part sits on the crossing until t = 1.5 s: the tip may only cross after it has gone.
+    # The part creeps across the path's line until t = 1.5 s: the tip may only cross once it has gone.
     crossing = path.t[np.argmin(np.abs(path.s - CROSSING))]
-    assert crossing > 1.4
-    assert path.t[-1] > 1.5
-    if method == "dynamic":
-        backs_up = path.sdot.min() < 0.0
-        slows_down = np.percentile(np.abs(path.sdot), 10) < 0.1
-        assert backs_up or slows_down
+    assert_the_part_has_passed(moving_cell, float(crossing))
 
 
 def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
@@ -54,13 +59,12 @@ def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
     assert "part" in plan.failed.message and "collision" in plan.failed.message
 
 
-def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path):
+def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path, moving_cell):
     result = build(EXAMPLES / "moving_obstacle.yaml", tmp_path / "plan")
     assert result.certificate.passed
     tr = result.timed.trajectory
     crossing = tr.t[np.argmin(np.abs(tr.s - CROSSING))]
-    assert crossing > 1.4
-    assert any("waits" in note for note in result.timed.notes) or tr.duration > 1.5
+    assert_the_part_has_passed(moving_cell, float(crossing))
 
 
 @pytest.fixture(scope="module")

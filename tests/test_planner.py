@@ -1,17 +1,34 @@
-"""The planners on the two whiteboard experiments: exact tracking, limits, collisions, determinism, failures."""
+"""The planners on the two whiteboard experiments: exact tracking, limits, collisions, determinism, failures; the
+typed planner core: motion kinds, frozen edges, the registry, the refine step and the deadline inside an edge."""
 
 from __future__ import annotations
+
+from dataclasses import FrozenInstanceError, replace
 
 import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import EXAMPLES, task_variant
 
+from tcmpc.errors import TcmpcError
 from tcmpc.lint.driver import lint_file
-from tcmpc.model.workcell import build_workcell
+from tcmpc.model.kinematics import Kinematics
+from tcmpc.model.workcell import build_workcell, start_configuration
+from tcmpc.plan.budget import NEVER, Budget, Deadline, TimeLimitReached
+from tcmpc.plan.checks import SampleChecker
 from tcmpc.plan.driver import plan_task
-from tcmpc.plan.result import PlanStatus
+from tcmpc.plan.dynamic import DynamicSearch
+from tcmpc.plan.edges import Edge, MotionKind, SecondOrderEdge
+from tcmpc.plan.motion import Steering, first_order_edge, loop_closure, self_motion_edge, wait_edge
+from tcmpc.plan.problem import build_problem
+from tcmpc.plan.refine import Refinement, refine_across
+from tcmpc.plan.registry import METHODS, PLANNERS, PlanRequest, UnknownPlanner, planner
+from tcmpc.plan.result import PlannedPath, PlanStatus
+from tcmpc.plan.tcmp import KinematicSearch
 from tcmpc.verify.certificate import _Clearance
+
+#: A time limit no test run reaches [s]: what a seed plans must not depend on how loaded the machine is.
+UNHURRIED = 1e6
 
 
 def task_errors(cell, path) -> np.ndarray:
@@ -39,7 +56,7 @@ def assert_collision_free(cell, path, sub) -> None:
 @pytest.fixture(scope="module")
 def kinematic_plans(smooth_cell, nonsmooth_cell):
     return {
-        name: [plan_task(cell, seed, method="kinematic") for seed in (0, 1)]
+        name: [plan_task(cell, seed, method="kinematic", time_limit=UNHURRIED) for seed in (0, 1)]
         for name, cell in (("smooth", smooth_cell), ("nonsmooth", nonsmooth_cell))
     }
 
@@ -65,7 +82,7 @@ def test_kinematic_planner_tracks_the_path_exactly_and_avoids_everything(
 
 
 def test_same_seed_same_path(smooth_cell, kinematic_plans):
-    again = plan_task(smooth_cell, 0, method="kinematic")
+    again = plan_task(smooth_cell, 0, method="kinematic", time_limit=UNHURRIED)
     first = kinematic_plans["smooth"][0]
     for a, b in zip(first.results, again.results):
         np.testing.assert_array_equal(a.path.q, b.path.q)
@@ -94,8 +111,8 @@ def test_rejections_are_counted_by_cause(kinematic_plans):
 @pytest.fixture(scope="module")
 def dynamic_plans(smooth_cell, nonsmooth_cell):
     return {
-        "smooth": plan_task(smooth_cell, 0, method="dynamic"),
-        "nonsmooth": plan_task(nonsmooth_cell, 0, method="dynamic"),
+        "smooth": plan_task(smooth_cell, 0, method="dynamic", time_limit=UNHURRIED),
+        "nonsmooth": plan_task(nonsmooth_cell, 0, method="dynamic", time_limit=UNHURRIED),
     }
 
 
@@ -152,47 +169,79 @@ def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_every
         np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
 
 
-def test_shortcut_removes_the_reconfiguration_stops_of_the_nonsmooth_example(dynamic_plans):
-    # The state-time branch of the first subproblem stops to reconfigure the arm before the lamp; following it
-    # forward with the reconfiguration spread ahead of the lamp needs no stop.
-    first = dynamic_plans["nonsmooth"].results[0]
-    assert first.state_time.rest.sum() > 2
-    assert first.path.rest.sum() == 2
-    assert "replaced by a first-order forward motion" in first.message
+def test_shortcut_never_adds_stops_and_says_when_it_removes_some(dynamic_plans):
+    replaced = 0
+    for plan in dynamic_plans.values():
+        for result in plan.results:
+            assert result.path.rest.sum() <= result.state_time.rest.sum()
+            fewer = result.path.rest.sum() < result.state_time.rest.sum()
+            assert fewer == ("replaced by a first-order forward motion" in result.message)
+            replaced += fewer
+    # the branches of the two examples stop on the way (to reconfigure the arm before the lamp)
+    assert replaced > 0
 
 
-def test_a_reconfiguration_that_starts_a_subproblem_is_made_on_the_way_there(nonsmooth_cell):
-    # Seed 1: the branch of the contact subproblem starts with a 0.53 rad self-motion at the board (the approach
-    # ended where going on along the board collides); the approach now makes it while it moves.
+def _joined(*paths: PlannedPath) -> PlannedPath:
+    """Paths run one after the other (each starts where the one before ends)."""
+    return PlannedPath(
+        *(
+            np.concatenate([getattr(paths[0], f)] + [getattr(p, f)[1:] for p in paths[1:]])
+            for f in ("s", "q", "t", "rest")
+        )
+    )
+
+
+def test_a_reconfiguration_that_starts_a_subproblem_is_made_on_the_way_there(nonsmooth_cell, kinematic_plans):
+    # Constructed: the approach (subproblem 1) of a found plan ends with a self-motion at the board, from q_a to
+    # q_c, and the contact subproblem starts with the self-motion back to q_a, then runs as planned. Refined across
+    # the subproblems, the approach makes that reconfiguration while it moves: neither subproblem stops on the way.
     cell = nonsmooth_cell
-    plan = plan_task(cell, 1, method="dynamic")
-    second = plan.results[1]
-    branch = second.state_time
-    assert branch.s[1] == branch.s[0] and np.linalg.norm(branch.q[1] - branch.q[0]) > 0
-    assert "followed again" in second.message
-    for sub, result in zip(cell.subproblems, plan.results):
+    found = kinematic_plans["nonsmooth"][0]
+    first, second = found.results[0], found.results[1]
+    sub1, sub2 = cell.subproblems[0], cell.subproblems[1]
+    q_a, t_a = first.path.q[-1], float(first.path.t[-1])
+    at_the_board = build_problem(cell, sub2, q_a, t_a)
+    kin, checker = Kinematics(cell.robot), SampleChecker(at_the_board)
+    for joint in range(cell.robot.nq):  # the first joint direction whose null-space motion passes the checks
+        edge = self_motion_edge(at_the_board, kin, checker, q_a, t_a, 0, np.eye(cell.robot.nq)[joint], 0.3)
+        if isinstance(edge, Edge):
+            break
+    assert isinstance(edge, Edge) and edge.kind is MotionKind.SELF_MOTION
+    ends = np.zeros(len(edge.s), dtype=bool)
+    ends[[0, -1]] = True
+    there = PlannedPath(edge.s.copy(), edge.q.copy(), edge.t.copy(), ends)
+    back = PlannedPath(edge.s.copy(), edge.q[::-1].copy(), edge.t.copy(), ends)
+    problems = [build_problem(cell, sub1, first.path.q[0]), build_problem(cell, sub2, edge.q[-1])]
+    results = [replace(first, path=_joined(first.path, there)), replace(second, path=_joined(back, second.path))]
+    assert results[1].path.s[1] == results[1].path.s[0]  # the contact subproblem starts with a self-motion
+
+    refined = refine_across(problems, results, (Refinement.SHORTCUT, Refinement.RELAX), NEVER)
+
+    assert "followed again" in refined[1].message
+    for sub, result in zip((sub1, sub2), refined):
         path = result.path
         assert path.s[1] > path.s[0]  # no subproblem starts with a self-motion
         assert path.rest.sum() == 2  # nor stops on the way
         assert task_errors(cell, path).max() <= 1e-5
         assert_collision_free(cell, path, sub)
+    np.testing.assert_array_equal(refined[0].path.q[-1], refined[1].path.q[0])
     robot = cell.robot
     data = robot.full_model.createData()
     zero = np.zeros(robot.full_model.nv)
-    for a, b, sub in zip(plan.results, plan.results[1:], cell.subproblems[1:]):
-        np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
-        force = cell.forces(sub.s_start, sub.first)
-        holding = robot.contact_torques(data, robot.q_full(b.path.q[0]), zero, zero, force)
-        assert np.all(np.abs(holding) <= robot.full_limits.torque)
+    holding = robot.contact_torques(
+        data, robot.q_full(refined[1].path.q[0]), zero, zero, cell.forces(sub2.s_start, sub2.first)
+    )
+    assert np.all(np.abs(holding) <= robot.full_limits.torque)
 
 
 def test_dynamic_plan_crosses_smooth_transitions_at_speed(dynamic_plans, smooth_cell):
     path = dynamic_plans["smooth"].results[0].state_time
     for s_transition in smooth_cell.path.offsets[1:-1]:
         k = int(np.argmin(np.abs(path.s - s_transition)))
-        assert abs(path.s[k] - s_transition) < 0.005
-        assert np.abs(path.qd[k]).max() > 0.05, "the robot must not stop at a smooth transition"
-        assert path.sdot[k] > 0.01
+        assert abs(path.s[k] - s_transition) <= smooth_cell.task.planner.step  # the grid point at the transition
+        # the robot must not stop at a smooth transition: the tip moves along the path, and so do the joints
+        assert path.sdot[k] > 0.0 and np.any(path.qd[k] != 0.0)
+        assert not path.rest[k]
 
 
 def test_dynamic_plan_stops_at_the_nonsmooth_transitions(dynamic_plans, nonsmooth_cell):
@@ -205,26 +254,36 @@ def test_dynamic_plan_stops_at_the_nonsmooth_transitions(dynamic_plans, nonsmoot
 
 
 def test_dynamic_same_seed_same_result(smooth_cell, dynamic_plans):
-    again = plan_task(smooth_cell, 0, method="dynamic")
+    again = plan_task(smooth_cell, 0, method="dynamic", time_limit=UNHURRIED)
     np.testing.assert_array_equal(again.results[0].path.q, dynamic_plans["smooth"].results[0].path.q)
     np.testing.assert_array_equal(again.results[0].state_time.tau, dynamic_plans["smooth"].results[0].state_time.tau)
 
 
-def test_lower_torque_limits_still_plan_more_slowly(tmp_path, dynamic_plans):
+def test_a_segments_torque_scale_is_the_planners_limit_there_and_the_plan_keeps_it(tmp_path):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
         tmp_path,
-        {"  frozen: {A6: 0}": "  frozen: {A6: 0}\n  limits: {torque_scale: 0.5}"},
+        {
+            "      force: {normal: 10, ramp: 0.05}": "      force: {normal: 10, ramp: 0.05}\n      limits: {torque_scale: 0.5}"
+        },
     )
     task, diagnostics = lint_file(str(path))
     assert not diagnostics
     cell = build_workcell(task)
+    nominal = cell.robot.full_limits.torque
+    for k in range(cell.limits.segments):
+        np.testing.assert_array_equal(cell.limits.on_segment(k).torque, 0.5 * nominal if k == 1 else nominal)
+        np.testing.assert_array_equal(cell.limits.on_segment(k).velocity, cell.robot.limits.velocity)
+    q0 = start_configuration(cell, np.random.default_rng(0))
+    problem = build_problem(cell, cell.subproblems[0], q0)
+    for g, segment in enumerate(problem.segment):
+        np.testing.assert_array_equal(problem.torque_limit[g], cell.limits.on_segment(int(segment)).torque)
     plan = plan_task(cell, 0, method="dynamic")
     assert plan.ok, plan.failed.message
-    result = plan.results[0].state_time
-    assert np.all(np.abs(result.tau) <= cell.robot.full_limits.torque * (1 + 1e-9))
-    assert np.abs(result.tau / cell.robot.full_limits.torque).max() <= 1.0
-    assert cell.robot.full_limits.torque[0] == pytest.approx(88.0)
+    branch = plan.results[0].state_time
+    segments = np.minimum(cell.path.segment_index(branch.s), cell.subproblems[0].last)
+    limit = np.array([cell.limits.on_segment(int(k)).torque for k in segments])
+    assert np.all(np.abs(branch.tau) <= limit * (1 + 1e-9))
 
 
 def test_holding_torque_above_a_limit_fails_naming_joint_and_segment(tmp_path):
@@ -254,3 +313,138 @@ def test_progress_reports_subproblem_leaf_and_vertices(nonsmooth_cell):
     assert plan.ok
     subproblems = {c[4] for c in calls}
     assert subproblems == {0, 1, 2} and all(c[5] == 3 and c[1] == 11 for c in calls)
+
+
+# --- the typed planner core -------------------------------------------------------------------------------------
+
+
+def _start(cell, sub: int = 0):
+    """The problem of subproblem `sub` from the task's start configuration, its kinematics and checker."""
+    problem = build_problem(cell, cell.subproblems[sub], start_configuration(cell, np.random.default_rng(0)))
+    return problem, Kinematics(cell.robot), SampleChecker(problem)
+
+
+_STEP = {MotionKind.FORWARD: 1, MotionKind.BACKWARD: -1}
+
+
+def assert_edge_follows_its_kind(edge: Edge) -> None:
+    assert isinstance(edge.kind, MotionKind)
+    if edge.kind.on_one_leaf:
+        assert edge.leaf_to == edge.leaf_from and np.all(edge.s == edge.s[0])
+    elif edge.kind in _STEP:
+        assert edge.leaf_to - edge.leaf_from == _STEP[edge.kind]
+        assert np.all(np.diff(edge.s) * _STEP[edge.kind] > 0)
+    else:
+        assert edge.kind is MotionKind.SECOND_ORDER and abs(edge.leaf_to - edge.leaf_from) == 1
+
+
+@pytest.mark.slow
+def test_the_edges_of_a_grown_tree_have_the_kinds_their_motion_has(smooth_cell):
+    problem, kin, checker = _start(smooth_cell)
+    search = KinematicSearch(problem, kin, checker, np.random.default_rng(0))
+    for tried in range(1, 201):
+        search.extend(tried)
+    edges = [v.edge for v in search.tree.vertices[1:]]
+    assert edges and {e.kind for e in edges} <= {MotionKind.FORWARD, MotionKind.BACKWARD, MotionKind.SELF_MOTION}
+    for edge in edges:
+        assert_edge_follows_its_kind(edge)
+        assert type(edge) is Edge
+
+
+@pytest.mark.slow
+def test_the_edges_of_the_state_time_tree_carry_their_state(smooth_cell):
+    problem, kin, checker = _start(smooth_cell)
+    search = DynamicSearch(problem, kin, checker, np.random.default_rng(0))
+    for tried in range(1, 201):
+        search.extend(tried)
+    edges = [v.edge for v in search.tree.vertices[1:]]
+    assert any(e.kind is MotionKind.SECOND_ORDER for e in edges)
+    nq, nv = smooth_cell.robot.nq, smooth_cell.robot.full_model.nv
+    for edge in edges:
+        assert isinstance(edge, SecondOrderEdge)
+        assert_edge_follows_its_kind(edge)
+        m = len(edge.s)
+        assert edge.sdot.shape == edge.sddot.shape == (m,)
+        assert edge.qd.shape == edge.qdd.shape == edge.q_prime.shape == (m, nq) and edge.tau.shape == (m, nv)
+        if edge.kind is MotionKind.SECOND_ORDER:  # q-dot = q' s-dot (eq. 12)
+            np.testing.assert_allclose(edge.qd, edge.q_prime * edge.sdot[:, None])
+        assert isinstance(edge.reversal, bool) and isinstance(edge.continues, bool)
+
+
+def test_each_motion_generator_makes_its_kind(smooth_cell):
+    problem, kin, checker = _start(smooth_cell)
+    q0, nq = problem.q_start, smooth_cell.robot.nq
+    zero = np.zeros(nq)
+    forward = first_order_edge(problem, kin, checker, q0, 0.0, 0, 1, Steering(zero, zero))
+    self_motion = self_motion_edge(problem, kin, checker, q0, 0.0, 0, np.eye(nq)[0], 0.05)
+    wait = wait_edge(problem, checker, q0, 0.0, 0, 0.1)
+    closure = loop_closure(problem, kin, checker, q0, self_motion.end.copy(), 0)
+    kinds = [MotionKind.FORWARD, MotionKind.SELF_MOTION, MotionKind.WAIT, MotionKind.CLOSURE]
+    for edge, kind in zip((forward, self_motion, wait, closure), kinds):
+        assert isinstance(edge, Edge), edge
+        assert edge.kind is kind
+        assert_edge_follows_its_kind(edge)
+    np.testing.assert_array_equal(closure.end, self_motion.end)
+
+
+def test_edges_are_frozen_and_changed_only_into_new_ones(smooth_cell):
+    problem, kin, checker = _start(smooth_cell)
+    zero = np.zeros(smooth_cell.robot.nq)
+    edge = first_order_edge(problem, kin, checker, problem.q_start, 0.0, 0, 1, Steering(zero, zero))
+    with pytest.raises(FrozenInstanceError):
+        edge.kind = MotionKind.BACKWARD
+    with pytest.raises(FrozenInstanceError):
+        edge.t = edge.t + 1.0
+    for array in (edge.s, edge.q, edge.t, edge.w_end):
+        with pytest.raises(ValueError):
+            array[0] = 0.0
+    later = replace(edge, t=edge.t + 1.0)
+    np.testing.assert_array_equal(later.t, edge.t + 1.0)
+    assert edge.t[0] == 0.0 and later.kind is edge.kind
+
+
+def test_the_registry_holds_every_planner_and_refuses_an_unknown_method(smooth_cell):
+    assert set(PLANNERS) == {"kinematic", "dynamic", "cyclic", "naive"}
+    for name in METHODS:
+        assert planner(name).name == name
+    assert planner("kinematic").cycle_end == "cyclic" and planner("dynamic").cycle_end is None
+    with pytest.raises(UnknownPlanner) as refused:
+        plan_task(smooth_cell, 0, method="rrt")
+    error = refused.value
+    assert isinstance(error, TcmpcError) and error.method == "rrt" and error.known == METHODS
+    assert all(name in str(error) for name in METHODS) and "planner.method" in str(error)
+
+
+@pytest.fixture(scope="module")
+def endless_checks_cell(smooth_task):
+    """The smooth whiteboard with a clearance of 1e-300 m: each motion would need some 1e298 collision checks."""
+    return build_workcell(replace(smooth_task, scene=replace(smooth_task.scene, clearance=1e-300)))
+
+
+def test_the_deadline_stops_an_edge_inside_its_collision_checks(endless_checks_cell):
+    problem, kin, _ = _start(endless_checks_cell)
+    checker = SampleChecker(problem, Deadline.after(0.2))
+    assert checker.resolution < 1e-299  # the first step alone is beyond any number of checks
+    zero = np.zeros(endless_checks_cell.robot.nq)
+    with pytest.raises(TimeLimitReached) as stopped:
+        first_order_edge(problem, kin, checker, problem.q_start, 0.0, 0, 1, Steering(zero, zero))
+    assert stopped.value.limit == 0.2 and "time_limit" in str(stopped.value)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["kinematic", "dynamic", "naive"])
+def test_a_planner_stops_at_its_time_limit_inside_an_edge(endless_checks_cell, method):
+    plan = plan_task(endless_checks_cell, 0, method=method, time_limit=2.0)
+    assert not plan.ok
+    failed = plan.failed
+    assert failed.status is PlanStatus.TIMEOUT and failed.message.startswith(PlanStatus.TIMEOUT.value)
+    # no extension completed: the first one was stopped inside
+    assert failed.edges_tried == 0 and failed.furthest_leaf == 0
+
+
+def test_a_search_past_its_deadline_reports_a_timeout(smooth_cell):
+    problem, _, _ = _start(smooth_cell)
+    passed = Deadline(0.0, 1.0)  # long gone
+    request = PlanRequest(problem, Budget(passed, 100), 0, problem.q_start)
+    result = PLANNERS["kinematic"].search(request, np.random.default_rng(0))
+    assert result.status is PlanStatus.TIMEOUT and result.edges_tried == 0

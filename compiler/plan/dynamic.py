@@ -8,9 +8,9 @@ starts from rest; an edge into the last leaf chooses the s-ddot that brings s-do
 task ends at rest (method.md). With moving obstacles a vertex at rest may also wait. A vertex at rest may
 reconfigure the arm in the null space, on a leaf where going on has failed often enough to need it.
 
-Among static obstacles the time law re-times the found path anyway, so its stops are shortcut (`shortcut`): the
-result's `path` is the branch with as many stops as possible replaced by one smooth forward motion, and
-`state_time` the branch itself with the planner's own timing.
+The search returns the branch as both `path` and `state_time`; among static obstacles the refine step
+(`refine`) then replaces `path` by the branch with as many stops as possible replaced by one smooth forward motion,
+and `state_time` stays the branch with the planner's own timing.
 """
 
 from __future__ import annotations

@@ -58,7 +58,10 @@ class Steering:
 
 
 @dataclass
-class _State:
+class KinematicState:
+    """A configuration q [rad] with its tip position [m], the tip Jacobian J, its pseudoinverse and smallest
+    singular value."""
+
     q: np.ndarray
     tip: np.ndarray
     J: np.ndarray
@@ -66,13 +69,13 @@ class _State:
     sigma_min: float
 
 
-def evaluate(kin: Kinematics, q: np.ndarray) -> _State:
+def evaluate(kin: Kinematics, q: np.ndarray) -> KinematicState:
     tip, J = kin.tip_jacobian(q)
     J_pinv, sigma = kin.pseudoinverse(J)
-    return _State(q, tip, J, J_pinv, sigma)
+    return KinematicState(q, tip, J, J_pinv, sigma)
 
 
-def project(kin: Kinematics, q_pred: np.ndarray, target: np.ndarray) -> _State:
+def project(kin: Kinematics, q_pred: np.ndarray, target: np.ndarray) -> KinematicState:
     """Newton correction of q_pred onto the leaf k(q) = target; returns the corrected state."""
     state = evaluate(kin, q_pred)
     for _ in range(4):
@@ -81,7 +84,7 @@ def project(kin: Kinematics, q_pred: np.ndarray, target: np.ndarray) -> _State:
         q = state.q + state.J_pinv @ e
         if error <= _RECHECK:
             # Keep J from the predicted point: the step is tiny and the next step re-evaluates anyway.
-            return _State(q, target.copy(), state.J, state.J_pinv, state.sigma_min)
+            return KinematicState(q, target.copy(), state.J, state.J_pinv, state.sigma_min)
         state = evaluate(kin, q)
     return state
 
@@ -91,7 +94,7 @@ def check_step(
     kin: Kinematics,
     checker: SampleChecker,
     q_from: np.ndarray,
-    new: _State,
+    new: KinematicState,
     g: int,
     t_from: float,
     t_to: float,

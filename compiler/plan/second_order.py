@@ -24,7 +24,7 @@ from tcmpc.model.kinematics import Kinematics
 from .budget import CHECK_EVERY
 from .checks import Rejection, SampleChecker
 from .edges import Edge, MotionKind, SecondOrderEdge
-from .motion import _State, evaluate, project
+from .motion import KinematicState, evaluate, project
 from .problem import Problem
 
 #: A subtrajectory that would take longer than this is discarded as too slow [s] (s-dot near zero with s-ddot
@@ -143,7 +143,7 @@ def _visits(
 def _state_at(
     problem: Problem,
     kin: Kinematics,
-    state: _State,
+    state: KinematicState,
     q_prime: np.ndarray,
     sdot: float,
     sddot: float,
@@ -202,7 +202,7 @@ def _torque_rejection(
 class _Moved:
     """The state after one integration step: on the leaf of the next s, with its time step [s] and task point."""
 
-    state: _State
+    state: KinematicState
     q_prime: np.ndarray
     sdot: float
     dt: float
@@ -213,7 +213,7 @@ def _step(
     problem: Problem,
     kin: Kinematics,
     checker: SampleChecker,
-    state: _State,
+    state: KinematicState,
     q_prime: np.ndarray,
     q_second: np.ndarray,
     s: float,
