@@ -21,7 +21,7 @@ from tcmpc.plan.dynamic import DynamicSearch
 from tcmpc.plan.edges import Edge, MotionKind, SecondOrderEdge
 from tcmpc.plan.motion import Steering, first_order_edge, loop_closure, self_motion_edge, wait_edge
 from tcmpc.plan.problem import build_problem
-from tcmpc.plan.refine import Refinement, refine_across
+from tcmpc.plan.refine import Refinement, refine, refine_across
 from tcmpc.plan.registry import METHODS, PLANNERS, PlanRequest, UnknownPlanner, planner
 from tcmpc.plan.result import PlannedPath, PlanStatus
 from tcmpc.plan.tcmp import KinematicSearch
@@ -448,3 +448,13 @@ def test_a_search_past_its_deadline_reports_a_timeout(smooth_cell):
     request = PlanRequest(problem, Budget(passed, 100), 0, problem.q_start)
     result = PLANNERS["kinematic"].search(request, np.random.default_rng(0))
     assert result.status is PlanStatus.TIMEOUT and result.edges_tried == 0
+
+
+@pytest.mark.slow
+def test_a_refinement_the_deadline_cuts_short_keeps_the_path_as_found(smooth_cell, kinematic_plans):
+    found = kinematic_plans["smooth"][0].results[0]
+    problem = build_problem(smooth_cell, smooth_cell.subproblems[0], found.path.q[0])
+    passed = Deadline(0.0, 1.0)
+    kept = refine(problem, found, (Refinement.SHORTCUT, Refinement.RELAX), passed)
+    assert kept.ok and kept.path is found.path and "not refined (the time limit passed)" in kept.message
+    assert refine(problem, found, (), passed) is found  # nothing to refine: the result itself

@@ -22,7 +22,8 @@ from tcmpc.task import model as tm
 class Problem:
     """A subproblem ready for a planner.
 
-    The N leaves L_k sit at `leaves` [m]; `grid` holds every integration step between them (at most
+    The task's world (robot, scene, collision world, path, forces, limits) is the workcell's, read through
+    properties. The N leaves L_k sit at `leaves` [m]; `grid` holds every integration step between them (at most
     `options.step` apart, each leaf interval divided evenly, so that `grid[leaf_index[k]] == leaves[k]`).
     `y`, `dy`, `ddy` are y_d, y_d', y_d'' on the grid (shape (n, 3)), `force` f_d [N] (world frame, shape (n, 3)),
     `segment` the segment index of each grid interval's start. Limits are per grid point, read from the task's
@@ -30,12 +31,7 @@ class Problem:
     `torque_limit` (every joint, [Nm], shape (n, nv)).
     """
 
-    task: tm.Task
-    robot: Robot
-    scene: Scene
-    world: CollisionWorld
-    path: Path
-    forces: ForceProfile
+    cell: Workcell
     subproblem: Subproblem
     options: tm.PlannerOptions
     leaves: np.ndarray
@@ -50,11 +46,38 @@ class Problem:
     torque_limit: np.ndarray
     q_start: np.ndarray
     t_start: float
-    limits: PathLimits
 
     @property
     def n_leaves(self) -> int:
         return len(self.leaves)
+
+    @property
+    def task(self) -> tm.Task:
+        return self.cell.task
+
+    @property
+    def robot(self) -> Robot:
+        return self.cell.robot
+
+    @property
+    def scene(self) -> Scene:
+        return self.cell.scene
+
+    @property
+    def world(self) -> CollisionWorld:
+        return self.cell.world
+
+    @property
+    def path(self) -> Path:
+        return self.cell.path
+
+    @property
+    def forces(self) -> ForceProfile:
+        return self.cell.forces
+
+    @property
+    def limits(self) -> PathLimits:
+        return self.cell.limits
 
 
 def build_problem(
@@ -85,12 +108,7 @@ def build_problem(
     force = cell.forces(grid, segment)
     velocity, torque = cell.limits.along(segment)
     return Problem(
-        task,
-        cell.robot,
-        cell.scene,
-        cell.world,
-        path,
-        cell.forces,
+        cell,
         subproblem,
         options,
         leaves,
@@ -105,5 +123,4 @@ def build_problem(
         torque,
         np.asarray(q_start, dtype=float),
         float(t_start),
-        cell.limits,
     )
