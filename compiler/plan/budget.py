@@ -26,7 +26,7 @@ class TimeLimitReached(TcmpcError):
 
     def __init__(self, limit: float) -> None:
         self.limit = limit
-        super().__init__(f"planning stopped at its time limit ({limit:g} s): raise planner.time_limit or --time-limit")
+        super().__init__(f"planning stopped at its time limit ({limit:.3g} s): raise planner.time_limit (--time-limit)")
 
 
 @dataclass(frozen=True)
