@@ -40,7 +40,7 @@ def test_page_embeds_the_robot_where_pinocchio_puts_it(plan):
     result, folder = plan
     assert result.files == ("trajectory.csv", "plots/replay.html")
     data = _embedded((folder / "plots" / "replay.html").read_text())
-    cell, tr = result.cell, result.timed.trajectory
+    cell, tr = result.cell, result.trajectory
     rows = replay.replay_rows(tr)
     assert data["times"] == pytest.approx(tr.t[rows].tolist(), abs=1e-5)
     assert np.all(np.diff(tr.t[rows][:-1]) == pytest.approx(1 / replay.REPLAY_RATE)) and rows[-1] == len(tr) - 1
@@ -94,7 +94,7 @@ def test_page_is_one_file_that_fetches_nothing_and_the_same_plan_gives_the_same_
     ]
     viewer = page[page.rindex('<script type="module">') :]
     assert "http" not in viewer and "import(" in viewer  # the viewer imports only what the page carries
-    assert page == replay.replay_html(result.cell, result.timed.trajectory)
+    assert page == replay.replay_html(result.cell, result.trajectory)
 
 
 def _chromium(url: str, profile: Path, *extra: str) -> subprocess.CompletedProcess:
@@ -144,7 +144,7 @@ def test_headless_chromium_draws_the_robot_and_the_board(plan, tmp_path):
     assert 'data-ready="true"' in dom.stdout, dom.stderr[-2000:]
     assert 'id="error"></div>' in dom.stdout  # the page reported no error
     shots = {}
-    for name, fragment in (("start", ""), ("end", f"#t={result.timed.trajectory.t[-1] / 2}")):
+    for name, fragment in (("start", ""), ("end", f"#t={result.trajectory.t[-1] / 2}")):
         shot = tmp_path / f"{name}.png"
         done = _chromium(url + fragment, tmp_path / name, f"--screenshot={shot}")
         assert shot.is_file(), done.stderr[-2000:]

@@ -70,7 +70,7 @@ def test_bag_holds_the_joint_trajectory_of_the_csv(plan, table):
     }
     [(_, logged, trajectory)] = [m for m in messages if m[0] == ros2.TRAJECTORY_TOPIC]
     assert logged == 0 and _seconds(trajectory.header.stamp) == 0.0
-    assert list(trajectory.joint_names) == joints == list(result.timed.trajectory.joint_names)
+    assert list(trajectory.joint_names) == joints == list(result.trajectory.joint_names)
     points = trajectory.points
     assert len(points) == len(column("time"))
     for field, prefix in (("positions", "q"), ("velocities", "qd"), ("accelerations", "qdd"), ("effort", "tau")):
@@ -110,7 +110,7 @@ def test_goal_is_what_ros2_action_send_goal_reads(plan, table):
     assert set(goal) == {"trajectory"}
     assert goal["trajectory"]["joint_names"] == joints
     points = goal["trajectory"]["points"]
-    rows = ros2.goal_rows(plan[0].timed.trajectory)
+    rows = ros2.goal_rows(plan[0].trajectory)
     assert len(points) == len(rows) and rows[0] == 0 and rows[-1] == len(column("time")) - 1
     spacing = np.diff(column("time")[rows])
     assert spacing[:-1] == pytest.approx(ros2.GOAL_PERIOD, abs=1e-9) and 0 < spacing[-1] <= ros2.GOAL_PERIOD + 1e-9
@@ -127,7 +127,7 @@ def test_same_trajectory_same_bytes(plan, tmp_path):
     result, folder = plan
     for name in ("a", "b"):
         (tmp_path / name).mkdir()
-        ros2.write_ros2(result.timed.trajectory, tmp_path / name)
+        ros2.write_ros2(result.trajectory, tmp_path / name)
     for file in (ros2.BAG, ros2.GOAL):
         assert (
             (tmp_path / "a" / file).read_bytes() == (tmp_path / "b" / file).read_bytes() == (folder / file).read_bytes()
