@@ -175,6 +175,7 @@ def test_dynamic_path_after_its_shortcuts_still_tracks_the_path_and_avoids_every
         np.testing.assert_array_equal(a.path.q[-1], b.path.q[0])
 
 
+@pytest.mark.slow
 def test_shortcut_never_adds_stops_and_says_when_it_removes_some(dynamic_plans):
     replaced = 0
     for plan in dynamic_plans.values():
@@ -269,6 +270,7 @@ def test_dynamic_same_seed_same_result(smooth_cell, dynamic_plans):
     np.testing.assert_array_equal(again.results[0].state_time.tau, dynamic_plans["smooth"].results[0].state_time.tau)
 
 
+@pytest.mark.slow
 def test_a_segments_torque_scale_is_the_planners_limit_there_and_the_plan_keeps_it(tmp_path):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
