@@ -24,6 +24,7 @@ from tcmpc.plan.problem import build_problem
 from tcmpc.plan.refine import Refinement, refine, refine_across
 from tcmpc.plan.registry import METHODS, PLANNERS, PlanRequest, UnknownPlanner, planner
 from tcmpc.plan.result import PlannedPath, PlanStatus
+from tcmpc.plan.search import Goals, grow
 from tcmpc.plan.tcmp import KinematicSearch
 from tcmpc.verify.certificate import _Clearance
 
@@ -465,10 +466,32 @@ def test_a_search_past_its_deadline_reports_a_timeout(smooth_cell):
 
 
 @pytest.mark.slow
-def test_a_refinement_the_deadline_cuts_short_keeps_the_path_as_found(smooth_cell, kinematic_plans):
+def test_a_deadline_that_passes_after_a_branch_was_found_fails_the_search(smooth_cell, kinematic_plans):
+    # Returning the best branch so far would make the bytes of a build depend on the machine's speed.
+    found = kinematic_plans["smooth"][0].results[0]
+    problem, _, _ = _start(smooth_cell)
+    goals = Goals()
+    goals.add(found.path, tried=1000)  # still looking for better branches
+    result = grow(
+        problem,
+        np.random.default_rng(0),
+        Budget(Deadline(0.0, 1.0), 100),
+        KinematicSearch,
+        method="kinematic",
+        seed=0,
+        goals=goals,
+    )
+    assert result.status is PlanStatus.TIMEOUT
+    assert "1 branch(es) had been found" in result.message and "planner.time_limit" in result.message
+
+
+@pytest.mark.slow
+def test_a_refinement_the_deadline_cuts_short_fails_rather_than_return_a_path_that_depends_on_the_clock(
+    smooth_cell, kinematic_plans
+):
     found = kinematic_plans["smooth"][0].results[0]
     problem = build_problem(smooth_cell, smooth_cell.subproblems[0], found.path.q[0])
     passed = Deadline(0.0, 1.0)
-    kept = refine(problem, found, (Refinement.SHORTCUT, Refinement.RELAX), passed)
-    assert kept.ok and kept.path is found.path and "not refined (the time limit passed)" in kept.message
+    cut = refine(problem, found, (Refinement.SHORTCUT, Refinement.RELAX), passed)
+    assert cut.status is PlanStatus.TIMEOUT and "planner.time_limit" in cut.message
     assert refine(problem, found, (), passed) is found  # nothing to refine: the result itself

@@ -19,7 +19,7 @@ from .budget import Deadline, TimeLimitReached
 from .checks import SampleChecker
 from .problem import Problem
 from .relax import relax
-from .result import PlanResult
+from .result import PlanResult, PlanStatus
 from .shortcut import across_subproblems, shortcut
 
 
@@ -46,7 +46,13 @@ def refine(problem: Problem, result: PlanResult, refinements: tuple[Refinement, 
         if Refinement.RELAX in refinements:
             path = relax(problem, kin, checker, path)
     except TimeLimitReached:
-        return replace(result, message=result.message + "; not refined (the time limit passed)")
+        # An unrefined path would make the plan depend on the machine's speed: the subproblem fails instead.
+        return replace(
+            result,
+            status=PlanStatus.TIMEOUT,
+            message=result.message + "; the time limit passed while its path was being refined: raise "
+            "planner.time_limit",
+        )
     message = result.message
     if shortcut_path is not found:
         message += f"; {int(found.rest.sum() - path.rest.sum())} of its stops replaced by a first-order forward motion"
@@ -84,5 +90,14 @@ def refine_across(
             )
             out.append(replace(result, path=path, message=message))
     except TimeLimitReached:
-        return results
+        last = results[-1]
+        return [
+            *results[:-1],
+            replace(
+                last,
+                status=PlanStatus.TIMEOUT,
+                message=last.message + "; the time limit passed while the subproblems were being followed again: "
+                "raise planner.time_limit",
+            ),
+        ]
     return out

@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -259,16 +259,16 @@ def grow(
     goals = Goals() if goals is None else goals
     tried = 0
     for tried in range(1, budget.max_iterations + 1):
-        if goals.done(tried) or (goals.paths and budget.deadline.passed()):
+        if goals.done(tried):
             break
+        # A deadline that passes while better branches are still being looked for fails the search too: returning
+        # the best branch so far would make the plan depend on the machine's speed, and a build must not.
         if budget.deadline.passed():
-            return _timeout(problem, search, tried - 1, started, seed, method)
+            return _timeout(problem, search, tried - 1, started, seed, method, found=len(goals.paths))
         try:
             step = search.extend(tried)
         except TimeLimitReached:
-            if goals.paths:
-                break
-            return _timeout(problem, search, tried - 1, started, seed, method)
+            return _timeout(problem, search, tried - 1, started, seed, method, found=len(goals.paths))
         if step.grown and progress is not None and tried % PROGRESS_EVERY == 0:
             progress(search.tree.leaves_reached[-1], problem.n_leaves, search.vertices, time.perf_counter() - started)
         if step.goal is not None:
@@ -298,7 +298,16 @@ def grow(
     )
 
 
-def _timeout(problem: Problem, search: TreeSearch, tried: int, started: float, seed: int, method: str) -> PlanResult:
-    return failure(
+def _timeout(
+    problem: Problem, search: TreeSearch, tried: int, started: float, seed: int, method: str, *, found: int = 0
+) -> PlanResult:
+    result = failure(
         problem, PlanStatus.TIMEOUT, search.tree, tried, started, search.rejections, seed, method, search.frontier
+    )
+    if not found:
+        return result
+    return replace(
+        result,
+        message=f"{result.message}; the time limit passed after {found} branch(es) had been found, while better "
+        "ones were still being looked for (the plan would depend on the machine's speed): raise planner.time_limit",
     )
