@@ -101,14 +101,7 @@ def export(
     if "fmu" in formats:
         written += write_fmu(tr, folder, name=cell.task.title)
     if "plots" in formats:
-        robot = cell.robot
-        written += write_plots(
-            tr,
-            folder,
-            torque_limits=robot.full_limits.torque,
-            velocity_limits=robot.full_limits.velocity,
-            title=cell.task.title,
-        )
+        written += write_plots(tr, folder, cell)
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
     content = manifest(cell, plan, timed, certificate, columns(tr), files, sha256_text(task_text), planning_time)
     write_manifest(folder, content)

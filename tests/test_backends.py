@@ -154,8 +154,95 @@ def test_c_arrays_compile_for_a_cortex_m4(plan, tmp_path):
     assert done.returncode == 0, done.stderr
 
 
-def test_plots_are_pngs(plan):
+PLOTS = ("torques", "velocities", "time_history", "task_error", "clearance", "tool_path", "force")
+
+
+@pytest.mark.slow
+def test_a_built_plan_has_every_plot_listed_in_its_manifest(plan):
+    import json
+
     _, folder = plan
-    for name in ("torques", "velocities", "time_history", "task_error", "force"):
+    listed = json.loads((folder / "plan.json").read_text())["files"]
+    for name in PLOTS:
         data = (folder / "plots" / f"{name}.png").read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000, name
+        assert f"plots/{name}.png" in listed, name
+    assert sorted(p.name for p in (folder / "plots").iterdir()) == sorted(f"{n}.png" for n in PLOTS)
+
+
+@pytest.mark.slow
+def test_plots_are_the_same_bytes_when_written_again(plan, smooth_cell, tmp_path):
+    from tcmpc.backends.plots import write_plots
+
+    result, folder = plan
+    written = write_plots(result.timed.trajectory, tmp_path, smooth_cell)
+    assert sorted(written) == sorted(f"plots/{n}.png" for n in PLOTS)
+    for name in written:
+        assert (tmp_path / name).read_bytes() == (folder / name).read_bytes(), name
+
+
+@pytest.mark.slow
+def test_no_force_plot_for_a_task_without_contact(plan, tmp_path):
+    """The smooth plan's motion as a task without the whiteboard: the same path, nothing to press on."""
+    from dataclasses import replace
+
+    from conftest import EXAMPLES, task_variant
+
+    from tcmpc.backends.plots import write_plots
+    from tcmpc.model.workcell import build_workcell
+    from tcmpc.task.loader import load_task
+
+    source = EXAMPLES / "whiteboard_smooth.yaml"
+    text = source.read_text()
+    board = text[text.index("    - name: whiteboard") : text.index("    - name: lamp")]
+    surfaces = text[text.index("  surfaces:") : text.index("task:")]
+    variant = task_variant(
+        source,
+        tmp_path,
+        {board: "", surfaces: "\n", "      contact: board\n      force: {normal: 10, ramp: 0.05}\n": ""},
+    )
+    task, diagnostics = load_task(variant)
+    assert task is not None, diagnostics
+    cell = build_workcell(task)
+    assert all(segment.contact is None for segment in task.task.path)
+    result, _ = plan
+    free = replace(result.timed.trajectory, force=np.zeros_like(result.timed.trajectory.force))
+    (tmp_path / "out").mkdir()
+    written = write_plots(free, tmp_path / "out", cell)
+    assert "plots/force.png" not in written and not (tmp_path / "out" / "plots" / "force.png").exists()
+    assert {"plots/torques.png", "plots/clearance.png", "plots/tool_path.png"} <= set(written)
+
+
+@pytest.mark.slow
+def test_contact_shading_covers_every_sample_that_presses(built_nonsmooth, nonsmooth_cell):
+    """Also where the force is built up or released at rest, beside the contact segment."""
+    from tcmpc.backends.plots import contact_spans
+
+    tr = built_nonsmooth[0].timed.trajectory
+    spans = contact_spans(tr, nonsmooth_cell)
+    assert spans and {s.label for s in spans} == {"board"}
+    pressing = tr.t[np.linalg.norm(tr.force, axis=1) > 0]
+    assert all(any(s.start <= t <= s.end for s in spans) for t in pressing)
+
+
+@pytest.mark.slow
+def test_clearances_keep_what_the_certificate_requires(plan, smooth_cell):
+    """The certificate passed, so every plotted distance keeps its requirement; in contact, the tool's shaft is
+    within its allowance of the board (the tip is on it)."""
+    from tcmpc.backends.clearance import clearances
+    from tcmpc.backends.plots import contact_spans
+    from tcmpc.model.collision import CONTACT_TIP_ALLOWANCE
+
+    result, _ = plan
+    tr = result.timed.trajectory
+    found = {c.name: c for c in clearances(smooth_cell, tr, 200)}
+    assert sorted(found) == sorted(o.name for o in smooth_cell.scene.obstacles)
+    for item in found.values():
+        assert len(item.t) <= 200 and item.t[0] == tr.t[0] and item.t[-1] == tr.t[-1]
+        assert np.all(item.arm >= item.required - 1e-6), item.name
+        assert np.all(item.tool >= item.tool_required - 1e-6), item.name
+    board = found["whiteboard"]
+    [span] = contact_spans(tr, smooth_cell)
+    inside = (board.t > span.start) & (board.t < span.end)
+    assert inside.any() and np.all(board.tool[inside] <= CONTACT_TIP_ALLOWANCE)
+    assert np.all(found["lamp"].tool_required == smooth_cell.scene.clearance)
