@@ -1,11 +1,12 @@
 """plots/: the figures a person reads to judge a plan, as PNG files.
 
 - torques.png: each joint's feed-forward torque with its limit and the limit less the time law's reserve;
-- velocities.png: each joint's velocity with its limit, in the task file's units (deg/s, m/s for a prismatic joint);
+- velocities.png: each active joint's velocity with its limit, in the task file's units (deg/s, m/s for a prismatic
+  joint);
 - time_history.png: the path parameter s(t) with the segment junctions, and the path speed ds/dt;
 - task_error.png: |k(q) - y_d(s)| in µm against the certificate's tolerance;
 - clearance.png: per obstacle, the distance of the robot's bodies to it over time against the clearance it needs;
-- tool_path.png: the tool tip's path seen from above and from the side, with the obstacles;
+- tool_path.png: the tool tip's path seen from above, from the side and from the front, with the obstacles;
 - force.png: the desired contact force, only for a task with contact.
 
 Every time plot shades the phases at rest (grey) and in contact (blue, per surface) and names them in its legend.
@@ -25,6 +26,8 @@ from tcmpc.trajectory import Trajectory
 FOLDER = "plots"
 _METADATA = {"Software": None}
 _DPI = 90
+#: zlib level of the PNG files: 1 encodes them about 1.5x faster than the default 6, the files about 20 % larger.
+_PNG_LEVEL = 1
 #: Largest number of samples at which the clearance plot computes distances (evenly spread, ends included).
 CLEARANCE_SAMPLES = 400
 _REST = {"facecolor": "none", "edgecolor": "0.65", "hatch": "//", "lw": 0}
@@ -114,6 +117,11 @@ class _Figure:
     def save(self, path: Path, *, xlabel: str | None = "t [s]", titled: bool = False) -> None:
         if xlabel:
             self.axes[-1].set_xlabel(xlabel)
+            # Fewer ticks: drawing them is most of a figure's time, and 6 are as readable.
+            self.axes[-1].xaxis.set_major_locator(self.plt.MaxNLocator(nbins=6))
+            for ax in self.axes:
+                if ax.get_yscale() == "linear":
+                    ax.yaxis.set_major_locator(self.plt.MaxNLocator(nbins=4))
         top = 1.0 - 0.55 / self.fig.get_figheight()
         legend_rows = 0
         if self.handles:
@@ -133,7 +141,7 @@ class _Figure:
         bottom = 0.5 / self.fig.get_figheight()
         left = 0.11 if xlabel else 0.06
         self.fig.subplots_adjust(left=left, right=0.98, top=top, bottom=bottom, hspace=0.18, wspace=0.28)
-        self.fig.savefig(path, dpi=_DPI, metadata=_METADATA)
+        self.fig.savefig(path, dpi=_DPI, metadata=_METADATA, pil_kwargs={"compress_level": _PNG_LEVEL})
         self.plt.close(self.fig)
 
 
@@ -153,20 +161,25 @@ def _joint_label(cell: Workcell, j: int, unit: str) -> str:
 
 
 def _plot_joints(cell: Workcell, tr: Trajectory, path: Path, kind: str) -> None:
+    """Torques of every joint (a frozen one holds its torque); velocities of the active joints (a frozen one's is 0)."""
     robot = cell.robot
     revolute = robot.revolute
     if kind == "torques":
         what, values, base = "torque", tr.tau, robot.full_limits.torque
         units = np.where(revolute, "Nm", "N")
         scale = np.ones(len(revolute))
+        shown = list(range(len(robot.joint_names)))
     else:
         what, values, base = "velocity", tr.qd, robot.full_limits.velocity
         units = np.where(revolute, "deg/s", "m/s")
         scale = np.where(revolute, 180.0 / np.pi, 1.0)
+        shown = robot.active_index.tolist()
     limits = _segment_limits(cell, tr, base, what) * scale
-    fig = _Figure(len(robot.joint_names), f"{cell.task.title}: joint {kind} and their limits")
+    frozen = [robot.joint_names[j] for j in range(len(robot.joint_names)) if j not in shown]
+    note = f" ({', '.join(frozen)} frozen: 0)" if frozen else ""
+    fig = _Figure(len(shown), f"{cell.task.title}: joint {kind} and their limits{note}")
     rests, contacts = rest_spans(tr), contact_spans(tr, cell)
-    for j, ax in enumerate(fig.axes):
+    for j, ax in zip(shown, fig.axes):
         fig.shade(ax, rests, contacts)
         (line,) = ax.plot(tr.t, values[:, j] * scale[j], lw=1.1, color="tab:blue")
         fig.name(f"joint {what}", line)
@@ -399,7 +412,16 @@ def _plot_tool_path(cell: Workcell, tr: Trajectory, path: Path) -> None:
         ax.set_ylabel(f"{names[axes[1]]} [m]")
         hidden = sorted({o.name for o in outlines if o.below})
         note = f"; {', '.join(hidden)} below it, not drawn" if hidden else ""
-        ax.set_title(f"{view} (world {names[axes[0]]}-{names[axes[1]]}{note})", fontsize=9.5)
+        # A text above the axes rather than a title: placing a title measures every tick label first.
+        ax.text(
+            0.5,
+            1.02,
+            f"{view} (world {names[axes[0]]}-{names[axes[1]]}{note})",
+            fontsize=9.5,
+            ha="center",
+            va="bottom",
+            transform=ax.transAxes,
+        )
         ax.tick_params(labelsize=8)
     fig.save(path, xlabel=None, titled=True)
 
