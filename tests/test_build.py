@@ -24,6 +24,8 @@ EXPECTED_FILES = {
     "plots/velocities.png",
     "plots/time_history.png",
     "plots/task_error.png",
+    "plots/clearance.png",
+    "plots/tool_path.png",
     "plots/force.png",
 }
 
