@@ -48,8 +48,9 @@ def _runs(labels: list[str | None], t: np.ndarray) -> list[Span]:
     spans, first = [], 0
     for k in range(1, len(labels) + 1):
         if k == len(labels) or labels[k] != labels[first]:
-            if labels[first] is not None and k - 1 > first:
-                spans.append(Span(float(t[first]), float(t[k - 1]), labels[first]))
+            label = labels[first]
+            if label is not None and k - 1 > first:
+                spans.append(Span(float(t[first]), float(t[k - 1]), label))
             first = k
     return spans
 
@@ -358,6 +359,7 @@ def _draw_obstacles(fig: _Figure, ax, cell: Workcell, tr: Trajectory, outlines: 
         color = _OBSTACLE_COLORS[names.index(item.name) % len(_OBSTACLE_COLORS)]
         if item.below:
             continue  # under everything in the top view; the side view shows it
+        style: dict[str, object]
         if item.pose == "last":
             style = {"facecolor": "none", "ls": "--"}
         else:
