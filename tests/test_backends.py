@@ -23,7 +23,7 @@ def plan(built_smooth):
 @pytest.mark.slow
 def test_csv_is_exact_and_readable_by_numpy_and_fmpy(plan):
     result, folder = plan
-    tr = result.timed.trajectory
+    tr = result.trajectory
     names, values = read_csv(folder / "trajectory.csv")
     assert names[0] == "time" and names == [c.name for c in columns(tr)]
     np.testing.assert_array_equal(values, matrix(tr))  # repr round-trips exactly
@@ -48,7 +48,7 @@ def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
     names, values = read_csv(folder / "trajectory.csv")
     stop = float(values[-1, 0])
     outputs = ["s", "q_A2", "qd_E1", "tau_A1", "tau_A6", "tip_d_y", "force_x"]
-    simulated = simulate_fmu(str(fmu), stop_time=stop, output_interval=result.timed.trajectory.period, output=outputs)
+    simulated = simulate_fmu(str(fmu), stop_time=stop, output_interval=result.trajectory.period, output=outputs)
     times = simulated["time"]
     for name in outputs:
         expected = np.interp(times, values[:, 0], values[:, names.index(name)])
@@ -77,7 +77,7 @@ def test_fmu_ships_its_sources_and_units(plan):
 def test_modelica_table(plan):
     result, folder = plan
     lines = (folder / "references.txt").read_text().splitlines()
-    tr = result.timed.trajectory
+    tr = result.trajectory
     assert lines[0] == "#1"
     header = next(k for k, line in enumerate(lines) if line.startswith("double "))
     assert lines[header] == f"double tcmpc({len(tr)},{len(columns(tr))})"
@@ -107,7 +107,7 @@ int main(void) {
 @pytest.mark.parametrize("c_type", ["float", "double"])
 def test_c_arrays_compile_warning_free_and_print_the_csv(plan, tmp_path, c_type):
     result, folder = plan
-    tr = result.timed.trajectory
+    tr = result.trajectory
     if c_type == "float":
         shutil.copy(folder / "plan.h", tmp_path)
         shutil.copy(folder / "plan.c", tmp_path)
@@ -181,7 +181,7 @@ def test_plots_are_the_same_bytes_when_written_again(plan, smooth_cell, tmp_path
     from tcmpc.backends.plots import write_plots
 
     result, folder = plan
-    written = write_plots(result.timed.trajectory, tmp_path, smooth_cell)
+    written = write_plots(result.trajectory, tmp_path, smooth_cell)
     assert sorted(written) == sorted(f"plots/{n}.png" for n in PLOTS)
     for name in written:
         assert (tmp_path / name).read_bytes() == (folder / name).read_bytes(), name
@@ -212,7 +212,7 @@ def test_no_force_plot_for_a_task_without_contact(plan, tmp_path):
     cell = build_workcell(task)
     assert all(segment.contact is None for segment in task.task.path)
     result, _ = plan
-    free = replace(result.timed.trajectory, force=np.zeros_like(result.timed.trajectory.force))
+    free = replace(result.trajectory, force=np.zeros_like(result.trajectory.force))
     (tmp_path / "out").mkdir()
     written = write_plots(free, tmp_path / "out", cell)
     assert "plots/force.png" not in written and not (tmp_path / "out" / "plots" / "force.png").exists()
@@ -224,7 +224,7 @@ def test_contact_shading_covers_every_sample_that_presses(built_nonsmooth, nonsm
     """Also where the force is built up or released at rest, beside the contact segment."""
     from tcmpc.backends.plots import contact_spans
 
-    tr = built_nonsmooth[0].timed.trajectory
+    tr = built_nonsmooth[0].trajectory
     spans = contact_spans(tr, nonsmooth_cell)
     assert spans and {s.label for s in spans} == {"board"}
     pressing = tr.t[np.linalg.norm(tr.force, axis=1) > 0]
@@ -240,7 +240,7 @@ def test_clearances_keep_what_the_certificate_requires(plan, smooth_cell):
     from tcmpc.model.collision import CONTACT_TIP_ALLOWANCE
 
     result, _ = plan
-    tr = result.timed.trajectory
+    tr = result.trajectory
     found = {c.name: c for c in clearances(smooth_cell, tr, 200)}
     assert sorted(found) == sorted(o.name for o in smooth_cell.scene.obstacles)
     for item in found.values():
