@@ -107,14 +107,7 @@ def export(
     if "fmu" in formats:
         written += write_fmu(tr, folder, name=cell.task.title)
     if "plots" in formats:
-        robot = cell.robot
-        written += write_plots(
-            tr,
-            folder,
-            torque_limits=robot.full_limits.torque,
-            velocity_limits=robot.full_limits.velocity,
-            title=cell.task.title,
-        )
+        written += write_plots(tr, folder, cell)
     if "ros2" in formats:
         written += write_ros2(tr, folder)
     if "replay" in formats:
