@@ -7,30 +7,38 @@ paths; wall-clock planning times only with `record_times`).
 
 from __future__ import annotations
 
+import contextlib
+import enum
+import json
 import os
 import shutil
+import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from tcmpc.errors import TcmpcError, UsageError
+from tcmpc.errors import OptionOutOfRange, TargetRefused, TcmpcError, UsageError
 from tcmpc.lint.driver import lint_file
-from tcmpc.manifest import TASK_COPY, manifest, sha256, write_manifest
+from tcmpc.manifest import FILE as MANIFEST
+from tcmpc.manifest import FORMAT, TASK_COPY, manifest, sha256, write_manifest
 from tcmpc.model.workcell import NoStartConfiguration, Workcell, build_workcell
+from tcmpc.options import RATE, SEED, TIME_LIMIT, check_option
 from tcmpc.plan.driver import TaskPlan, plan_task
 from tcmpc.task.diagnostics import Diagnostic, has_errors
-from tcmpc.task.model import OUTPUT_FORMATS
+from tcmpc.task.model import OUTPUT_FORMATS, Task
 from tcmpc.timelaw.law import TimedTask, time_task
+from tcmpc.timelaw.piece import MAX_FILTER_WIDTH
 from tcmpc.timelaw.reference import TimeLawInfeasible
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
 
 
 class LintFailed(TcmpcError):
-    """The task has lint errors (exit 1)."""
+    """The task has lint errors (exit 1); `text` is the task file's text when it could be read (for snippets)."""
 
-    def __init__(self, diagnostics: list[Diagnostic]) -> None:
+    def __init__(self, diagnostics: list[Diagnostic], text: str | None = None) -> None:
         self.diagnostics = diagnostics
+        self.text = text
         super().__init__(f"{sum(d.severity == 'error' for d in diagnostics)} lint error(s)")
 
 
@@ -39,10 +47,11 @@ class NoPlanFound(TcmpcError):
 
 
 class CertificateFailed(TcmpcError):
-    """The trajectory failed its certificate and was not exported (exit 4)."""
+    """The trajectory failed its certificate and was not exported (exit 4); `rate` [Hz] is the one it was sampled at."""
 
-    def __init__(self, certificate: Certificate) -> None:
+    def __init__(self, certificate: Certificate, rate: float | None = None) -> None:
         self.certificate = certificate
+        self.rate = rate
         super().__init__("; ".join(f.message for f in certificate.failures))
 
 
@@ -121,17 +130,205 @@ def sha256_text(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+# --- options ------------------------------------------------------------------------------------------------------
+
+#: The lowest output rate a plan is sampled at [Hz]. The time law's moving average turns each step of the
+#: acceleration into a ramp at most MAX_FILTER_WIDTH long; the certificate compares neighbouring samples (continuity
+#: of q and q-dot, the desired force where contact is made or broken at speed), which holds only when a sample
+#: period resolves that ramp. Below this rate those checks fail (the smooth whiteboard example fails at 100 Hz).
+MIN_RATE = 1.0 / MAX_FILTER_WIDTH
+
+
+def check_rate(rate: float, where: str) -> None:
+    """Refuse a rate [Hz] the certificate cannot pass at, before anything is planned (`where`: who set it)."""
+    if rate < MIN_RATE:
+        raise OptionOutOfRange(
+            where,
+            rate,
+            f"a plan is sampled at {MIN_RATE:g} Hz or more: the time law ramps each step of the acceleration over "
+            f"{MAX_FILTER_WIDTH * 1000:g} ms at most, and a sample period longer than that ramp ({1000 / rate:.3g} ms "
+            f"at {rate:g} Hz) lets the certificate's continuity and transition-force checks fail",
+        )
+
+
+# --- the target folder -------------------------------------------------------------------------------------------
+
+
+class TargetKind(enum.Enum):
+    """What `-o DIR` names before the build writes it."""
+
+    MISSING = "missing"
+    EMPTY = "empty folder"
+    PLAN = "plan folder"
+    FOREIGN = "folder"
+    FILE = "file"
+
+
+def foreign_files(folder: Path) -> list[str] | None:
+    """The files in `folder` that are not part of the plan its plan.json describes, or None if it describes none.
+
+    A plan folder is one whose plan.json is a tcmpc manifest (its `format` and `tcmpc` fields); its own files are
+    plan.json, task.yaml and those plan.json lists.
+    """
+    try:
+        content = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if not isinstance(content, dict) or content.get("format") != FORMAT or "tcmpc" not in content:
+        return None
+    listed = content.get("files")
+    own = {MANIFEST, TASK_COPY, *(listed if isinstance(listed, dict) else ())}
+    return sorted(
+        name
+        for name in (p.relative_to(folder).as_posix() for p in folder.rglob("*") if not p.is_dir())
+        if name not in own
+    )
+
+
+def inspect_target(out: Path) -> tuple[TargetKind, list[str]]:
+    """What `out` is, and the files in it that a build would delete and did not write (for a refusal's message)."""
+    if not out.exists() and not out.is_symlink():
+        return TargetKind.MISSING, []
+    if not out.is_dir():
+        return TargetKind.FILE, []
+    try:
+        entries = sorted(p.name for p in out.iterdir())
+    except OSError:
+        return TargetKind.FOREIGN, []
+    if not entries:
+        return TargetKind.EMPTY, []
+    foreign = foreign_files(out)
+    if foreign is None:
+        return TargetKind.FOREIGN, entries
+    return (TargetKind.FOREIGN, foreign) if foreign else (TargetKind.PLAN, [])
+
+
+def check_target(out: Path, force: bool) -> None:
+    """Refuse to replace anything but a missing or empty folder or a plan folder, unless `force`.
+
+    Raises:
+        TargetRefused: `out` is a file, or a folder that holds files no build of tcmpc wrote (exit 2).
+    """
+    kind, foreign = inspect_target(out)
+    if force or kind in (TargetKind.MISSING, TargetKind.EMPTY, TargetKind.PLAN):
+        return
+    if kind is TargetKind.FILE:
+        raise TargetRefused(str(out), "is a file, not a folder")
+    shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+    what = "is not a tcmpc plan folder" if foreign_files(out) is None else "is a plan folder with files of its own"
+    raise TargetRefused(str(out), f"{what} (it holds {shown})" if shown else what)
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while folders are renamed, so a Ctrl-C lands before or after, never half-way."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        with contextlib.suppress(OSError):
+            path.unlink()
+
+
 def _replace_folder(built: Path, target: Path) -> None:
-    if target.exists():
+    """Move `built` to `target`; what was there (a plan, or anything with --force) is deleted once it is replaced."""
+    with _signals_deferred():
+        if not target.exists() and not target.is_symlink():
+            built.rename(target)
+            return
         old = target.parent / f".{target.name}.old-{os.getpid()}"
         target.rename(old)
-        built.rename(target)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        built.rename(target)
+        try:
+            built.rename(target)
+        except BaseException:
+            old.rename(target)
+            raise
+        _remove(old)
 
 
-def build(  # noqa: C901, PLR0915 -- to be split up
+# --- the stages --------------------------------------------------------------------------------------------------
+
+
+def _linted(task_path: str | Path) -> Task:
+    task, diagnostics = lint_file(str(task_path))
+    if task is None or has_errors(diagnostics):
+        raise LintFailed(diagnostics, task.source.text if task is not None else _read_text(Path(task_path)))
+    return task
+
+
+def _read_text(path: Path) -> str | None:
+    try:
+        return path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return None
+
+
+def _check_writable(out: Path) -> None:
+    """Fail before planning, not after, when the plan cannot be written."""
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
+    if not os.access(out.parent, os.W_OK):
+        raise UsageError(f"{out}: cannot write the plan folder there ({out.parent} is not writable)")
+
+
+def _chosen_formats(formats: tuple[str, ...] | None, task: Task) -> tuple[str, ...]:
+    chosen = tuple(formats or task.output.formats)
+    unknown = [f for f in chosen if f not in OUTPUT_FORMATS]
+    if unknown:
+        raise UsageError(f"unknown format(s) {', '.join(unknown)} (known: {', '.join(OUTPUT_FORMATS)})")
+    return chosen
+
+
+def _write_folder(
+    cell: Workcell,
+    plan: TaskPlan,
+    timed: TimedTask,
+    certificate: Certificate,
+    out: Path,
+    formats: tuple[str, ...],
+    task_path: str | Path,
+    planning_time: float | None,
+) -> list[str]:
+    """Export into a staging folder beside `out`, then move it into place; on any failure nothing is changed."""
+    staging = out.parent / f".{out.name}.tmp-{os.getpid()}"
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if staging.exists():
+            shutil.rmtree(staging)
+        staging.mkdir()
+    except OSError as exc:
+        raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
+    try:
+        task_text = Path(task_path).read_bytes()
+        written = export(cell, plan, timed, certificate, staging, formats, task_text, planning_time)
+        _replace_folder(staging, out)
+    except OSError as exc:
+        with _signals_deferred():
+            _remove(staging)
+        raise UsageError(
+            f"{out}: writing the plan folder failed ({exc.strerror or exc}); nothing was changed"
+        ) from None
+    except BaseException:  # a Ctrl-C or a bug: no half-written folder stays behind
+        with _signals_deferred():
+            _remove(staging)
+        raise
+    return written
+
+
+def build(
     task_path: str | Path,
     out: str | Path,
     *,
@@ -140,33 +337,31 @@ def build(  # noqa: C901, PLR0915 -- to be split up
     formats: tuple[str, ...] | None = None,
     rate: float | None = None,
     record_times: bool = False,
+    force: bool = False,
     log: Log = lambda _: None,
     progress=None,
 ) -> BuildResult:
     """Compile a task file into a plan folder.
 
+    `out` must be missing, an empty folder or a plan folder (its files are replaced), unless `force`. `seed`,
+    `time_limit` [s] and `rate` [Hz] override the task's settings and must be within the same ranges.
+
     Raises:
-        UsageError: the task file is missing, or `out` is not a folder (exit 2).
+        UsageError: the task file is missing, an argument is out of range, or `out` cannot be written or is refused
+            (TargetRefused) (exit 2).
         LintFailed: the task has lint errors (exit 1).
         NoPlanFound: no plan or no feasible timing was found (exit 3).
         CertificateFailed: the trajectory failed its certificate (exit 4); nothing is exported.
     """
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: exists and is not a folder")
-    task, diagnostics = lint_file(str(task_path))
-    if task is None or has_errors(diagnostics):
-        raise LintFailed(diagnostics)
-    try:  # fail before planning, not after, when the plan cannot be written
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
-    if not os.access(out.parent, os.W_OK):
-        raise UsageError(f"{out}: cannot write the plan folder there ({out.parent} is not writable)")
-    formats = tuple(formats or task.output.formats)
-    unknown = [f for f in formats if f not in OUTPUT_FORMATS]
-    if unknown:
-        raise UsageError(f"unknown format(s) {', '.join(unknown)} (known: {', '.join(OUTPUT_FORMATS)})")
+    check_option("--seed", seed, SEED)
+    check_option("--time-limit", time_limit, TIME_LIMIT)
+    check_option("--rate", rate, RATE)
+    check_target(out, force)
+    task = _linted(task_path)
+    formats = _chosen_formats(formats, task)
+    check_rate(rate or task.output.rate, "--rate" if rate else "output.rate")
+    _check_writable(out)
     started = time.perf_counter()
     cell = build_workcell(task)
     log(
@@ -195,33 +390,14 @@ def build(  # noqa: C901, PLR0915 -- to be split up
     except CertificateUnsupported as exc:
         raise NoCertificate(str(exc)) from None
     if not certificate.passed:
-        raise CertificateFailed(certificate)
+        raise CertificateFailed(certificate, timed.trajectory.rate)
     log(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
-    staging = out.parent / f".{out.name}.tmp-{os.getpid()}"
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if staging.exists():
-            shutil.rmtree(staging)
-        staging.mkdir()
-    except OSError as exc:
-        raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
-    try:
-        task_text = Path(task_path).read_bytes()
-        written = export(
-            cell, plan, timed, certificate, staging, formats, task_text, planning_time if record_times else None
-        )
-        _replace_folder(staging, out)
-    except OSError as exc:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise UsageError(
-            f"{out}: writing the plan folder failed ({exc.strerror or exc}); nothing was changed"
-        ) from None
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+    written = _write_folder(
+        cell, plan, timed, certificate, out, formats, task_path, planning_time if record_times else None
+    )
     return BuildResult(out, cell, plan, timed, certificate, tuple(written), planning_time)
 
 

@@ -1,74 +1,222 @@
-"""The `tcmpc` command line: lint, build, verify, schema.
+"""The `tcmpc` command line: lint, build, verify, plan, ik, schema.
 
-Exit statuses: 0 success; 1 lint errors; 2 usage (bad arguments, a missing file); 3 no plan found; 4 certificate
-failed; 101 an internal error of tcmpc (a bug: please report it).
+Every command exits with a code of the one table EXIT_MEANINGS, which each command's --help prints. Nothing a
+task file or an option can cause ends in a traceback: tcmpc's own errors become a message and their exit code, a
+Ctrl-C exits 130 with no partial output left; any other exception is a bug in tcmpc, told in one line, its
+traceback written to a file the line names.
 """
 
 from __future__ import annotations
 
+import enum
 import os
 import sys
+import tempfile
+import time
 import traceback
+from collections.abc import Callable, Iterable
+from dataclasses import replace
+from pathlib import Path
 
 import click
 
 from tcmpc import __version__
-from tcmpc.errors import UsageError
+from tcmpc.errors import OptionOutOfRange, TcmpcError, UsageError
 from tcmpc.lint.report import FORMATS
-
-EXIT_OK, EXIT_LINT, EXIT_USAGE, EXIT_NO_PLAN, EXIT_CERTIFICATE, EXIT_INTERNAL = 0, 1, 2, 3, 4, 101
-REPORT_URL = "https://github.com/tcmpc/tcmpc/issues"
-
-
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="tcmpc")
-def cli() -> None:
-    """tcmpc: compile motion-force task files into verified joint trajectories."""
+from tcmpc.options import RATE, SEED, TIME_LIMIT, FieldRange
+from tcmpc.task.model import OUTPUT_FORMATS
 
 
-@cli.command()
-@click.argument("tasks", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(list(FORMATS)),
-    default=None,
-    help="Output format (default: github under GitHub Actions, else full).",
-)
-@click.option("--explain", is_flag=True, help="Also print the segments, transition points and subproblems.")
-def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
-    """Check task files without planning."""
-    from tcmpc.lint import report
-    from tcmpc.lint.driver import lint_context, lint_file
-    from tcmpc.task.diagnostics import has_errors
+class ExitCode(enum.IntEnum):
+    """The exit status of every command."""
 
-    fmt = fmt or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "full")
-    everything = []
-    explained = []
-    for path in tasks:
+    OK = 0
+    LINT = 1
+    USAGE = 2
+    NO_PLAN = 3
+    CERTIFICATE = 4
+    SIMULATION = 5
+    INTERRUPTED = 130
+    INTERNAL = 101
+
+
+EXIT_MEANINGS = {
+    ExitCode.OK: "success",
+    ExitCode.LINT: "the task file has lint errors",
+    ExitCode.USAGE: "usage: a bad option or argument, a missing file, a folder that is not a plan, "
+    "an output folder refused",
+    ExitCode.NO_PLAN: "no plan: no start configuration, no path found, no feasible timing, a cycle not closed",
+    ExitCode.CERTIFICATE: "the certificate failed (a build then exports nothing)",
+    ExitCode.SIMULATION: "simulation outside its tolerance (reserved for `tcmpc simulate`)",
+    ExitCode.INTERRUPTED: "interrupted (Ctrl-C); no partial output is left",
+    ExitCode.INTERNAL: "internal error of tcmpc; its traceback is written to a file the message names",
+}
+
+
+def _epilog(*examples: str) -> str:
+    """The end of a command's --help: examples, then the exit codes (`\\b` keeps click from rewrapping them)."""
+    lines = ["\b", "Examples:", *(f"  {e}" for e in examples), "", "\b", "Exit codes:"]
+    lines += [f"  {int(code):>3}  {meaning}" for code, meaning in EXIT_MEANINGS.items()]
+    lines += ["", "Documentation: docs/cli.md in the tcmpc sources."]
+    return "\n".join(lines)
+
+
+# --- errors and interrupts: one place for every command ------------------------------------------------------------
+
+
+def _exit_code(exc: TcmpcError, command: str) -> ExitCode:
+    """The exit code of one of tcmpc's own errors raised by `command`."""
+    if isinstance(exc, UsageError):
+        return ExitCode.USAGE
+    from tcmpc.build import CertificateFailed, LintFailed, NoCertificate
+
+    if isinstance(exc, LintFailed):
+        return ExitCode.LINT
+    if isinstance(exc, (CertificateFailed, NoCertificate)):
+        return ExitCode.CERTIFICATE
+    return {"lint": ExitCode.LINT, "verify": ExitCode.CERTIFICATE}.get(command, ExitCode.NO_PLAN)
+
+
+def _write_traceback(command: str, params: dict) -> Path | None:
+    """Write the current exception's traceback into the temp folder; its path, or None if it could not be written."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path = Path(tempfile.gettempdir()) / f"tcmpc-{command}-{stamp}-{os.getpid()}.txt"
+    given = ", ".join(f"{k}={v!r}" for k, v in params.items())
+    text = f"tcmpc {__version__}, command `tcmpc {command}` ({given})\n\n{traceback.format_exc()}"
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError:
+        return None
+    return path
+
+
+class _Command(click.Command):
+    """A command whose errors end in a message and an exit code of EXIT_MEANINGS, never in a traceback."""
+
+    def invoke(self, ctx: click.Context):
         try:
-            task, diagnostics = lint_file(path)
+            return super().invoke(ctx)
+        except (click.exceptions.Exit, click.ClickException, click.Abort):
+            raise
         except UsageError as exc:
-            raise click.UsageError(str(exc)) from None
-        everything.extend(diagnostics)
-        if fmt in ("concise", "full"):
-            for d in diagnostics:
-                click.echo(report.full(d, task.source.text if task else _read(path)) if fmt == "full" else str(d))
-        elif fmt == "github":
-            for d in diagnostics:
-                click.echo(report.github(d))
-        if explain and task is not None and not has_errors(diagnostics):
-            from tcmpc.lint.explain import explain as explain_task
+            raise click.UsageError(str(exc), ctx) from None
+        except TcmpcError as exc:
+            click.echo(f"tcmpc: {exc}", err=True)
+            ctx.exit(_exit_code(exc, self.name))
+        except KeyboardInterrupt:
+            click.echo("tcmpc: interrupted; nothing was written (an existing plan folder is untouched)", err=True)
+            ctx.exit(ExitCode.INTERRUPTED)
+        except Exception as exc:  # a bug in tcmpc: one line here, the traceback in a file
+            path = _write_traceback(self.name, ctx.params)
+            where = f"the traceback is in {path}" if path else "the traceback follows\n" + traceback.format_exc()
+            click.echo(
+                f"tcmpc {__version__}: internal error in `tcmpc {self.name}`: {type(exc).__name__}: {exc}; {where}",
+                err=True,
+            )
+            ctx.exit(ExitCode.INTERNAL)
 
-            explained.append(explain_task(lint_context(task)))
-    if fmt == "json":
-        click.echo(report.as_json(everything))
-    else:
-        for text in explained:
-            click.echo(text)
-        if fmt != "github":
-            click.echo(report.summary(everything, len(tasks)))
-    sys.exit(EXIT_LINT if has_errors(everything) else EXIT_OK)
+
+class _Group(click.Group):
+    command_class = _Command
+
+
+# --- option types: the task format's ranges ----------------------------------------------------------------------
+
+
+class _InRange(click.ParamType):
+    """A number within the range of the task-file setting it overrides (`then` may refuse more)."""
+
+    def __init__(self, allowed: FieldRange, kind: type = float, then: Callable[[float, str], None] | None = None):
+        self.allowed = allowed
+        self.kind = kind
+        self.then = then
+        self.name = "integer" if kind is int else "number"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, self.kind) and not isinstance(value, bool):
+            number = value
+        else:
+            try:
+                number = self.kind(str(value).strip())
+            except ValueError:
+                self.fail(f"{value!r} is not {'a whole number' if self.kind is int else 'a number'}", param, ctx)
+        if not self.allowed.admits(number):
+            self.fail(f"{value} is out of range: {self.allowed.describe()}", param, ctx)
+        if self.then is not None:
+            try:
+                self.then(number, param.opts[0] if param else "value")
+            except OptionOutOfRange as exc:
+                self.fail(f"{value} is too low: {exc.allowed}", param, ctx)
+        return number
+
+
+class _Formats(click.ParamType):
+    """A comma-separated list of the output formats."""
+
+    name = "list"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        chosen = tuple(f.strip() for f in str(value).split(",") if f.strip())
+        unknown = [f for f in chosen if f not in OUTPUT_FORMATS]
+        if not chosen or unknown:
+            self.fail(
+                f"{', '.join(unknown) or 'nothing'} is not a format (comma-separated from {', '.join(OUTPUT_FORMATS)})",
+                param,
+                ctx,
+            )
+        return chosen
+
+
+def _rate_floor(rate: float, option: str) -> None:
+    from tcmpc.build import check_rate  # the time law is slow to import; only a build needs it
+
+    check_rate(rate, option)
+
+
+class _LazyHelpOption(click.Option):
+    """An option whose help text is made when --help shows it (it names a figure of a module slow to import)."""
+
+    def __init__(self, *args, help_text: Callable[[], str], **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.help_text = help_text
+
+    def get_help_record(self, ctx: click.Context):
+        self.help = self.help_text()
+        return super().get_help_record(ctx)
+
+
+def _rate_help() -> str:
+    from tcmpc.build import MIN_RATE
+
+    return (
+        f"Samples per second of the exported tables [Hz]: {RATE.words()}, and at least {MIN_RATE:g} Hz for the "
+        f"time law's ramps (default: the task's {RATE.key}, else {RATE.default:g} Hz)."
+    )
+
+
+SEED_HELP = (
+    f"Seed of the planner's random generator, an integer {SEED.words()} (default: the task's {SEED.key}, "
+    f"else {SEED.default})."
+)
+TIME_LIMIT_HELP = (
+    f"Planning time before giving up [s], {TIME_LIMIT.words()} (default: the task's {TIME_LIMIT.key}, "
+    f"else {TIME_LIMIT.default:g} s)."
+)
+
+
+def _seed_option():
+    return click.option("--seed", type=_InRange(SEED, int), default=None, metavar="N", help=SEED_HELP)
+
+
+def _time_limit_option():
+    return click.option(
+        "--time-limit", type=_InRange(TIME_LIMIT), default=None, metavar="SECONDS", help=TIME_LIMIT_HELP
+    )
+
+
+# --- output --------------------------------------------------------------------------------------------------------
 
 
 def _read(path: str) -> str | None:
@@ -78,6 +226,82 @@ def _read(path: str) -> str | None:
     except OSError:
         return None
 
+
+def _show_diagnostics(diagnostics: Iterable, text: str | None) -> None:
+    """Diagnostics with their source line, caret and hint, on stderr."""
+    from tcmpc.lint import report
+
+    for d in diagnostics:
+        click.echo(report.full(d, text), err=True)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 120})
+@click.version_option(__version__, prog_name="tcmpc")
+def cli() -> None:
+    """tcmpc: compile motion-force task files into verified joint trajectories.
+
+    A task file (YAML, format 1) names the robot, the obstacles, the path the tool tip follows and the force it
+    presses; `tcmpc build` turns it into a plan folder. `tcmpc COMMAND --help` tells each command's options and
+    exit codes.
+    """
+
+
+# --- lint ----------------------------------------------------------------------------------------------------------
+
+
+@cli.command(
+    epilog=_epilog(
+        "tcmpc lint examples/whiteboard_smooth.yaml",
+        "tcmpc lint --explain --format json task.yaml",
+    )
+)
+@click.argument("tasks", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(list(FORMATS)),
+    default=None,
+    help="Output format: concise (one line each), full (with the source line, a caret and a hint), json (a list; "
+    "an object with --explain), github (annotations) (default: github under GitHub Actions, else full).",
+)
+@click.option(
+    "--explain",
+    is_flag=True,
+    help="Also tell what tcmpc understood: segments, transition points, subproblems (as far as a file with errors "
+    "could be built; in json an `explain` object per file).",
+)
+def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
+    """Check task files without planning: every diagnostic, with its file:line:col, code and a hint."""
+    from tcmpc.lint import report
+    from tcmpc.lint.driver import lint_context, lint_file
+    from tcmpc.lint.explain import explanation, render
+    from tcmpc.task.diagnostics import has_errors
+
+    fmt = fmt or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "full")
+    everything = []
+    explained: dict[str, dict | None] = {}
+    for path in tasks:
+        task, diagnostics = lint_file(path)
+        everything.extend(diagnostics)
+        if fmt in ("concise", "full"):
+            for d in diagnostics:
+                click.echo(report.full(d, task.source.text if task else _read(path)) if fmt == "full" else str(d))
+        elif fmt == "github":
+            for d in diagnostics:
+                click.echo(report.github(d))
+        if explain:
+            explained[path] = explanation(lint_context(task)) if task is not None else None
+    if fmt == "json":
+        click.echo(report.as_json(everything, explained if explain else None))
+    else:
+        for path, facts in explained.items():
+            click.echo(render(facts) if facts else f"{path}: nothing to explain: it does not load as a task")
+        if fmt != "github":
+            click.echo(report.summary(everything, len(tasks)))
+    click.get_current_context().exit(ExitCode.LINT if has_errors(everything) else ExitCode.OK)
+
+
+# --- build ---------------------------------------------------------------------------------------------------------
 
 #: The build's log line that ends a stage, and what the status line says while the next one runs.
 _NEXT_STAGE = {
@@ -125,17 +349,47 @@ class _Reporter:
             self.status.stop()
 
 
-@cli.command()
+#: Certificate checks that compare neighbouring samples: a low rate is a likely cause when one of them fails.
+_SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transition point")
+
+
+@cli.command(
+    epilog=_epilog(
+        "tcmpc build examples/whiteboard_smooth.yaml -o plan/",
+        "tcmpc build task.yaml -o plan/ --formats csv,c --rate 500 --seed 3",
+    )
+)
 @click.argument("task", type=click.Path(dir_okay=False))
 @click.option(
-    "-o", "--output", "out", required=True, type=click.Path(file_okay=False), help="The plan folder to write."
+    "-o",
+    "--output",
+    "out",
+    required=True,
+    metavar="DIR",
+    type=click.Path(),
+    help="The plan folder to write: a missing or empty folder, or a plan folder tcmpc wrote (replaced whole, "
+    "only once the new plan is complete). Anything else is refused unless --force.",
 )
-@click.option("--seed", type=int, default=None, help="Seed of the planner (default: planner.seed of the task).")
-@click.option("--time-limit", type=float, default=None, help="Seconds of planning before giving up.")
 @click.option(
-    "--formats", default=None, help="Comma-separated: csv, fmu, modelica, c, plots (default: output.formats)."
+    "--force", is_flag=True, help="Replace the output folder whatever it holds (a file, a folder of other files)."
 )
-@click.option("--rate", type=float, default=None, help="Samples per second of the exported tables.")
+@_seed_option()
+@_time_limit_option()
+@click.option(
+    "--formats",
+    type=_Formats(),
+    default=None,
+    help=f"Files to write besides plan.json, comma-separated from {', '.join(OUTPUT_FORMATS)} (default: the "
+    "task's output.formats, else all).",
+)
+@click.option(
+    "--rate",
+    cls=_LazyHelpOption,
+    help_text=_rate_help,
+    type=_InRange(RATE, float, _rate_floor),
+    default=None,
+    metavar="HZ",
+)
 @click.option(
     "--record-times",
     is_flag=True,
@@ -145,17 +399,23 @@ class _Reporter:
 def build(
     task: str,
     out: str,
+    force: bool,
     seed: int | None,
     time_limit: float | None,
-    formats: str | None,
+    formats: tuple[str, ...] | None,
     rate: float | None,
     record_times: bool,
     quiet: bool,
 ) -> None:
-    """Compile a task file into a plan folder (CSV, FMU, Modelica table, C arrays, plots, plan.json)."""
-    from tcmpc.build import CertificateFailed, LintFailed, NoCertificate, NoPlanFound
+    """Compile a task file into a plan folder: trajectory.csv, an FMU, a Modelica table, C arrays, plots, plan.json.
+
+    Lint, plan, time law, certificate, export: the folder appears whole, and only for a trajectory that passed its
+    certificate; a failure or a Ctrl-C leaves the output folder as it was.
+    """
+    from tcmpc.build import CertificateFailed, LintFailed
     from tcmpc.build import build as run_build
 
+    ctx = click.get_current_context()
     reporter = _Reporter(quiet)
     try:
         result = run_build(
@@ -163,82 +423,105 @@ def build(
             out,
             seed=seed,
             time_limit=time_limit,
-            formats=tuple(f.strip() for f in formats.split(",")) if formats else None,
+            formats=formats,
             rate=rate,
             record_times=record_times,
+            force=force,
             log=reporter.log,
             progress=reporter.progress,
         )
-    except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
     except LintFailed as exc:
-        for d in exc.diagnostics:
-            click.echo(str(d), err=True)
+        reporter.stop()
+        _show_diagnostics(exc.diagnostics, exc.text)
         click.echo(f"tcmpc: {exc}; nothing was built", err=True)
-        sys.exit(EXIT_LINT)
-    except NoPlanFound as exc:
-        click.echo(f"tcmpc: {exc}", err=True)
-        sys.exit(EXIT_NO_PLAN)
+        ctx.exit(ExitCode.LINT)
     except CertificateFailed as exc:
+        reporter.stop()
         for failure in exc.certificate.failures:
             click.echo(f"tcmpc: certificate failed: {failure.message}", err=True)
-        sys.exit(EXIT_CERTIFICATE)
-    except NoCertificate as exc:
-        click.echo(f"tcmpc: no certificate, nothing exported: {exc}", err=True)
-        sys.exit(EXIT_CERTIFICATE)
+        if (
+            exc.rate is not None
+            and exc.rate < RATE.default
+            and any(f.requirement in _SAMPLE_CHECKS for f in exc.certificate.failures)
+        ):
+            click.echo(
+                f"tcmpc: these checks compare neighbouring samples, {1000 / exc.rate:.3g} ms apart at {exc.rate:g} "
+                f"Hz: a higher --rate resolves the trajectory better ({RATE.key} is {RATE.default:g} Hz unless set)",
+                err=True,
+            )
+        ctx.exit(ExitCode.CERTIFICATE)
     finally:
         reporter.stop()
     reporter.log(f"wrote {result.folder}/: plan.json, {', '.join(result.files)}")
 
 
-@cli.command()
+# --- verify --------------------------------------------------------------------------------------------------------
+
+
+@cli.command(epilog=_epilog("tcmpc verify plan/"))
 @click.argument("folder", type=click.Path(file_okay=False))
 def verify(folder: str) -> None:
-    """Re-run the certificate on an exported plan folder."""
+    """Re-run the certificate on a plan folder, from its files and the task copy in it (exit 4 if it fails)."""
     from tcmpc.build import verify_folder
 
-    try:
-        certificate, notes = verify_folder(folder)
-    except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+    certificate, notes = verify_folder(folder)
     for note in notes:
         click.echo(f"note: {note}")
     if not certificate.passed:
         for failure in certificate.failures:
             click.echo(f"certificate failed: {failure.message}")
-        sys.exit(EXIT_CERTIFICATE)
+        click.get_current_context().exit(ExitCode.CERTIFICATE)
     click.echo(
         f"certificate passed: {len(certificate.checks)} checks, task error {certificate.task_error_max.value:.2e} m, "
         f"clearance margin {certificate.clearance_min.value * 1000:.1f} mm, duration {certificate.duration:.3f} s"
     )
 
 
-@cli.command()
+# --- plan ----------------------------------------------------------------------------------------------------------
+
+
+def _linted_task(path: str, ignore: frozenset[str] = frozenset()):
+    """The task of a file that lints clean (but for codes in `ignore`); else its errors are shown and lint's exit."""
+    from tcmpc.lint.driver import lint_file
+
+    loaded, diagnostics = lint_file(path)
+    errors = [d for d in diagnostics if d.severity == "error" and d.code not in ignore]
+    if loaded is None or errors:
+        _show_diagnostics(errors or diagnostics, loaded.source.text if loaded else _read(path))
+        click.echo(f"tcmpc: {len(errors or diagnostics)} lint error(s) in {path}", err=True)
+        click.get_current_context().exit(ExitCode.LINT)
+    return loaded
+
+
+@cli.command(
+    epilog=_epilog(
+        "tcmpc plan examples/whiteboard_nonsmooth.yaml",
+        "tcmpc plan examples/whiteboard_smooth.yaml --method naive",
+    )
+)
 @click.argument("task", type=click.Path(dir_okay=False))
-@click.option("--seed", type=int, default=None, help="Seed of the planner (default: planner.seed of the task).")
+@_seed_option()
 @click.option(
     "--method",
     type=click.Choice(["kinematic", "dynamic", "naive"]),
     default=None,
-    help="Planner (default: planner.method of the task; naive is the pure pseudoinverse baseline).",
+    help="Planner: kinematic (first order), dynamic (state-time, torque limits while planning), naive (the pure "
+    "pseudoinverse baseline) (default: the task's planner.method, else dynamic for tasks with forces or moving "
+    "obstacles, kinematic otherwise and for cyclic tasks).",
 )
-@click.option("--time-limit", type=float, default=None, help="Seconds of planning before giving up.")
+@_time_limit_option()
 def plan(task: str, seed: int | None, method: str | None, time_limit: float | None) -> None:
-    """Run the planner alone and report what it found (no time law, no export)."""
-    from tcmpc.lint.driver import lint_file
+    """Run the planner alone and report what it found: per subproblem its tree, rejections and stops.
+
+    A cyclic task must bring the joints back to their start: a plan that misses it by more than the certificate's
+    closure tolerance is no plan (exit 3).
+    """
     from tcmpc.model.workcell import build_workcell
     from tcmpc.plan.driver import plan_task
     from tcmpc.plan.result import describe_rejections
-    from tcmpc.task.diagnostics import has_errors
+    from tcmpc.verify.certificate import CLOSURE_TOLERANCE
 
-    try:
-        loaded, diagnostics = lint_file(task)
-    except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
-    if loaded is None or has_errors(diagnostics):
-        for d in diagnostics:
-            click.echo(str(d), err=True)
-        sys.exit(EXIT_LINT)
+    loaded = _linted_task(task)
     cell = build_workcell(loaded)
     result = plan_task(cell, seed, method=method, time_limit=time_limit)
     for sub, r in zip(cell.subproblems, result.results):
@@ -257,18 +540,132 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
                 else (f" (the branch found had {int(r.state_time.rest[1:-1].sum())}; the path follows it forward)")
             )
             click.echo(f"  {stops} stop(s) on the way{found}")
+    found = result.ok
     if loaded.task.cyclic and result.ok:
-        click.echo(f"joint-space closure |q(T) - q(0)| = {result.closure:.3g} rad")
+        closure = result.closure
+        found = closure <= CLOSURE_TOLERANCE
+        click.echo(
+            f"joint-space closure |q(T) - q(0)| = {closure:.3g} rad"
+            + (
+                ""
+                if found
+                else f", more than the {CLOSURE_TOLERANCE:g} rad a cyclic task allows (the certificate's closure "
+                "tolerance): the joints do not come back to their start"
+            )
+        )
     click.echo(
-        f"{result.method} planner, seed {result.seed}: {'plan found' if result.ok else 'no plan'} in "
+        f"{result.method} planner, seed {result.seed}: {'plan found' if found else 'no plan'} in "
         f"{result.planning_time:.2f} s"
     )
-    sys.exit(EXIT_OK if result.ok else EXIT_NO_PLAN)
+    click.get_current_context().exit(ExitCode.OK if found else ExitCode.NO_PLAN)
 
 
-@cli.command()
+# --- ik ------------------------------------------------------------------------------------------------------------
+
+#: Lint codes `tcmpc ik` looks past: those about q_init (what it is for) and the rest of the path, not the start.
+_IK_IGNORES = frozenset(
+    {"TC103", "TC104", "TC302", "TC303", "TC304", "TC305", "TC306", "TC401", "TC402", "TC403", "HM001", "HM002"}
+)
+
+
+@cli.command(
+    epilog=_epilog(
+        "tcmpc ik examples/cyclic_circle.yaml",
+        "tcmpc ik task.yaml --s 0.25 --seed 4",
+    )
+)
+@click.argument("task", type=click.Path(dir_okay=False))
+@click.option(
+    "--s",
+    "s",
+    type=float,
+    default=None,
+    metavar="METRES",
+    help="Arc length along the path where the tip is put [m], from 0 to the path's length (default: 0, task.start).",
+)
+@_seed_option()
+def ik(task: str, s: float | None, seed: int | None) -> None:
+    """Print a start configuration for the task, as a `q_init:` line to paste under `robot:`.
+
+    The configuration puts the tool tip at task.start (or at --s), within the joint limits, collision-free with
+    the scene's clearance (moving obstacles at t = 0) and away from singularities; among the solutions from 64
+    random starts, the one farthest from its joint limits. Values are in the task's units (deg; m for prismatic
+    joints), one per active joint in model order (frozen joints are not part of q_init).
+    """
+    import numpy as np
+
+    from tcmpc.model.workcell import build_workcell
+
+    loaded = _linted_task(task, ignore=_IK_IGNORES)
+    cell = build_workcell(replace(loaded, robot=replace(loaded.robot, q_init=None)))
+    s = 0.0 if s is None else s
+    if not 0.0 <= s <= cell.path.length:
+        raise click.BadParameter(
+            f"{s:g} m is not on the path, which runs from s = 0 to {cell.path.length:.4f} m", param_hint="'--s'"
+        )
+    rng = np.random.default_rng(loaded.planner.seed if seed is None else seed)
+    q = _start_configuration(cell, s, rng)
+    where = "task.start" if s == 0.0 else f"s = {s:g} m"
+    if q is None:
+        click.echo(
+            f"tcmpc: no configuration within the joint limits puts the tool tip at {where} "
+            f"({', '.join(f'{x:g}' for x in cell.path(s))}) collision-free and away from singularities: move "
+            "task.start or the robot's base, or look at the obstacles around it",
+            err=True,
+        )
+        click.get_current_context().exit(ExitCode.NO_PLAN)
+    text, error = _pasteable(cell, q, s)
+    robot = cell.robot
+    click.echo(
+        f"# {' '.join(robot.active_joints)} [deg]: tool tip at {where} to {error:.1e} m, within the joint limits, "
+        f"clearance {cell.task.scene.clearance:g} m kept"
+    )
+    click.echo(f"q_init: [{text}]")
+
+
+def _start_configuration(cell, s: float, rng):
+    """A regular, collision-free IK solution with the tip at y_d(s) [rad], or None (as the planner finds one)."""
+    from tcmpc.model.ik import initial_configuration
+    from tcmpc.model.kinematics import Kinematics
+
+    kin = Kinematics(cell.robot)
+    segment = int(cell.path.segment_index(s))
+
+    def acceptable(q) -> bool:
+        sigma = kin.pseudoinverse(kin.tip_jacobian(q)[1])[1]
+        return not kin.singular(sigma) and cell.world.first_collision(q, segment, 0.0) is None
+
+    return initial_configuration(cell.robot, cell.path(s), rng, acceptable)
+
+
+def _pasteable(cell, q, s: float) -> tuple[str, float]:
+    """q in the task's units with as few decimals as keep it valid (tip within a tenth of lint's q_init tolerance,
+    limits, collisions), and its tip error [m]."""
+    import numpy as np
+
+    from tcmpc.constants import Q_INIT_TOLERANCE
+
+    robot = cell.robot
+    revolute = robot.revolute[robot.active_index]
+    values = np.where(revolute, np.degrees(q), q)
+    target = cell.path(s)
+    segment = int(cell.path.segment_index(s))
+    for decimals in (2, 3, 4, 6, 9):
+        rounded = np.round(values, decimals) + 0.0  # no "-0"
+        q_r = robot.to_model_units(rounded)
+        error = float(np.linalg.norm(robot.tip_position(q_r) - target))
+        inside = np.all(q_r >= robot.limits.lower) and np.all(q_r <= robot.limits.upper)
+        if error <= Q_INIT_TOLERANCE / 10 and inside and cell.world.first_collision(q_r, segment, 0.0) is None:
+            return ", ".join(f"{v:.{decimals}f}".rstrip("0").rstrip(".") for v in rounded), error
+    return ", ".join(repr(float(v)) for v in values), float(np.linalg.norm(robot.tip_position(q) - target))
+
+
+# --- schema --------------------------------------------------------------------------------------------------------
+
+
+@cli.command(epilog=_epilog("tcmpc schema > task.schema.json"))
 def schema() -> None:
-    """Print the task file's JSON Schema."""
+    """Print the task file's JSON Schema (what editors complete task files against)."""
     from tcmpc.task.schema import task_schema_text
 
     click.echo(task_schema_text(), nl=False)
@@ -277,20 +674,14 @@ def schema() -> None:
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the `tcmpc` console script."""
     try:
-        cli.main(args=argv, prog_name="tcmpc", standalone_mode=True)
-    except SystemExit:
-        raise
-    except KeyboardInterrupt:
+        code = cli.main(args=argv, prog_name="tcmpc", standalone_mode=False)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except (click.Abort, KeyboardInterrupt):  # before or after a command ran (its own are handled there)
         click.echo("tcmpc: interrupted", err=True)
-        sys.exit(130)
-    except Exception:  # a bug in tcmpc: say so, and how to report it
-        click.echo(traceback.format_exc(), err=True)
-        click.echo(
-            f"tcmpc {__version__}: internal error (this is a bug in tcmpc, not in your task file). Please "
-            f"report it at {REPORT_URL} with the task file and the text above.",
-            err=True,
-        )
-        sys.exit(EXIT_INTERNAL)
+        sys.exit(ExitCode.INTERRUPTED)
+    sys.exit(code if isinstance(code, int) else ExitCode.OK)
 
 
 if __name__ == "__main__":

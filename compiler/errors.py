@@ -42,3 +42,25 @@ class PathGeometryError(TcmpcError):
 
 class UsageError(TcmpcError):
     """The command line was used wrongly (a missing file, a bad option); exit status 2."""
+
+
+class OptionOutOfRange(UsageError):
+    """A command-line option (or a build argument) outside the range the task format allows for the same setting."""
+
+    def __init__(self, option: str, value: float, allowed: str) -> None:
+        self.option = option
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{option} {value:g} is out of range: {allowed}")
+
+
+class TargetRefused(UsageError):
+    """The build's target exists and is neither empty nor a plan folder tcmpc wrote; it is left as it is."""
+
+    def __init__(self, target: str, reason: str) -> None:
+        self.target = target
+        self.reason = reason
+        super().__init__(
+            f"{target}: {reason}; tcmpc writes only into a missing or empty folder or replaces a plan folder it "
+            f"wrote. Choose another output folder, or pass --force to replace it (everything in it is deleted)"
+        )

@@ -1,52 +1,142 @@
-"""`tcmpc lint --explain`: what the compiler understood of a task: segments, transition points, subproblems."""
+"""`tcmpc lint --explain`: what the compiler understood of a task: segments, transition points, subproblems.
+
+`explanation` gives it as data (for `--format json`), `explain` as text. A task with lint errors is explained as
+far as it could be built: without a path, only why; without a usable scene, the segments and subproblems only.
+"""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from tcmpc.model.forces import ForceProfile
 from tcmpc.model.split import split
 
 from .context import LintContext
 
 
-def explain(context: LintContext) -> str:
-    """A plain-text account of the task's path, transitions and subproblems (empty if the path is invalid)."""
-    task, path, junctions = context.task, context.path, context.junctions
-    if path is None or junctions is None:
-        return ""
-    forces: ForceProfile = context.forces
-    out = [f"task {task.title}: path of {len(path.segments)} segment(s), {path.length:.4f} m"]
-    out.append("segments:")
+def explanation(context: LintContext) -> dict[str, Any]:
+    """What the compiler understood of the task: lengths in m, forces in N, angles in deg.
+
+    `segments`, `transitions`, `corners` and `subproblems` are None where they could not be worked out, and
+    `not_explained` says why.
+    """
+    task, path = context.task, context.path
+    out: dict[str, Any] = {
+        "task": task.title,
+        "length": None,
+        "segments": None,
+        "transitions": None,
+        "corners": None,
+        "subproblems": None,
+        "not_explained": [],
+    }
+    if path is None:
+        reason = context.path_error or "the path has errors"
+        out["not_explained"].append(f"the path could not be built: {reason}")
+        return out
+    out["length"] = path.length
+    forces = context.forces
+    segments = []
     for i, (segment, geometry) in enumerate(zip(task.task.path, path.segments)):
-        a, b = path.offsets[i], path.offsets[i + 1]
-        s = np.linspace(a, b, 201)
-        peak = float(forces.magnitude(s, np.full(s.shape, i)).max())
-        contact = f"contact {segment.contact}" if segment.contact else "free"
-        force = f", force up to {peak:g} N" if peak > 0 else ""
-        stop = ", stop at end" if segment.stop else ""
+        a, b = float(path.offsets[i]), float(path.offsets[i + 1])
+        peak = None
+        if forces is not None:
+            s = np.linspace(a, b, 201)
+            peak = float(forces.magnitude(s, np.full(s.shape, i)).max())
+        segments.append(
+            {
+                "index": i + 1,
+                "kind": segment.kind,
+                "s_start": a,
+                "s_end": b,
+                "length": float(geometry.length),
+                "contact": segment.contact,
+                "force_max": peak,
+                "stop": bool(segment.stop),
+            }
+        )
+    out["segments"] = segments
+    out["subproblems"] = [
+        {
+            "index": sp.index + 1,
+            "segments": [sp.first + 1, sp.last + 1],
+            "s_start": float(sp.s_start),
+            "s_end": float(sp.s_end),
+        }
+        for sp in split(task, path)
+    ]
+    junctions = context.junctions
+    if junctions is None:
+        out["not_explained"].append("the transition points need a valid scene (see the scene's errors)")
+        return out
+    out["transitions"] = [
+        {
+            "s": float(j.s),
+            "after_segment": j.index + 1,
+            "smooth": bool(j.smooth),
+            "kind": j.transition,
+            "contact_in": j.contact_in,
+            "contact_out": j.contact_out,
+            "stop": bool(j.stop),
+            "force": float(j.transition_force),
+            "tangent_offset": float(j.tangent_offset),
+        }
+        for j in junctions
+        if j.transition
+    ]
+    out["corners"] = [
+        {
+            "s": float(j.s),
+            "after_segment": j.index + 1,
+            "angle": float(np.degrees(j.corner_angle)),
+            "stop": bool(j.stop),
+        }
+        for j in junctions
+        if j.corner and not j.transition
+    ]
+    return out
+
+
+def explain(context: LintContext) -> str:
+    """A plain-text account of the task's path, transitions and subproblems, as far as they could be built."""
+    return render(explanation(context))
+
+
+def render(facts: dict[str, Any]) -> str:
+    """The text of an `explanation`."""
+    if facts["segments"] is None:
+        return "\n".join(f"task {facts['task']}: {reason}" for reason in facts["not_explained"])
+    out = [f"task {facts['task']}: path of {len(facts['segments'])} segment(s), {facts['length']:.4f} m"]
+    out.append("segments:")
+    for seg in facts["segments"]:
+        contact = f"contact {seg['contact']}" if seg["contact"] else "free"
+        force = f", force up to {seg['force_max']:g} N" if seg["force_max"] else ""
+        stop = ", stop at end" if seg["stop"] else ""
         out.append(
-            f"  {i + 1}. {segment.kind:<6} s {a:.4f} .. {b:.4f} m ({geometry.length:.4f} m), {contact}{force}{stop}"
+            f"  {seg['index']}. {seg['kind']:<6} s {seg['s_start']:.4f} .. {seg['s_end']:.4f} m "
+            f"({seg['length']:.4f} m), {contact}{force}{stop}"
         )
     out.append("transition points:")
-    transitions = [j for j in junctions if j.transition]
-    if not transitions:
+    if facts["transitions"] is None:
+        out.append("  not worked out: " + "; ".join(facts["not_explained"]))
+    elif not facts["transitions"]:
         out.append("  none")
-    for j in transitions:
-        kind = "smooth" if j.smooth else "nonsmooth"
-        crossing = "at rest (stop)" if j.stop else "at speed"
-        surfaces = " -> ".join(c or "free" for c in (j.contact_in, j.contact_out))
+    for j in facts["transitions"] or ():
+        kind = "smooth" if j["smooth"] else "nonsmooth"
+        crossing = "at rest (stop)" if j["stop"] else "at speed"
+        surfaces = " -> ".join(c or "free" for c in (j["contact_in"], j["contact_out"]))
         out.append(
-            f"  s = {j.s:.4f} m after segment {j.index + 1}: {kind}, {j.transition} contact ({surfaces}), "
-            f"crossed {crossing}, force {j.transition_force:g} N, tangent offset {j.tangent_offset:.2g}"
+            f"  s = {j['s']:.4f} m after segment {j['after_segment']}: {kind}, {j['kind']} contact ({surfaces}), "
+            f"crossed {crossing}, force {j['force']:g} N, tangent offset {j['tangent_offset']:.2g}"
         )
-    corners = [j for j in junctions if j.corner and not j.transition]
-    for j in corners:
+    for j in facts["corners"] or ():
         out.append(
-            f"  s = {j.s:.4f} m after segment {j.index + 1}: corner of {np.degrees(j.corner_angle):.3g} deg"
-            f"{' (stop)' if j.stop else ''}"
+            f"  s = {j['s']:.4f} m after segment {j['after_segment']}: corner of {j['angle']:.3g} deg"
+            f"{' (stop)' if j['stop'] else ''}"
         )
     out.append("subproblems (each starts and ends at rest):")
-    for sp in split(task, path):
-        out.append(f"  {sp.index + 1}. segments {sp.first + 1}..{sp.last + 1}, s {sp.s_start:.4f} .. {sp.s_end:.4f} m")
+    for sp in facts["subproblems"]:
+        first, last = sp["segments"]
+        out.append(f"  {sp['index']}. segments {first}..{last}, s {sp['s_start']:.4f} .. {sp['s_end']:.4f} m")
     return "\n".join(out)

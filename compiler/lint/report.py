@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 from tcmpc.task.diagnostics import Diagnostic
 
@@ -27,24 +27,31 @@ def full(d: Diagnostic, text: str | None) -> str:
     return "\n".join(lines)
 
 
-def as_json(diagnostics: Iterable[Diagnostic]) -> str:
-    records = []
-    for d in diagnostics:
-        record = {
-            "code": d.code,
-            "name": d.name,
-            "severity": d.severity,
-            "message": d.message,
-            "file": d.file,
-            "line": d.line,
-            "column": d.column,
-            "end_line": d.end_line,
-            "end_column": d.end_column,
-        }
-        if d.hint:
-            record["hint"] = d.hint
-        records.append(record)
-    return json.dumps(records, indent=2)
+def record(d: Diagnostic) -> dict:
+    """A diagnostic as a JSON object (the `hint` only when it has one)."""
+    out = {
+        "code": d.code,
+        "name": d.name,
+        "severity": d.severity,
+        "message": d.message,
+        "file": d.file,
+        "line": d.line,
+        "column": d.column,
+        "end_line": d.end_line,
+        "end_column": d.end_column,
+    }
+    if d.hint:
+        out["hint"] = d.hint
+    return out
+
+
+def as_json(diagnostics: Iterable[Diagnostic], explained: Mapping[str, dict | None] | None = None) -> str:
+    """The diagnostics as a JSON list; with `explained` (file -> explanation, None where the file did not load),
+    an object {"diagnostics": [...], "explain": {file: explanation}}."""
+    records = [record(d) for d in diagnostics]
+    if explained is None:
+        return json.dumps(records, indent=2)
+    return json.dumps({"diagnostics": records, "explain": dict(explained)}, indent=2)
 
 
 def _escape_github(text: str, property_: bool = False) -> str:
