@@ -152,3 +152,100 @@ def test_build_options(tmp_path):
     assert "#define TCMPC_PERIOD_US (2000u)" in (out / "plan.h").read_text()
     bad = run("build", EXAMPLES / "whiteboard_smooth.yaml", "-o", tmp_path / "x", "--formats", "csv,pdf")
     assert bad.exit_code == 2 and "pdf" in bad.output
+
+
+# --- the target folder: only an empty folder or a plan folder is replaced without --force ---------------------------
+
+
+def test_a_folder_with_a_foreign_file_is_refused_and_the_file_kept(tmp_path):
+    out = tmp_path / "userdir"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    result = run("build", EXAMPLES / "whiteboard_smooth.yaml", "-o", out)
+    assert result.exit_code == 2
+    assert "--force" in result.output and "notes.txt" in result.output
+    assert [p.name for p in out.iterdir()] == ["notes.txt"] and (out / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["userdir"]
+
+
+def test_a_file_as_target_is_refused(tmp_path):
+    out = tmp_path / "plan"
+    out.write_text("not a folder")
+    result = run("build", EXAMPLES / "whiteboard_smooth.yaml", "-o", out)
+    assert result.exit_code == 2 and "is a file" in result.output and "--force" in result.output
+    assert out.read_text() == "not a folder"
+
+
+def test_a_plan_folder_with_a_file_of_its_own_is_refused(tmp_path):
+    from tcmpc.manifest import FORMAT
+
+    out = tmp_path / "plan"
+    out.mkdir()
+    (out / "plan.json").write_text(json.dumps({"format": FORMAT, "tcmpc": "0.1.0", "files": {"trajectory.csv": {}}}))
+    (out / "trajectory.csv").write_text("")
+    (out / "analysis.ipynb").write_text("{}")
+    result = run("build", EXAMPLES / "whiteboard_smooth.yaml", "-o", out)
+    assert result.exit_code == 2 and "analysis.ipynb" in result.output and "trajectory.csv" not in result.output
+
+
+def test_what_the_target_is(tmp_path):
+    from tcmpc.build import TargetKind, inspect_target
+    from tcmpc.manifest import FORMAT
+
+    assert inspect_target(tmp_path / "missing") == (TargetKind.MISSING, [])
+    (tmp_path / "empty").mkdir()
+    assert inspect_target(tmp_path / "empty") == (TargetKind.EMPTY, [])
+    plan = tmp_path / "plan"
+    (plan / "plots").mkdir(parents=True)
+    files = {"trajectory.csv": {}, "plots/torques.png": {}}
+    (plan / "plan.json").write_text(json.dumps({"format": FORMAT, "tcmpc": "0.1.0", "files": files}))
+    for name in ("task.yaml", "trajectory.csv", "plots/torques.png"):
+        (plan / name).write_text("")
+    assert inspect_target(plan) == (TargetKind.PLAN, [])
+    (plan / "plots" / "mine.png").write_text("")
+    assert inspect_target(plan) == (TargetKind.FOREIGN, ["plots/mine.png"])
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "plan.json").write_text('{"format": 1}')  # not a tcmpc manifest: no `tcmpc` field
+    assert inspect_target(other) == (TargetKind.FOREIGN, ["plan.json"])
+
+
+@pytest.mark.slow
+def test_force_replaces_a_folder_of_other_files(tmp_path):
+    out = tmp_path / "userdir"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    result = run("build", EXAMPLES / "whiteboard_smooth.yaml", "-o", out, "--formats", "csv", "--force", "--quiet")
+    assert result.exit_code == 0, result.output
+    assert set(digests(out)) == {"plan.json", "task.yaml", "trajectory.csv"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["userdir"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stage", ["planning", "time law"])
+def test_sigint_exits_130_and_leaves_no_partial_folder(tmp_path, stage):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "plan"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "tcmpc", "build", str(EXAMPLES / "whiteboard_smooth.yaml"), "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    started = "subproblem(s)" if stage == "planning" else "planned in"
+    for line in child.stdout:
+        if started in line:
+            break
+    if stage == "planning":
+        time.sleep(1.0)  # inside the planner's search
+    child.send_signal(signal.SIGINT)
+    rest = child.stdout.read()
+    assert child.wait(timeout=120) == 130, rest
+    assert "interrupted" in rest and "Traceback" not in rest
+    assert list(tmp_path.iterdir()) == []

@@ -7,9 +7,10 @@ import os
 import subprocess
 import sys
 
+import click
 import pytest
 from click.testing import CliRunner
-from conftest import EXAMPLES, ROOT, TASKS
+from conftest import EXAMPLES, ROOT, TASKS, task_variant
 
 from tcmpc.cli import cli
 
@@ -113,3 +114,225 @@ def test_plan_reports_each_subproblem_and_its_stops():
     # the first subproblem's branch stops to reconfigure before the lamp; its shortcut does not
     assert stops[0].strip().startswith("0 stop(s)") and "the path follows it forward" in stops[0]
     assert lines[-1].startswith("dynamic planner, seed 0: plan found")
+
+
+# --- options: the task format's ranges, exit 2 naming the option ----------------------------------------------------
+
+SMOOTH = EXAMPLES / "whiteboard_smooth.yaml"
+
+
+@pytest.mark.parametrize("rate", ["-5", "0", "20000", "nan", "fast"])
+def test_a_rate_outside_the_schema_range_is_a_usage_error_naming_the_option(tmp_path, rate):
+    from tcmpc.options import RATE
+
+    result = run("build", str(SMOOTH), "-o", str(tmp_path / "plan"), "--rate", rate)
+    assert result.exit_code == 2
+    assert "'--rate'" in result.output and rate in result.output
+    if rate not in ("nan", "fast"):
+        assert RATE.describe() in result.output  # the range as the task model declares it
+    assert not (tmp_path / "plan").exists()
+
+
+def test_a_rate_the_time_law_cannot_be_sampled_at_is_refused_before_planning(tmp_path):
+    from tcmpc.build import MIN_RATE
+
+    result = run("build", str(SMOOTH), "-o", str(tmp_path / "plan"), "--rate", "30")
+    assert result.exit_code == 2
+    assert "'--rate'" in result.output and f"{MIN_RATE:g} Hz" in result.output and "ramp" in result.output
+    assert "planned" not in result.output
+
+
+@pytest.mark.parametrize(
+    ("command", "option", "value"),
+    [
+        ("build", "--time-limit", "0"),
+        ("build", "--time-limit", "-1"),
+        ("build", "--seed", "-1"),
+        ("build", "--seed", "1.5"),
+        ("build", "--formats", "csv,pdf"),
+        ("build", "--formats", ","),
+        ("plan", "--time-limit", "inf"),
+        ("plan", "--seed", "-3"),
+        ("ik", "--seed", "-3"),
+    ],
+)
+def test_every_option_is_checked_and_named(tmp_path, command, option, value):
+    args = [command, str(SMOOTH), option, value] + (["-o", str(tmp_path / "plan")] if command == "build" else [])
+    result = run(*args)
+    assert result.exit_code == 2
+    assert f"'{option}'" in result.output
+
+
+def test_ik_refuses_an_s_off_the_path():
+    result = run("ik", str(SMOOTH), "--s", "5")
+    assert result.exit_code == 2 and "'--s'" in result.output and "1.0354 m" in result.output
+
+
+# --- no traceback: tcmpc's own errors, Ctrl-C, internal errors -------------------------------------------------------
+
+
+def base_in_box(tmp_path):
+    """The minimal task without q_init, its robot base inside a crate: no start configuration exists."""
+    return task_variant(
+        TASKS / "good_minimal.yaml",
+        tmp_path,
+        {
+            "  q_init: [-17.57, -12.77, -16.05, 83.3, -5.78, -62.14]\n": "",
+            "  obstacles:\n": "  obstacles:\n    - {name: crate, box: [0.5, 0.5, 0.5], pose: {xyz: [0, 0, 0.2]}}\n",
+        },
+        "base_in_box.yaml",
+    )
+
+
+@pytest.mark.parametrize("command", ["plan", "ik"])
+def test_a_base_inside_an_obstacle_exits_3_without_a_traceback(tmp_path, command):
+    done = subprocess.run(
+        [sys.executable, "-m", "tcmpc", command, str(base_in_box(tmp_path))],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+        timeout=300,
+    )
+    assert done.returncode == 3, done.stderr
+    assert "Traceback" not in done.stdout + done.stderr and "internal error" not in done.stderr
+    assert "task.start" in done.stderr
+
+
+def test_ctrl_c_in_a_stage_exits_130_and_leaves_no_folder(tmp_path, monkeypatch):
+    from tcmpc import build as build_module
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(build_module, "plan_task", interrupted)
+    out = tmp_path / "plan"
+    result = run("build", str(SMOOTH), "-o", str(out))
+    assert result.exit_code == 130 and "interrupted" in result.output
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_internal_error_exits_101_with_a_one_line_summary_and_a_traceback_file(tmp_path, monkeypatch):
+    import tempfile
+
+    import tcmpc.task.schema
+
+    def broken():
+        raise RuntimeError("a deliberate fault")
+
+    monkeypatch.setattr(tcmpc.task.schema, "task_schema_text", broken)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    result = run("schema")
+    assert result.exit_code == 101
+    [line] = result.output.splitlines()
+    assert "internal error in `tcmpc schema`" in line and "RuntimeError: a deliberate fault" in line
+    assert "http" not in line and "Traceback" not in line
+    [written] = tmp_path.glob("tcmpc-schema-*.txt")
+    assert str(written) in line
+    text = written.read_text()
+    assert "Traceback" in text and "a deliberate fault" in text and "tcmpc " in text
+
+
+# --- help: options with defaults and units, the exit codes, an example ---------------------------------------------
+
+
+@pytest.mark.parametrize("command", ["lint", "build", "verify", "plan", "ik", "schema"])
+def test_every_command_help_lists_the_exit_codes_and_an_example(command):
+    from tcmpc.cli import EXIT_MEANINGS
+
+    result = run(command, "--help")
+    assert result.exit_code == 0
+    text = " ".join(result.output.split())
+    for code, meaning in EXIT_MEANINGS.items():
+        assert f"{int(code)} {' '.join(meaning.split())}" in text
+    assert f"Examples: tcmpc {command}" in text
+
+
+def test_build_help_gives_defaults_and_units():
+    text = " ".join(run("build", "--help").output.split())
+    assert "[Hz]" in text and "else 1000 Hz" in text and "[s]" in text and "else 60 s" in text
+    assert "--force" in text
+
+
+# --- --explain in every format, and for files with errors -----------------------------------------------------------
+
+
+def test_explain_in_json_is_an_object_per_file():
+    bad = TASKS / "bad" / "TC001_yaml_syntax.yaml"
+    result = run("lint", "--explain", "--format", "json", str(SMOOTH), str(bad))
+    assert result.exit_code == 1
+    out = json.loads(result.output)
+    assert {d["file"] for d in out["diagnostics"]} == {str(bad)}
+    smooth = out["explain"][str(SMOOTH)]
+    assert [s["kind"] for s in smooth["segments"]] == ["arc", "line", "arc"]
+    assert [t["kind"] for t in smooth["transitions"]] == ["make", "break"]
+    assert len(smooth["subproblems"]) == 1 and smooth["not_explained"] == []
+    assert out["explain"][str(bad)] is None  # the file does not load: nothing to explain
+
+
+def test_explain_on_a_file_with_errors_tells_what_could_be_built():
+    scene_error = run("lint", "--explain", "--format", "concise", str(TASKS / "bad" / "TC201_bad_geometry.yaml"))
+    assert scene_error.exit_code == 1
+    assert "segments:" in scene_error.output and "subproblems (each starts and ends at rest):" in scene_error.output
+    assert "transition points:\n  not worked out" in scene_error.output
+    path_error = run("lint", "--explain", str(TASKS / "bad" / "TC301_degenerate_segment.yaml"))
+    assert path_error.exit_code == 1 and "the path could not be built: segment 1" in path_error.output
+
+
+def test_build_shows_lint_errors_with_their_source_and_hint(tmp_path):
+    result = run("build", str(BAD), "-o", str(tmp_path / "plan"))
+    assert result.exit_code == 1
+    assert "TC104" in result.output and "8 |   q_init:" in result.output and "= help: correct q_init" in result.output
+
+
+# --- slow: planning ------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_the_naive_planner_on_a_cyclic_task_reports_the_closure_it_misses():
+    from tcmpc.verify.certificate import CLOSURE_TOLERANCE
+
+    result = run("plan", str(EXAMPLES / "cyclic_circle.yaml"), "--method", "naive")
+    assert result.exit_code == 3, result.output
+    [line] = [line for line in result.output.splitlines() if line.startswith("joint-space closure")]
+    closure = float(line.split("= ")[1].split(" rad")[0])
+    assert closure > CLOSURE_TOLERANCE and f"{CLOSURE_TOLERANCE:g} rad" in line
+    assert result.output.splitlines()[-1].startswith("naive planner, seed 0: no plan")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", sorted(EXAMPLES.glob("*.yaml")), ids=lambda p: p.stem)
+def test_ik_output_pasted_as_q_init_lints_clean(example, tmp_path):
+    result = run("ik", str(example))
+    assert result.exit_code == 0, result.output
+    comment, line = result.output.splitlines()
+    assert comment.startswith("# A1 A2 E1 A3 A4 A5 [deg]") and line.startswith("q_init: [")
+    text = example.read_text()
+    if "  q_init:" in text:
+        text = "\n".join(f"  {line}" if row.startswith("  q_init:") else row for row in text.splitlines()) + "\n"
+    else:
+        text = text.replace("  frozen: {A6: 0}\n", f"  frozen: {{A6: 0}}\n  {line}\n", 1)
+    pasted = tmp_path / example.name
+    pasted.write_text(text)
+    linted = run("lint", "--format", "concise", str(pasted))
+    assert linted.exit_code == 0, linted.output
+    assert "TC104" not in linted.output
+
+
+@pytest.mark.parametrize("document", ["README.md", "docs/cli.md"])
+def test_the_documents_list_the_exit_codes_of_the_command_line(document):
+    from tcmpc.cli import EXIT_MEANINGS
+
+    text = (ROOT / document).read_text()
+    rows = [f"| {int(code)} | {meaning} |" for code, meaning in EXIT_MEANINGS.items()]
+    table = "| code | meaning |\n| --- | --- |\n" + "\n".join(rows) + "\n"
+    assert table in text
+    assert "docs/cli.md" in text or document == "docs/cli.md"
+
+
+def test_every_command_is_documented():
+    text = (ROOT / "docs" / "cli.md").read_text()
+    for name, command in cli.commands.items():
+        assert f"## `tcmpc {name}" in text
+        for param in command.params:
+            if isinstance(param, click.Option) and param.name != "help":
+                assert any(f"`{opt}" in text for opt in param.opts), (name, param.opts)
