@@ -1,9 +1,9 @@
 """`tcmpc build`: lint, split, plan, time law, join, verify, export; the plan folder appears whole or not at all.
 
-The folder is written beside its target under a temporary name and moved into place last: a failure (or Ctrl-C)
-leaves an earlier plan untouched. The same task and seed give byte-identical files (no timestamps, no absolute
-paths; wall-clock planning times only with `record_times`).
-"""
+The target must be missing, an empty folder or a plan folder tcmpc wrote (anything else only with `force`). The
+folder is written beside it under a temporary name and moved into place last: a failure (or Ctrl-C) leaves an
+earlier plan untouched and no partial folder behind. The same task and seed give byte-identical files (no
+timestamps, no absolute paths; wall-clock planning times only with `record_times`)."""
 
 from __future__ import annotations
 

@@ -235,7 +235,11 @@ def _show_diagnostics(diagnostics: Iterable, text: str | None) -> None:
         click.echo(report.full(d, text), err=True)
 
 
-@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 120})
+@click.group(
+    cls=_Group,
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 120},
+    epilog=_epilog("tcmpc lint task.yaml", "tcmpc build task.yaml -o plan/", "tcmpc verify plan/"),
+)
 @click.version_option(__version__, prog_name="tcmpc")
 def cli() -> None:
     """tcmpc: compile motion-force task files into verified joint trajectories.

@@ -249,3 +249,14 @@ def test_sigint_exits_130_and_leaves_no_partial_folder(tmp_path, stage):
     assert child.wait(timeout=120) == 130, rest
     assert "interrupted" in rest and "Traceback" not in rest
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_task_rate_too_low_for_the_time_law_is_refused_before_planning(tmp_path):
+    from tcmpc.build import MIN_RATE
+
+    task = task_variant(EXAMPLES / "cyclic_circle.yaml", tmp_path, {"output:\n  rate: 1000": "output:\n  rate: 30"})
+    out = tmp_path / "plan"
+    result = run("build", task, "-o", out)
+    assert result.exit_code == 2
+    assert "output.rate 30" in result.output and f"{MIN_RATE:g} Hz" in result.output
+    assert "planned" not in result.output and not out.exists()
