@@ -94,6 +94,7 @@ class _Command(click.Command):
     """A command whose errors end in a message and an exit code of EXIT_MEANINGS, never in a traceback."""
 
     def invoke(self, ctx: click.Context):
+        name = self.name or "tcmpc"
         try:
             return super().invoke(ctx)
         except (click.exceptions.Exit, click.ClickException, click.Abort):
@@ -102,15 +103,16 @@ class _Command(click.Command):
             raise click.UsageError(str(exc), ctx) from None
         except TcmpcError as exc:
             click.echo(f"tcmpc: {exc}", err=True)
-            ctx.exit(_exit_code(exc, self.name))
+            ctx.exit(_exit_code(exc, name))
         except KeyboardInterrupt:
-            click.echo("tcmpc: interrupted; nothing was written (an existing plan folder is untouched)", err=True)
+            left = "; no partial plan folder is left (an older plan stays until a new one is complete)"
+            click.echo(f"tcmpc: interrupted{left if name == 'build' else ''}", err=True)
             ctx.exit(ExitCode.INTERRUPTED)
         except Exception as exc:  # a bug in tcmpc: one line here, the traceback in a file
-            path = _write_traceback(self.name, ctx.params)
+            path = _write_traceback(name, ctx.params)
             where = f"the traceback is in {path}" if path else "the traceback follows\n" + traceback.format_exc()
             click.echo(
-                f"tcmpc {__version__}: internal error in `tcmpc {self.name}`: {type(exc).__name__}: {exc}; {where}",
+                f"tcmpc {__version__}: internal error in `tcmpc {name}`: {type(exc).__name__}: {exc}; {where}",
                 err=True,
             )
             ctx.exit(ExitCode.INTERNAL)
