@@ -336,3 +336,11 @@ def test_every_command_is_documented():
         for param in command.params:
             if isinstance(param, click.Option) and param.name != "help":
                 assert any(f"`{opt}" in text for opt in param.opts), (name, param.opts)
+
+
+def test_explain_with_the_github_format_follows_the_annotations():
+    result = run("lint", "--explain", "--format", "github", str(BAD))
+    assert result.exit_code == 1
+    lines = result.output.splitlines()
+    assert lines[0].startswith("::error ") and "TC104" in lines[0]
+    assert lines[1].startswith("task TC104_q_init_mismatch: path of 2 segment(s)")
