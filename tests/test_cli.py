@@ -344,3 +344,20 @@ def test_explain_with_the_github_format_follows_the_annotations():
     lines = result.output.splitlines()
     assert lines[0].startswith("::error ") and "TC104" in lines[0]
     assert lines[1].startswith("task TC104_q_init_mismatch: path of 2 segment(s)")
+
+
+def test_ik_prints_the_start_configuration_the_planner_uses_without_q_init():
+    import numpy as np
+
+    from tcmpc.model.workcell import build_workcell, start_configuration
+    from tcmpc.task.loader import load_task
+
+    example = EXAMPLES / "cyclic_circle.yaml"  # a task without q_init
+    task, _ = load_task(example)
+    cell = build_workcell(task)
+    q = start_configuration(cell, np.random.default_rng(task.planner.seed))
+    result = run("ik", str(example))
+    assert result.exit_code == 0, result.output
+    printed = [float(v) for v in result.output.splitlines()[1].removeprefix("q_init: [").rstrip("]").split(",")]
+    assert np.allclose(printed, np.degrees(q), atol=0.005, rtol=0)
+    assert result.output.splitlines()[0].startswith(f"# {' '.join(cell.robot.active_joints)} [deg]")
