@@ -111,8 +111,10 @@ class _Command(click.Command):
         except Exception as exc:  # a bug in tcmpc: one line here, the traceback in a file
             path = _write_traceback(name, ctx.params)
             where = f"the traceback is in {path}" if path else "the traceback follows\n" + traceback.format_exc()
+            summary = " ".join(str(exc).split())  # one line, however the exception words it
+            summary = summary if len(summary) <= 200 else summary[:200] + " ..."
             click.echo(
-                f"tcmpc {__version__}: internal error in `tcmpc {name}`: {type(exc).__name__}: {exc}; {where}",
+                f"tcmpc {__version__}: internal error in `tcmpc {name}`: {type(exc).__name__}: {summary}; {where}",
                 err=True,
             )
             ctx.exit(ExitCode.INTERNAL)

@@ -217,7 +217,7 @@ def test_an_internal_error_exits_101_with_a_one_line_summary_and_a_traceback_fil
     import tcmpc.task.schema
 
     def broken():
-        raise RuntimeError("a deliberate fault")
+        raise RuntimeError("a deliberate\nfault")
 
     monkeypatch.setattr(tcmpc.task.schema, "task_schema_text", broken)
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
@@ -229,7 +229,7 @@ def test_an_internal_error_exits_101_with_a_one_line_summary_and_a_traceback_fil
     [written] = tmp_path.glob("tcmpc-schema-*.txt")
     assert str(written) in line
     text = written.read_text()
-    assert "Traceback" in text and "a deliberate fault" in text and "tcmpc " in text
+    assert "Traceback" in text and "a deliberate\nfault" in text and "tcmpc " in text
 
 
 # --- help: options with defaults and units, the exit codes, an example ---------------------------------------------
