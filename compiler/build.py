@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tcmpc.errors import OptionOutOfRange, TargetRefused, TcmpcError, UsageError
+from tcmpc.join import join
 from tcmpc.lint.driver import lint_file
 from tcmpc.manifest import FILE as MANIFEST
 from tcmpc.manifest import FORMAT, TASK_COPY, manifest, sha256, write_manifest
@@ -30,6 +31,7 @@ from tcmpc.task.model import OUTPUT_FORMATS, Task
 from tcmpc.timelaw.law import TimedTask, time_task
 from tcmpc.timelaw.piece import MAX_FILTER_WIDTH
 from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
 
 
@@ -67,6 +69,7 @@ class BuildResult:
     cell: Workcell
     plan: TaskPlan
     timed: TimedTask
+    trajectory: Trajectory
     certificate: Certificate
     files: tuple[str, ...]
     planning_time: float
@@ -79,6 +82,7 @@ def export(
     cell: Workcell,
     plan: TaskPlan,
     timed: TimedTask,
+    tr: Trajectory,
     certificate: Certificate,
     folder: Path,
     formats: tuple[str, ...],
@@ -91,9 +95,10 @@ def export(
     from tcmpc.backends.fmu import write_fmu
     from tcmpc.backends.modelica import write_modelica
     from tcmpc.backends.plots import write_plots
+    from tcmpc.backends.replay import write_replay
+    from tcmpc.backends.ros2 import write_ros2
     from tcmpc.backends.table import columns
 
-    tr = timed.trajectory
     written: list[str] = []
     (folder / TASK_COPY).write_bytes(task_text)
     if cell.task.robot.urdf is not None:
@@ -118,8 +123,12 @@ def export(
             velocity_limits=robot.full_limits.velocity,
             title=cell.task.title,
         )
+    if "ros2" in formats:
+        written += write_ros2(tr, folder)
+    if "replay" in formats:
+        written += write_replay(cell, tr, folder)
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
-    content = manifest(cell, plan, timed, certificate, columns(tr), files, sha256_text(task_text), planning_time)
+    content = manifest(cell, plan, timed, tr, certificate, columns(tr), files, sha256_text(task_text), planning_time)
     write_manifest(folder, content)
     return written
 
@@ -289,6 +298,10 @@ def _chosen_formats(formats: tuple[str, ...] | None, task: Task) -> tuple[str, .
     unknown = [f for f in chosen if f not in OUTPUT_FORMATS]
     if unknown:
         raise UsageError(f"unknown format(s) {', '.join(unknown)} (known: {', '.join(OUTPUT_FORMATS)})")
+    if "ros2" in chosen:
+        from tcmpc.backends.ros2 import require_rosbags
+
+        require_rosbags()
     return chosen
 
 
@@ -296,6 +309,7 @@ def _write_folder(
     cell: Workcell,
     plan: TaskPlan,
     timed: TimedTask,
+    trajectory: Trajectory,
     certificate: Certificate,
     out: Path,
     formats: tuple[str, ...],
@@ -313,7 +327,7 @@ def _write_folder(
         raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
     try:
         task_text = Path(task_path).read_bytes()
-        written = export(cell, plan, timed, certificate, staging, formats, task_text, planning_time)
+        written = export(cell, plan, timed, trajectory, certificate, staging, formats, task_text, planning_time)
         _replace_folder(staging, out)
     except OSError as exc:
         with _signals_deferred():
@@ -384,21 +398,22 @@ def build(
         timed = time_task(cell, plan, rate=rate)
     except TimeLawInfeasible as exc:
         raise NoPlanFound(f"no feasible timing of the planned path: {exc}") from None
+    trajectory = join(timed, cell.robot)
     log(f"time law: {timed.duration:.3f} s (time-optimal {timed.time_optimal_duration:.3f} s)")
     try:
-        certificate = certify(cell, timed.trajectory)
+        certificate = certify(cell, trajectory)
     except CertificateUnsupported as exc:
         raise NoCertificate(str(exc)) from None
     if not certificate.passed:
-        raise CertificateFailed(certificate, timed.trajectory.rate)
+        raise CertificateFailed(certificate, trajectory.rate)
     log(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
     written = _write_folder(
-        cell, plan, timed, certificate, out, formats, task_path, planning_time if record_times else None
+        cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )
-    return BuildResult(out, cell, plan, timed, certificate, tuple(written), planning_time)
+    return BuildResult(out, cell, plan, timed, trajectory, certificate, tuple(written), planning_time)
 
 
 def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:

@@ -24,7 +24,7 @@ from tcmpc import __version__
 from tcmpc.errors import OptionOutOfRange, TcmpcError, UsageError
 from tcmpc.lint.report import FORMATS
 from tcmpc.options import RATE, SEED, TIME_LIMIT, FieldRange
-from tcmpc.task.model import OUTPUT_FORMATS
+from tcmpc.task.model import DEFAULT_FORMATS, OUTPUT_FORMATS
 
 
 class ExitCode(enum.IntEnum):
@@ -388,7 +388,7 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     type=_Formats(),
     default=None,
     help=f"Files to write besides plan.json, comma-separated from {', '.join(OUTPUT_FORMATS)} (default: the "
-    "task's output.formats, else all).",
+    f"task's output.formats, else {','.join(DEFAULT_FORMATS)}).",
 )
 @click.option(
     "--rate",

@@ -45,7 +45,7 @@ class Trajectory:
         return 1.0 / self.rate
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrajectoryPart:
     """A contiguous part of a trajectory before the parts are joined (times start at 0 within the part)."""
 
@@ -60,40 +60,3 @@ class TrajectoryPart:
     force: np.ndarray
     segment: np.ndarray
     rest: np.ndarray
-
-
-def join_parts(parts: list[TrajectoryPart], joint_names: tuple[str, ...], rate: float, tip: np.ndarray) -> Trajectory:
-    """Concatenate parts sampled on the same period; each part's first sample repeats the previous part's last
-    (both at rest), so it is dropped."""
-    period = 1.0 / rate
-    keys = ("s", "q", "qd", "qdd", "tau", "tip_d", "force", "segment", "rest")
-    columns: dict[str, list[np.ndarray]] = {k: [] for k in keys}
-    times, phase = [], []
-    offset = 0
-    for index, part in enumerate(parts):
-        start = 0 if index == 0 else 1
-        n = len(part.t)
-        steps = np.arange(start, n) + offset
-        times.append(steps * period)
-        phase.append(np.full(n - start, index))
-        for k in keys:
-            columns[k].append(getattr(part, k)[start:])
-        offset += n - 1
-    arrays = {k: np.concatenate(v) for k, v in columns.items()}
-    return Trajectory(
-        joint_names,
-        rate,
-        np.concatenate(times),
-        arrays["s"],
-        arrays["q"],
-        arrays["qd"],
-        arrays["qdd"],
-        arrays["tau"],
-        tip,
-        arrays["tip_d"],
-        arrays["force"],
-        arrays["segment"].astype(int),
-        np.concatenate(phase),
-        tuple(p.label for p in parts),
-        arrays["rest"].astype(bool),
-    )

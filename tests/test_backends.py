@@ -20,9 +20,10 @@ def plan(built_smooth):
     return result, folder
 
 
+@pytest.mark.slow
 def test_csv_is_exact_and_readable_by_numpy_and_fmpy(plan):
     result, folder = plan
-    tr = result.timed.trajectory
+    tr = result.trajectory
     names, values = read_csv(folder / "trajectory.csv")
     assert names[0] == "time" and names == [c.name for c in columns(tr)]
     np.testing.assert_array_equal(values, matrix(tr))  # repr round-trips exactly
@@ -35,6 +36,7 @@ def test_csv_is_exact_and_readable_by_numpy_and_fmpy(plan):
     np.testing.assert_array_equal(table["tau_A2"], tr.tau[:, 1])
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler: the FMU ships its sources only")
 def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
     from fmpy import simulate_fmu
@@ -46,7 +48,7 @@ def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
     names, values = read_csv(folder / "trajectory.csv")
     stop = float(values[-1, 0])
     outputs = ["s", "q_A2", "qd_E1", "tau_A1", "tau_A6", "tip_d_y", "force_x"]
-    simulated = simulate_fmu(str(fmu), stop_time=stop, output_interval=result.timed.trajectory.period, output=outputs)
+    simulated = simulate_fmu(str(fmu), stop_time=stop, output_interval=result.trajectory.period, output=outputs)
     times = simulated["time"]
     for name in outputs:
         expected = np.interp(times, values[:, 0], values[:, names.index(name)])
@@ -58,6 +60,7 @@ def test_fmu_validates_and_reproduces_the_csv(plan, tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_fmu_ships_its_sources_and_units(plan):
     import zipfile
 
@@ -70,10 +73,11 @@ def test_fmu_ships_its_sources_and_units(plan):
     assert 'name="tau_A1"' in description and 'unit="N.m"' in description and 'unit="rad/s"' in description
 
 
+@pytest.mark.slow
 def test_modelica_table(plan):
     result, folder = plan
     lines = (folder / "references.txt").read_text().splitlines()
-    tr = result.timed.trajectory
+    tr = result.trajectory
     assert lines[0] == "#1"
     header = next(k for k, line in enumerate(lines) if line.startswith("double "))
     assert lines[header] == f"double tcmpc({len(tr)},{len(columns(tr))})"
@@ -98,11 +102,12 @@ int main(void) {
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="no gcc")
 @pytest.mark.parametrize("c_type", ["float", "double"])
 def test_c_arrays_compile_warning_free_and_print_the_csv(plan, tmp_path, c_type):
     result, folder = plan
-    tr = result.timed.trajectory
+    tr = result.trajectory
     if c_type == "float":
         shutil.copy(folder / "plan.h", tmp_path)
         shutil.copy(folder / "plan.c", tmp_path)
@@ -125,6 +130,7 @@ def test_c_arrays_compile_warning_free_and_print_the_csv(plan, tmp_path, c_type)
     assert output[3] == f"{n} 1000 {names.index('tau_A2')}"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="arm-none-eabi-gcc is not installed")
 def test_c_arrays_compile_for_a_cortex_m4(plan, tmp_path):
     _, folder = plan
@@ -154,6 +160,7 @@ def test_c_arrays_compile_for_a_cortex_m4(plan, tmp_path):
     assert done.returncode == 0, done.stderr
 
 
+@pytest.mark.slow
 def test_plots_are_pngs(plan):
     _, folder = plan
     for name in ("torques", "velocities", "time_history", "task_error", "force"):
