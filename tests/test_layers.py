@@ -33,6 +33,7 @@ LAYER_OF = {
     "tcmpc.trajectory": "base",
     "tcmpc.schemas": "base",
     "tcmpc.task": "task",
+    "tcmpc.options": "task",
     "tcmpc.model": "model",
     "tcmpc.lint": "lint",
     "tcmpc.plan": "plan",
