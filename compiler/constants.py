@@ -14,6 +14,46 @@ MAX_TASK_FILE_BYTES = 512 * 1024
 MAX_TASK_NODES = 100_000
 #: Deepest nesting of YAML collections accepted.
 MAX_TASK_DEPTH = 64
+#: Largest URDF file read [bytes].
+MAX_URDF_BYTES = 16 * 1024 * 1024
+
+# --- the format's physical bounds (the task model declares them per field; the loader checks them, TC002) ---------
+#: Largest |coordinate| of a point or translation [m]: a work cell fits in a kilometre.
+MAX_COORDINATE = 1000.0
+#: Largest |coordinate| of the tool tip in the flange frame [m].
+MAX_TOOL_OFFSET = 10.0
+#: Largest size (extent, radius, length) of a shape [m]; the smallest is MIN_SIZE (TC201).
+MAX_SIZE = 1000.0
+#: Smallest size of a shape [m] (TC201): below it a collision query says nothing useful.
+MIN_SIZE = 1e-6
+#: Largest |component| of a direction (a normal, an axis, a tangent); its length does not matter.
+MAX_DIRECTION = 1000.0
+#: A direction shorter than this is zero (TC201).
+MIN_DIRECTION_NORM = 1e-9
+#: Largest |angle| of an orientation or a joint [deg] (or |position| of a prismatic joint [m]).
+MAX_ANGLE = 360.0
+#: Largest |force| [N].
+MAX_FORCE = 1e4
+#: Largest joint torque limit [Nm].
+MAX_TORQUE = 1e4
+#: Largest joint velocity limit [deg/s].
+MAX_JOINT_VELOCITY = 1e5
+#: Largest time [s]: a day.
+MAX_TIME = 86400.0
+#: Largest tool mass [kg].
+MAX_MASS = 1000.0
+#: Number of full turns of a circle segment.
+MAX_TURNS = 100
+#: Number of path segments, points of one spline, obstacles, surfaces, waypoints of one motion, points of one
+#: force profile.
+MAX_SEGMENTS = 1000
+MAX_SPLINE_POINTS = 1000
+MAX_OBSTACLES = 200
+MAX_SURFACES = 200
+MAX_WAYPOINTS = 1000
+MAX_PROFILE_POINTS = 1000
+#: Largest |integer| read where the model gives no bound of its own (2^53: every such integer is a float too).
+MAX_INTEGER = 2**53
 
 # --- geometry ----------------------------------------------------------------------------------------------------
 #: Shortest segment accepted [m].
@@ -44,6 +84,14 @@ FORCE_JUMP_TOLERANCE = 1e-6
 SURFACE_TOLERANCE = 1e-5
 #: Step between the path points checked by the path rules (TC303, TC304, TC305) [m].
 PATH_CHECK_STEP = 0.005
+#: Most path points the path rules check (TC304, TC305, the reach test of TC303): on a path longer than
+#: PATH_CHECK_STEP times this, the points are spread evenly instead, so that lint's work does not grow with the path.
+MAX_PATH_CHECK_POINTS = 20_000
+#: Most path points at which TC303 runs inverse kinematics, spread evenly along the path, segment ends included.
+MAX_IK_POINTS = 200
+#: Most inverse-kinematics solves TC303 runs in all (a solve per point, more where a point needs restarts); when
+#: they are spent, the remaining points are left to the planner.
+MAX_IK_SOLVES = 400
 
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").

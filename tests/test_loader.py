@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import pytest
 from conftest import ROOT
 
@@ -155,19 +153,25 @@ task:
     ],
 )
 def test_garbage_gets_a_diagnostic(text, code):
-    started = time.perf_counter()
     task, diagnostics = parse_task(text, "g.yaml")
-    assert time.perf_counter() - started < 1.0
     assert task is None and diagnostics and diagnostics[0].code == code
 
 
-def test_alias_bomb_is_stopped_quickly():
+def test_alias_bomb_is_stopped_after_a_bounded_number_of_nodes(monkeypatch):
+    from tcmpc.constants import MAX_TASK_NODES
+    from tcmpc.task import yamlsource
+
+    visited = []
+    convert = yamlsource._Conversion.convert
+    monkeypatch.setattr(
+        yamlsource._Conversion, "convert", lambda self, node, depth: visited.append(1) or convert(self, node, depth)
+    )
     lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
     for i in range(1, 12):
         lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]")
-    started = time.perf_counter()
     task, diagnostics = parse_task("\n".join(lines) + "\n", "bomb.yaml")
-    assert time.perf_counter() - started < 1.0
+    # The document expands to 10^12 nodes; conversion stops right after the limit.
+    assert len(visited) == MAX_TASK_NODES + 1
     assert task is None and diagnostics[0].code == "TC002" and "aliases" in diagnostics[0].message
 
 
@@ -176,13 +180,14 @@ def test_recursive_alias_is_rejected():
     assert task is None and diagnostics[0].code == "TC002" and "recursive" in diagnostics[0].message
 
 
-def test_huge_file_is_refused_before_parsing(tmp_path):
+def test_huge_file_is_refused_before_parsing(tmp_path, monkeypatch):
+    from tcmpc.task import loader
+
     big = tmp_path / "big.yaml"
     big.write_text("tcmpc: 1\nx: [" + ", ".join(["1.0"] * 2_500_000) + "]\n")
     assert big.stat().st_size > 10e6
-    started = time.perf_counter()
+    monkeypatch.setattr(loader, "parse_yaml", lambda *args: pytest.fail("a file over the size limit was parsed"))
     task, diagnostics = load_task(big)
-    assert time.perf_counter() - started < 1.0
     assert task is None and diagnostics[0].code == "TC001" and "too large" in diagnostics[0].message
 
 
@@ -198,3 +203,118 @@ def test_missing_file_is_a_usage_error(tmp_path):
 
     with pytest.raises(UsageError):
         load_task(tmp_path / "nope.yaml")
+
+
+def only(text: str):
+    """The one diagnostic of a task text."""
+    task, diagnostics = parse_task(text, "m.yaml")
+    assert task is None and len(diagnostics) == 1, diagnostics
+    return diagnostics[0]
+
+
+@pytest.mark.parametrize(
+    "spelling, says",
+    [
+        ("!!int 0x", "not a valid integer"),
+        ("!!int '-'", "not a valid integer"),
+        ("!!int 0o", "not a valid integer"),
+        ("!!int 3.5", "not a valid integer"),
+        ("!!float 'x'", "not a valid number"),
+        ("!!bool maybe", "not a valid boolean"),
+        ("!!timestamp 2001-13-45", "tag `!!timestamp`"),
+        ("2001-12-14", "tag `!!timestamp`"),
+        ("!!binary aGVsbG8=", "tag `!!binary`"),
+        ("!foo 1", "tag `!foo`"),
+        ("1" * 5000, "not a valid integer"),
+    ],
+)
+def test_scalars_pyyaml_cannot_convert_are_located_diagnostics(spelling, says):
+    d = only(MINIMAL.replace("[0.5, 0, 0.5]", f"[0.5, {spelling}, 0.5]"))
+    assert (d.code, d.line, d.column) == ("TC002", 4, 16) and says in d.message and d.hint
+
+
+@pytest.mark.parametrize("tagged", ["!foo [0.5, 0, 0.5]", "!!set {a, b}", "!!omap [{a: 1}]", "!!seq [0.5, 0, 0.5]"])
+def test_tags_on_collections_are_refused(tagged):
+    text = MINIMAL.replace("start: [0.5, 0, 0.5]", f"start: {tagged}")
+    _, diagnostics = parse_task(text, "m.yaml")
+    if tagged.startswith("!!seq"):  # the standard tag of a list, written out
+        assert diagnostics == []
+        return
+    assert [(d.code, d.line, d.column) for d in diagnostics][:1] == [("TC002", 4, 10)]
+    assert "unsupported YAML tag" in diagnostics[0].message and "remove the tag" in diagnostics[0].hint
+
+
+@pytest.mark.parametrize("digits", [30, 400, 4000])
+def test_integers_of_many_digits_are_out_of_range_not_an_overflow(digits):
+    d = only(MINIMAL.replace("[0.5, 0, 0.5]", f"[0.5, {'9' * digits}, 0.5]"))
+    assert d.code == "TC002" and "out of range" in d.message and "[-1000, 1000] m" in d.hint
+
+
+@pytest.mark.parametrize(
+    "old, new, node",
+    [
+        ("- line: {to: [0.6, 0, 0.5]}", "- line: null", "line"),
+        ("robot: {model: kuka_lwr4}", "robot: {model: null}", "model"),
+        ("robot: {model: kuka_lwr4}", "robot: {model: kuka_lwr4, tool: {shape: {cylinder: ~}}}", "cylinder"),
+        ("- line: {to: [0.6, 0, 0.5]}", "- {line: {to: [0.6, 0, 0.5]}, contact: c, force: {normal: null}}", "normal"),
+        ("task:", "scene: {obstacles: [{name: o, sphere: null}]}\ntask:", "sphere"),
+    ],
+)
+def test_null_for_a_choice_is_an_error(old, new, node):
+    d = only(MINIMAL.replace(old, new))
+    assert d.code == "TC002" and f"`{node}` is null" in d.message and "give" in d.hint
+
+
+@pytest.mark.parametrize(
+    "old, new, allowed",
+    [
+        ("[0.5, 0, 0.5]", "[1e308, 0, 0.5]", "[-1000, 1000] m"),
+        ("[0.5, 0, 0.5]", "[1e-300, 0, 1e154]", "[-1000, 1000] m"),
+        ("task:", "planner: {step: 1e-300}\ntask:", "[0.0001, 0.05] m"),
+        ("task:", "scene: {clearance: 1e-300}\ntask:", "0, or [0.0001, 1] m"),
+        ("task:", "scene: {obstacles: [{name: o, box: [1e9, 1, 1]}]}\ntask:", "[0, 1000] m"),
+        ("  path:", "  approach: {q: [0, 0, 0, 0, 0, 0, 0], acceleration: 1e-300}\n  path:", "[0.1, 100000] deg/s^2"),
+        ("  path:", "  approach: {q: [0, 0, 0, 0, 0, 0, 0], jerk: 1e308}\n  path:", "[0.1, 1e+06] deg/s^3"),
+        ("  path:", "  approach: {q: [0, 0, 0, 0, 0, 0, 1e308]}\n  path:", "[-360, 360] deg"),
+        (
+            "- line: {to: [0.6, 0, 0.5]}",
+            "- {line: {to: [0.6, 0, 0.5]}, contact: c, force: {normal: 1e5}}",
+            "[-10000, 10000] N",
+        ),
+        (
+            "- line: {to: [0.6, 0, 0.5]}",
+            "- circle: {center: [0.5, 0.1, 0.5], normal: [0, 0, 1], turns: 1000000}",
+            "[1, 100]",
+        ),
+        (
+            "task:",
+            "scene: {obstacles: [{name: o, sphere: {radius: 1}, motion: [{t: 1e308, xyz: [0, 0, 0]}]}]}\ntask:",
+            "[0, 86400] s",
+        ),
+    ],
+)
+def test_numbers_are_checked_against_the_format_bounds(old, new, allowed):
+    d = only(MINIMAL.replace(old, new))
+    assert d.code == "TC002" and "out of range" in d.message and d.hint == f"the allowed range is {allowed}"
+
+
+def test_clearance_zero_is_allowed():
+    task, diagnostics = parse_task(MINIMAL + "scene: {clearance: 0}\n", "m.yaml")
+    assert diagnostics == [] and task.scene.clearance == 0.0
+
+
+def test_too_many_segments_are_refused():
+    from tcmpc.constants import MAX_SEGMENTS
+
+    path = "".join(f"    - line: {{to: [0.{k % 2 + 5}, 0, 0.5]}}\n" for k in range(MAX_SEGMENTS + 1))
+    d = only(MINIMAL.split("  path:")[0] + "  path:\n" + path)
+    assert d.code == "TC002" and f"at most {MAX_SEGMENTS} items" in d.message
+
+
+@pytest.mark.parametrize(
+    "shape, form",
+    [("sphere: 0.05", "sphere: {radius: ...}"), ("cylinder: [1, 2]", "cylinder: {radius: ..., length: ...}")],
+)
+def test_a_shape_given_as_a_number_names_the_expected_form(shape, form):
+    d = only(MINIMAL.replace("robot: {model: kuka_lwr4}", f"robot: {{model: kuka_lwr4, tool: {{shape: {{{shape}}}}}}}"))
+    assert d.code == "TC002" and "expected a mapping" in d.message and d.hint == f"write `{form}`"

@@ -23,6 +23,7 @@ def spec(
     exclusive_minimum: float | None = None,
     maximum: float | None = None,
     exclusive_maximum: float | None = None,
+    minimum_unless_zero: float | None = None,
     min_items: int | None = None,
     max_items: int | None = None,
 ) -> Any:
@@ -30,6 +31,7 @@ def spec(
 
     A field without `default` is required in the task file. `key` is the YAML key when it is not the field name
     (`from`, a Python keyword). Bounds apply to numbers and to every number of a list; item counts to lists.
+    `minimum_unless_zero`: the value is 0 or at least this (a clearance: none, or one the planner can resolve).
     """
     metadata = {
         "doc": doc,
@@ -39,6 +41,7 @@ def spec(
         "exclusive_minimum": exclusive_minimum,
         "maximum": maximum,
         "exclusive_maximum": exclusive_maximum,
+        "minimum_unless_zero": minimum_unless_zero,
         "min_items": min_items,
         "max_items": max_items,
     }

@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal, Union
 
-from tcmpc.constants import MAX_TASK_FILE_BYTES
+from tcmpc.constants import MAX_INTEGER, MAX_TASK_FILE_BYTES
 from tcmpc.errors import UsageError
 
 from .diagnostics import Diagnostic
@@ -92,6 +92,8 @@ class _Builder:
     # --- one value of a declared type ------------------------------------------------------------------------
     def build(self, tp: Any, node: YNode, path: NodePath, meta: Mapping[str, Any]) -> Any:
         self.values[path] = node.span
+        if node.kind == "error":  # reported where it was read
+            return _INVALID
         origin = typing.get_origin(tp)
         if dataclasses.is_dataclass(tp):
             return self.build_dataclass(tp, node, path)
@@ -183,19 +185,28 @@ class _Builder:
                 return value
             self.error(node.span, f"expected text, got {_describe(node)}", "put the value in quotes")
             return _INVALID
-        elif tp is int:
-            if isinstance(value, int) and not isinstance(value, bool):
-                return self.check_range(value, node, meta)
-        elif tp is float:
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                if not math.isfinite(value):
-                    self.error(node.span, f"{value} is not a finite number", "write a finite number")
-                    return _INVALID
-                return self.check_range(float(value), node, meta)
+        elif tp in (int, float):
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and (tp is float or type(value) is int):
+                return self.number(value, node, meta, tp)
         self.error(node.span, f"expected {_type_name(tp)}, got {_describe(node)}")
         return _INVALID
 
-    def check_range(self, value: float, node: YNode, meta: Mapping[str, Any]) -> Any:
+    def number(self, value: float, node: YNode, meta: Mapping[str, Any], tp: type) -> Any:
+        """A number checked before any arithmetic on it: finite, of a size a float holds, inside its range."""
+        if isinstance(value, float) and not math.isfinite(value):
+            self.error(node.span, f"{value} is not a finite number", "write a finite number")
+            return _INVALID
+        # Compared as Python numbers, exactly: an integer of a thousand digits is never converted to a float.
+        if abs(value) > MAX_INTEGER and not _bounded(meta):
+            self.error(
+                node.span,
+                f"{_short(value)} is too large a number (at most {MAX_INTEGER:.3g} here)",
+                "write a number of a physical size",
+            )
+            return _INVALID
+        return self.check_range(value, node, meta, tp)
+
+    def check_range(self, value: float, node: YNode, meta: Mapping[str, Any], tp: type = float) -> Any:
         unit = f" {meta['unit']}" if meta.get("unit") else ""
         checks = [
             ("minimum", lambda b: value >= b, "at least"),
@@ -206,60 +217,40 @@ class _Builder:
         for key, ok, words in checks:
             bound = meta.get(key)
             if bound is not None and not ok(bound):
-                self.error(node.span, f"value {value:g}{unit} out of range: must be {words} {bound:g}{unit}")
+                self.error(
+                    node.span,
+                    f"value {_short(value)}{unit} out of range: must be {words} {bound:g}{unit}",
+                    f"the allowed range is {_range_text(meta)}",
+                )
                 return _INVALID
-        return value
+        floor = meta.get("minimum_unless_zero")
+        if floor is not None and 0 < value < floor:
+            self.error(
+                node.span,
+                f"value {_short(value)}{unit} out of range: must be 0 or at least {floor:g}{unit}",
+                f"the allowed range is 0, or {_range_text({**meta, 'minimum': floor})}",
+            )
+            return _INVALID
+        return tp(value)
 
     # --- a mapping into a dataclass -------------------------------------------------------------------------
-    def build_dataclass(  # noqa: C901, PLR0915 -- to be split up
+    def build_dataclass(
         self, cls: type, node: YNode, path: NodePath, skip: tuple[str, ...] = (), extra: Mapping[str, Any] | None = None
     ) -> Any:
         if node.kind != "map":
-            self.error(
-                node.span, f"expected a mapping, got {_describe(node)}", "write `key: value` pairs, one per line"
-            )
+            self.error(node.span, f"expected a mapping, got {_describe(node)}", _mapping_hint(cls, path))
             return _INVALID
         fields = {yaml_key(f): f for f in model_fields(cls)}
-        hints = self.hints(cls)
-        given: dict[str, tuple[Span, YNode]] = {}
-        misspelt: set[str] = set()
-        ok = True
-        for key, key_span, value in node.value:
-            if key in skip or (not path and key.startswith("_")):
-                continue
-            if key not in fields:
-                close = difflib.get_close_matches(key, list(fields), n=1, cutoff=0.6)
-                misspelt.update(close)
-                hint = f"did you mean `{close[0]}`?" if close else f"known keys: {', '.join(fields)}"
-                where = f" in `{path[-1]}`" if path and isinstance(path[-1], str) else ""
-                self.error(key_span, f"unknown key `{key}`{where}", hint)
-                ok = False
-                continue
-            given[key] = (key_span, value)
-        for group in one_of_groups(cls):
-            present = [k for k in group if k in given]
-            if not present and not misspelt.intersection(group):
-                self.error(node.span, f"expected one of {', '.join('`' + k + '`' for k in group)}")
-                ok = False
-            for extra in present[1:]:
-                self.error(
-                    given[extra][0],
-                    f"`{extra}` given together with `{present[0]}`; only one of "
-                    f"{', '.join('`' + k + '`' for k in group)} may be given",
-                )
-                ok = False
-        for key, needed in requires(cls).items():
-            if key in given and needed not in given:
-                self.error(given[key][0], f"`{key}` is only meaningful with `{needed}`")
-                ok = False
+        given, misspelt, unknown = self.given_keys(fields, node, path, skip)
+        ok = self.check_choices(cls, node, given, misspelt) and not unknown
         kwargs = {}
+        hints = self.hints(cls)
         for key, f in fields.items():
             if key in given:
                 key_span, value = given[key]
                 self.keys[path + (key,)] = key_span
                 built = self.build(hints[f.name], value, path + (key,), f.metadata)
-                if built is _INVALID:
-                    ok = False
+                ok = ok and built is not _INVALID
                 kwargs[f.name] = built
             elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 if key in skip or key in misspelt:
@@ -271,6 +262,103 @@ class _Builder:
             return _INVALID
         return cls(**kwargs, **(extra or {}))
 
+    def given_keys(
+        self, fields: Mapping[str, dataclasses.Field[Any]], node: YNode, path: NodePath, skip: tuple[str, ...]
+    ) -> tuple[dict[str, tuple[Span, YNode]], set[str], int]:
+        """The known keys of a mapping with their key span and value, the known keys an unknown key may be a
+        misspelling of, and the number of unknown keys (each reported)."""
+        given: dict[str, tuple[Span, YNode]] = {}
+        misspelt: set[str] = set()
+        unknown = 0
+        for key, key_span, value in node.value:
+            if key in skip or (not path and key.startswith("_")):
+                continue
+            if key not in fields:
+                close = difflib.get_close_matches(key, list(fields), n=1, cutoff=0.6)
+                misspelt.update(close)
+                hint = f"did you mean `{close[0]}`?" if close else f"known keys: {', '.join(fields)}"
+                where = f" in `{path[-1]}`" if path and isinstance(path[-1], str) else ""
+                self.error(key_span, f"unknown key `{key}`{where}", hint)
+                unknown += 1
+                continue
+            given[key] = (key_span, value)
+        return given, misspelt, unknown
+
+    def check_choices(
+        self, cls: type, node: YNode, given: Mapping[str, tuple[Span, YNode]], misspelt: set[str]
+    ) -> bool:
+        """Exactly one key of each one-of group, not null; keys that need another present with it."""
+        ok = True
+        for group in one_of_groups(cls):
+            names = ", ".join("`" + k + "`" for k in group)
+            present = [k for k in group if k in given]
+            if not present and not misspelt.intersection(group):
+                self.error(node.span, f"expected one of {names}")
+                ok = False
+            for key in present:
+                value = given[key][1]
+                if value.kind == "scalar" and value.value is None:
+                    self.error(
+                        value.span,
+                        f"`{key}` is null: it chooses nothing",
+                        f"give `{key}` its value, or write another of {names} instead",
+                    )
+                    ok = False
+            for other in present[1:]:
+                self.error(
+                    given[other][0],
+                    f"`{other}` given together with `{present[0]}`; only one of {names} may be given",
+                )
+                ok = False
+        for key, needed in requires(cls).items():
+            if key in given and needed not in given:
+                self.error(given[key][0], f"`{key}` is only meaningful with `{needed}`")
+                ok = False
+        return ok
+
+
+def _mapping_hint(cls: type, path: NodePath) -> str:
+    """How to write a mapping of `cls`: its required keys, else its keys (`sphere: {radius: ...}`)."""
+    fields = model_fields(cls)
+    required = [f for f in fields if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    shown = [yaml_key(f) for f in (required or fields)[:4]]
+    body = "{" + ", ".join(f"{k}: ..." for k in shown) + "}"
+    name = f"{path[-1]}: " if path and isinstance(path[-1], str) else ""
+    return f"write `{name}{body}`"
+
+
+def _bounded(meta: Mapping[str, Any]) -> bool:
+    """The field has both a lower and an upper bound of its own."""
+    lower = meta.get("minimum") is not None or meta.get("exclusive_minimum") is not None
+    upper = meta.get("maximum") is not None or meta.get("exclusive_maximum") is not None
+    return lower and upper
+
+
+def _short(value: float) -> str:
+    """A number for a message: `%g` for a float, the first digits and the digit count of a very long integer."""
+    if isinstance(value, int) and abs(value) > MAX_INTEGER:
+        digits = int(value.bit_length() * math.log10(2)) + 1
+        return f"an integer of about {digits} digits" if digits > 20 else str(value)
+    return f"{value:g}"
+
+
+def _range_text(meta: Mapping[str, Any]) -> str:
+    """The range a field allows, as `[lo, hi] unit`, with `(` or `)` for an open end."""
+    unit = f" {meta['unit']}" if meta.get("unit") else ""
+    if meta.get("exclusive_minimum") is not None:
+        lower = f"({meta['exclusive_minimum']:g}"
+    elif meta.get("minimum") is not None:
+        lower = f"[{meta['minimum']:g}"
+    else:
+        lower = "(-inf"
+    if meta.get("exclusive_maximum") is not None:
+        upper = f"{meta['exclusive_maximum']:g})"
+    elif meta.get("maximum") is not None:
+        upper = f"{meta['maximum']:g}]"
+    else:
+        upper = "inf)"
+    return f"{lower}, {upper}{unit}"
+
 
 def parse_task(text: str, file: str = "<task>") -> tuple[Task | None, list[Diagnostic]]:
     """Parse the text of a task file. Returns the Task (None on any error) and every diagnostic found."""
@@ -279,6 +367,8 @@ def parse_task(text: str, file: str = "<task>") -> tuple[Task | None, list[Diagn
         return None, diagnostics
     builder = _Builder(file)
     builder.diagnostics.extend(diagnostics)
+    if root.kind == "error":
+        return None, builder.diagnostics
     if root.kind != "map":
         builder.error(root.span, f"a task file is a mapping (tcmpc, robot, task, ...), got {_describe(root)}")
         return None, builder.diagnostics

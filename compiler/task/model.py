@@ -13,6 +13,26 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Literal
 
+from tcmpc.constants import (
+    MAX_ANGLE,
+    MAX_COORDINATE,
+    MAX_DIRECTION,
+    MAX_FORCE,
+    MAX_JOINT_VELOCITY,
+    MAX_MASS,
+    MAX_OBSTACLES,
+    MAX_PROFILE_POINTS,
+    MAX_SEGMENTS,
+    MAX_SIZE,
+    MAX_SPLINE_POINTS,
+    MAX_SURFACES,
+    MAX_TIME,
+    MAX_TOOL_OFFSET,
+    MAX_TORQUE,
+    MAX_TURNS,
+    MAX_WAYPOINTS,
+)
+
 from .fields import spec
 from .sourcemap import SourceMap
 
@@ -22,36 +42,43 @@ OUTPUT_FORMATS = ("csv", "fmu", "modelica", "c", "plots")
 
 _EMPTY: Mapping = MappingProxyType({})
 
+# The format's physical bounds, as keyword arguments of `spec` (see tcmpc.constants).
+_COORDINATE = {"minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
+_ANGLE = {"minimum": -MAX_ANGLE, "maximum": MAX_ANGLE}
+_DIRECTION = {"minimum": -MAX_DIRECTION, "maximum": MAX_DIRECTION}
+_SIZE = {"minimum": 0.0, "maximum": MAX_SIZE}
+_FORCE = {"minimum": -MAX_FORCE, "maximum": MAX_FORCE}
+
 
 @dataclass(frozen=True)
 class Pose:
     """A rigid placement: translation, then roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll), as in URDF)."""
 
-    xyz: Vec3 = spec("translation", default=(0.0, 0.0, 0.0), unit="m")
-    rpy: Vec3 = spec("roll, pitch, yaw about the fixed x, y, z axes", default=(0.0, 0.0, 0.0), unit="deg")
+    xyz: Vec3 = spec("translation", default=(0.0, 0.0, 0.0), unit="m", **_COORDINATE)
+    rpy: Vec3 = spec("roll, pitch, yaw about the fixed x, y, z axes", default=(0.0, 0.0, 0.0), unit="deg", **_ANGLE)
 
 
 @dataclass(frozen=True)
 class Cylinder:
     """A solid cylinder along its local z axis, centred on its pose."""
 
-    radius: float = spec("radius", unit="m")
-    length: float = spec("length along z", unit="m")
+    radius: float = spec("radius", unit="m", **_SIZE)
+    length: float = spec("length along z", unit="m", **_SIZE)
 
 
 @dataclass(frozen=True)
 class Sphere:
     """A solid sphere centred on its pose."""
 
-    radius: float = spec("radius", unit="m")
+    radius: float = spec("radius", unit="m", **_SIZE)
 
 
 @dataclass(frozen=True)
 class Capsule:
     """A cylinder with hemispherical ends along its local z axis, centred on its pose; `length` excludes the ends."""
 
-    radius: float = spec("radius", unit="m")
-    length: float = spec("length of the cylindrical part along z", unit="m")
+    radius: float = spec("radius", unit="m", **_SIZE)
+    length: float = spec("length of the cylindrical part along z", unit="m", **_SIZE)
 
 
 @dataclass(frozen=True)
@@ -62,21 +89,29 @@ class ToolShape:
     cylinder: Cylinder | None = spec("a cylinder from the flange along its z axis", default=None)
     capsule: Capsule | None = spec("a capsule from the flange along its z axis", default=None)
     sphere: Sphere | None = spec("a sphere centred half-way to the tip", default=None)
-    box: Vec3 | None = spec("a box of these full extents centred half-way to the tip", default=None, unit="m")
+    box: Vec3 | None = spec("a box of these full extents centred half-way to the tip", default=None, unit="m", **_SIZE)
 
 
 @dataclass(frozen=True)
 class Tool:
     """The tool on the robot's flange and its task point (the tip)."""
 
-    tip: Vec3 = spec("the task point in the flange frame", default=(0.0, 0.0, 0.0), unit="m")
+    tip: Vec3 = spec(
+        "the task point in the flange frame",
+        default=(0.0, 0.0, 0.0),
+        unit="m",
+        minimum=-MAX_TOOL_OFFSET,
+        maximum=MAX_TOOL_OFFSET,
+    )
     shape: ToolShape | None = spec("collision body of the tool; none means the tool is not checked", default=None)
     frame: str | None = spec(
         "the model frame the tool is mounted on; default: the model's flange "
         "(`flange` on kuka_lwr4, the last link of a URDF)",
         default=None,
     )
-    mass: float = spec("mass of the tool, at half the way to the tip", default=0.0, unit="kg", minimum=0.0)
+    mass: float = spec(
+        "mass of the tool, at half the way to the tip", default=0.0, unit="kg", minimum=0.0, maximum=MAX_MASS
+    )
 
 
 @dataclass(frozen=True)
@@ -84,22 +119,20 @@ class JointLimit:
     """Limits of one joint that replace the model's values (absolute values, not scaled)."""
 
     position: float | tuple[float, float] | None = spec(
-        "position limit: a number for +-value, or [lower, upper]", default=None, unit="deg"
+        "position limit: a number for +-value, or [lower, upper]", default=None, unit="deg", **_ANGLE
     )
-    velocity: float | None = spec("velocity limit", default=None, unit="deg/s", exclusive_minimum=0.0)
-    torque: float | None = spec("torque limit", default=None, unit="Nm", exclusive_minimum=0.0)
+    velocity: float | None = spec(
+        "velocity limit", default=None, unit="deg/s", minimum=1e-3, maximum=MAX_JOINT_VELOCITY
+    )
+    torque: float | None = spec("torque limit", default=None, unit="Nm", minimum=1e-3, maximum=MAX_TORQUE)
 
 
 @dataclass(frozen=True)
 class RobotLimits:
     """Limits that replace or scale the model's."""
 
-    velocity_scale: float = spec(
-        "factor on every velocity limit of the model", default=1.0, exclusive_minimum=0.0, maximum=1.0
-    )
-    torque_scale: float = spec(
-        "factor on every torque limit of the model", default=1.0, exclusive_minimum=0.0, maximum=1.0
-    )
+    velocity_scale: float = spec("factor on every velocity limit of the model", default=1.0, minimum=1e-3, maximum=1.0)
+    torque_scale: float = spec("factor on every torque limit of the model", default=1.0, minimum=1e-3, maximum=1.0)
     joints: Mapping[str, JointLimit] = spec("per joint: position, velocity, torque", default=_EMPTY)
 
 
@@ -112,12 +145,14 @@ class Robot:
     urdf: str | None = spec("a URDF file, relative to the task file", default=None)
     base: Pose = spec("robot base in the world frame", default=Pose())
     tool: Tool = spec("the tool and its tip", default=Tool())
-    frozen: Mapping[str, float] = spec("joints held fixed, by name", default=_EMPTY, unit="deg")
+    frozen: Mapping[str, float] = spec("joints held fixed, by name", default=_EMPTY, unit="deg", **_ANGLE)
     q_init: tuple[float, ...] | None = spec(
         "start configuration of the active (not frozen) joints, in model order; if left out, inverse kinematics "
         "from task.start",
         default=None,
         unit="deg",
+        max_items=64,
+        **_ANGLE,
     )
     limits: RobotLimits = spec("limits that replace or scale the model's", default=RobotLimits())
 
@@ -126,9 +161,9 @@ class Robot:
 class Waypoint:
     """A pose of a moving obstacle at time t (linear interpolation between waypoints)."""
 
-    t: float = spec("time from the start of the plan", unit="s", minimum=0.0)
-    xyz: Vec3 = spec("position", unit="m")
-    rpy: Vec3 = spec("orientation", default=(0.0, 0.0, 0.0), unit="deg")
+    t: float = spec("time from the start of the plan", unit="s", minimum=0.0, maximum=MAX_TIME)
+    xyz: Vec3 = spec("position", unit="m", **_COORDINATE)
+    rpy: Vec3 = spec("orientation", default=(0.0, 0.0, 0.0), unit="deg", **_ANGLE)
 
 
 @dataclass(frozen=True)
@@ -137,7 +172,7 @@ class Obstacle:
 
     ONE_OF = (("box", "cylinder", "sphere", "capsule"),)
     name: str = spec("unique name, used by surfaces and in reports")
-    box: Vec3 | None = spec("a box of these full extents, centred on its pose", default=None, unit="m")
+    box: Vec3 | None = spec("a box of these full extents, centred on its pose", default=None, unit="m", **_SIZE)
     cylinder: Cylinder | None = spec("a cylinder along the local z axis", default=None)
     sphere: Sphere | None = spec("a sphere", default=None)
     capsule: Capsule | None = spec("a capsule along the local z axis", default=None)
@@ -146,6 +181,7 @@ class Obstacle:
         "waypoints {t, xyz, rpy} with strictly increasing t; at rest before the first and after the last",
         default=None,
         min_items=1,
+        max_items=MAX_WAYPOINTS,
     )
 
 
@@ -155,34 +191,44 @@ class Surface:
 
     name: str = spec("unique name, used by path segments' `contact`")
     obstacle: str = spec("the obstacle this surface belongs to")
-    point: Vec3 = spec("a point of the surface", unit="m")
-    normal: Vec3 = spec("outward normal, pointing out of the obstacle")
+    point: Vec3 = spec("a point of the surface", unit="m", **_COORDINATE)
+    normal: Vec3 = spec("outward normal, pointing out of the obstacle", **_DIRECTION)
 
 
 @dataclass(frozen=True)
 class Scene:
     """What is around the robot."""
 
-    clearance: float = spec("minimum distance kept from every obstacle", default=0.01, unit="m", minimum=0.0)
-    obstacles: tuple[Obstacle, ...] = spec("solids to avoid", default=())
-    surfaces: tuple[Surface, ...] = spec("surfaces the tool may touch", default=())
+    clearance: float = spec(
+        "minimum distance kept from every obstacle; 0, or at least 0.1 mm (the planner checks collisions at "
+        "half the clearance)",
+        default=0.01,
+        unit="m",
+        minimum=0.0,
+        minimum_unless_zero=1e-4,
+        maximum=1.0,
+    )
+    obstacles: tuple[Obstacle, ...] = spec("solids to avoid", default=(), max_items=MAX_OBSTACLES)
+    surfaces: tuple[Surface, ...] = spec("surfaces the tool may touch", default=(), max_items=MAX_SURFACES)
 
 
 @dataclass(frozen=True)
 class LineSegment:
     """A straight line from the previous end point."""
 
-    to: Vec3 = spec("end point", unit="m")
+    to: Vec3 = spec("end point", unit="m", **_COORDINATE)
 
 
 @dataclass(frozen=True)
 class ArcSegment:
     """A circular arc from the previous end point; the short way unless `normal` sets the sense."""
 
-    to: Vec3 = spec("end point, on the circle through the start", unit="m")
-    center: Vec3 = spec("centre of the circle", unit="m")
+    to: Vec3 = spec("end point, on the circle through the start", unit="m", **_COORDINATE)
+    center: Vec3 = spec("centre of the circle", unit="m", **_COORDINATE)
     normal: Vec3 | None = spec(
-        "axis of rotation by the right-hand rule; required when start, centre and end are collinear", default=None
+        "axis of rotation by the right-hand rule; required when start, centre and end are collinear",
+        default=None,
+        **_DIRECTION,
     )
 
 
@@ -190,17 +236,23 @@ class ArcSegment:
 class CircleSegment:
     """A full circle from the previous end point back to it."""
 
-    center: Vec3 = spec("centre of the circle", unit="m")
-    normal: Vec3 = spec("axis of rotation by the right-hand rule")
-    turns: int = spec("number of full turns", default=1, minimum=1)
+    center: Vec3 = spec("centre of the circle", unit="m", **_COORDINATE)
+    normal: Vec3 = spec("axis of rotation by the right-hand rule", **_DIRECTION)
+    turns: int = spec("number of full turns", default=1, minimum=1, maximum=MAX_TURNS)
 
 
 @dataclass(frozen=True)
 class SplineSegment:
     """A smooth curve through the points, C2 inside, tangent-continuous with the previous segment."""
 
-    through: tuple[Vec3, ...] = spec("points to pass through; the last is the end point", unit="m", min_items=1)
-    end_tangent: Vec3 | None = spec("direction at the end point; default: a natural end", default=None)
+    through: tuple[Vec3, ...] = spec(
+        "points to pass through; the last is the end point",
+        unit="m",
+        min_items=1,
+        max_items=MAX_SPLINE_POINTS,
+        **_COORDINATE,
+    )
+    end_tangent: Vec3 | None = spec("direction at the end point; default: a natural end", default=None, **_DIRECTION)
 
 
 @dataclass(frozen=True)
@@ -209,18 +261,21 @@ class Force:
 
     ONE_OF = (("normal", "profile"),)
     REQUIRES = {"ramp": "normal"}
-    normal: float | None = spec("force pressed into the surface", default=None, unit="N")
+    normal: float | None = spec("force pressed into the surface", default=None, unit="N", **_FORCE)
     ramp: float = spec(
         "distance over which the force rises from 0 at the start of the segment and falls back to 0 "
         "at its end (smoothly, C2); 0 means at full force on the whole segment",
         default=0.0,
         unit="m",
         minimum=0.0,
+        maximum=MAX_SIZE,
     )
     profile: tuple[tuple[float, float], ...] | None = spec(
         "[[distance along the segment in m, force in N], ...], piecewise linear, distances increasing",
         default=None,
         min_items=1,
+        max_items=MAX_PROFILE_POINTS,
+        **_FORCE,
     )
 
 
@@ -228,8 +283,8 @@ class Force:
 class SegmentLimits:
     """Limits that hold while one segment is executed."""
 
-    velocity_scale: float = spec("factor on every velocity limit", default=1.0, exclusive_minimum=0.0, maximum=1.0)
-    torque_scale: float = spec("factor on every torque limit", default=1.0, exclusive_minimum=0.0, maximum=1.0)
+    velocity_scale: float = spec("factor on every velocity limit", default=1.0, minimum=1e-3, maximum=1.0)
+    torque_scale: float = spec("factor on every torque limit", default=1.0, minimum=1e-3, maximum=1.0)
 
 
 @dataclass(frozen=True)
@@ -259,17 +314,23 @@ class Segment:
 class Move:
     """A jerk-limited rest-to-rest joint move between a home configuration and the task."""
 
-    q: tuple[float, ...] = spec("the home configuration of the active joints, in model order", unit="deg")
-    acceleration: float = spec("acceleration limit of every joint", default=90.0, unit="deg/s^2", exclusive_minimum=0.0)
-    jerk: float = spec("jerk limit of every joint", default=450.0, unit="deg/s^3", exclusive_minimum=0.0)
+    q: tuple[float, ...] = spec(
+        "the home configuration of the active joints, in model order", unit="deg", max_items=64, **_ANGLE
+    )
+    acceleration: float = spec(
+        "acceleration limit of every joint", default=90.0, unit="deg/s^2", minimum=0.1, maximum=1e5
+    )
+    jerk: float = spec("jerk limit of every joint", default=450.0, unit="deg/s^3", minimum=0.1, maximum=1e6)
 
 
 @dataclass(frozen=True)
 class PathTask:
     """Where the tool tip must go and what force it must press."""
 
-    start: Vec3 = spec("tool tip at the start of the path, world frame", unit="m")
-    path: tuple[Segment, ...] = spec("segments joined end to start; s is the arc length", min_items=1)
+    start: Vec3 = spec("tool tip at the start of the path, world frame", unit="m", **_COORDINATE)
+    path: tuple[Segment, ...] = spec(
+        "segments joined end to start; s is the arc length", min_items=1, max_items=MAX_SEGMENTS
+    )
     cyclic: bool = spec("the path ends where it starts and the joints must return to q_init", default=False)
     approach: Move | None = spec("move from this home configuration to q_init before the task", default=None)
     retract: Move | None = spec("move from the end of the task to this home configuration", default=None)
@@ -285,27 +346,37 @@ class PlannerOptions:
         default=None,
     )
     samples: int = spec("N leaves, equispaced in s, ends included", default=11, minimum=2, maximum=1000)
-    kp: float = spec("position gain of the second-order scheme", default=300.0, unit="1/m^2", exclusive_minimum=0.0)
-    kd: float = spec("velocity gain of the second-order scheme", default=50.0, unit="1/m", exclusive_minimum=0.0)
-    kt: float = spec("gain of the first-order scheme", default=100.0, unit="1/m", exclusive_minimum=0.0)
-    null_space_ratio: float = spec("|null-space term| <= ratio * |range-space term|", default=1.0, minimum=0.0)
-    sddot_max: float = spec("c_max, bound on |s double dot|", default=1.0, unit="m/s^2", exclusive_minimum=0.0)
-    step: float = spec("integration step in s", default=0.002, unit="m", exclusive_minimum=0.0, maximum=0.05)
-    seed: int = spec("seed of the random generator", default=0, minimum=0)
-    time_limit: float = spec("seconds of planning before giving up", default=60.0, unit="s", exclusive_minimum=0.0)
-    max_iterations: int = spec("tree extensions tried before giving up", default=20000, minimum=1)
+    kp: float = spec("position gain of the second-order scheme", default=300.0, unit="1/m^2", minimum=1e-3, maximum=1e6)
+    kd: float = spec("velocity gain of the second-order scheme", default=50.0, unit="1/m", minimum=1e-3, maximum=1e6)
+    kt: float = spec("gain of the first-order scheme", default=100.0, unit="1/m", minimum=1e-3, maximum=1e6)
+    null_space_ratio: float = spec(
+        "|null-space term| <= ratio * |range-space term|", default=1.0, minimum=0.0, maximum=1e3
+    )
+    sddot_max: float = spec("c_max, bound on |s double dot|", default=1.0, unit="m/s^2", minimum=1e-3, maximum=1e3)
+    step: float = spec("integration step in s", default=0.002, unit="m", minimum=1e-4, maximum=0.05)
+    seed: int = spec("seed of the random generator", default=0, minimum=0, maximum=2**32 - 1)
+    time_limit: float = spec(
+        "seconds of planning before giving up", default=60.0, unit="s", exclusive_minimum=0.0, maximum=MAX_TIME
+    )
+    max_iterations: int = spec("tree extensions tried before giving up", default=20000, minimum=1, maximum=10**7)
 
 
 @dataclass(frozen=True)
 class TimeLawOptions:
     """How the found joint path is timed."""
 
-    smoothing: float = spec("weight of the torque-rate penalty; 0 means time-optimal", default=1.0, minimum=0.0)
+    smoothing: float = spec(
+        "weight of the torque-rate penalty; 0 means time-optimal", default=1.0, minimum=0.0, maximum=1e6
+    )
     torque_margin: float = spec(
         "fraction of each torque limit kept in reserve", default=0.02, minimum=0.0, exclusive_maximum=1.0
     )
     force_rate: float = spec(
-        "how fast a force is built up or released while at rest", default=50.0, unit="N/s", exclusive_minimum=0.0
+        "how fast a force is built up or released while at rest",
+        default=50.0,
+        unit="N/s",
+        minimum=0.1,
+        maximum=MAX_FORCE * 10,
     )
     grid: int | None = spec(
         "grid points per path piece; default: chosen from the path length", default=None, minimum=10, maximum=5000
@@ -317,7 +388,7 @@ class OutputOptions:
     """What is written into the plan folder."""
 
     rate: float = spec(
-        "samples per second in every exported table", default=1000.0, unit="Hz", exclusive_minimum=0.0, maximum=10000.0
+        "samples per second in every exported table", default=1000.0, unit="Hz", minimum=1.0, maximum=10000.0
     )
     formats: tuple[Literal["csv", "fmu", "modelica", "c", "plots"], ...] = spec(
         "files to write besides plan.json", default=OUTPUT_FORMATS

@@ -67,6 +67,8 @@ class _SchemaWriter:
             for key, name in _BOUNDS.items():
                 if meta.get(key) is not None:
                     out[name] = meta[key]
+            if meta.get("minimum_unless_zero") is not None:
+                out["not"] = {"exclusiveMinimum": 0, "exclusiveMaximum": meta["minimum_unless_zero"]}
         return out
 
     @staticmethod

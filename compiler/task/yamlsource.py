@@ -17,7 +17,29 @@ from tcmpc.constants import MAX_TASK_DEPTH, MAX_TASK_NODES
 
 from .diagnostics import Diagnostic
 
-_MERGE_TAG = "tag:yaml.org,2002:merge"
+_YAML_TAG = "tag:yaml.org,2002:"
+_MERGE_TAG = _YAML_TAG + "merge"
+_COLLECTION_TAGS = {_YAML_TAG + "seq", _YAML_TAG + "map"}
+#: The scalar tags a task file may use, and the kind of value each one is, for messages.
+_SCALAR_KINDS = {
+    _YAML_TAG + "null": "null",
+    _YAML_TAG + "bool": "boolean",
+    _YAML_TAG + "int": "integer",
+    _YAML_TAG + "float": "number",
+    _YAML_TAG + "str": "text",
+}
+#: What PyYAML's scalar constructors raise on a value they cannot convert (`!!int 0x`, `!!bool maybe`, ...).
+_CONSTRUCTOR_ERRORS = (yaml.YAMLError, ValueError, IndexError, KeyError, AttributeError, TypeError, OverflowError)
+
+
+def _tag_name(tag: str) -> str:
+    """A tag as it is written in YAML: `!!timestamp` for the standard ones, else as given."""
+    return "!!" + tag.removeprefix(_YAML_TAG) if tag.startswith(_YAML_TAG) else tag
+
+
+def _excerpt(text: str) -> str:
+    """A scalar's text for a message, cut to a readable length."""
+    return repr(text) if len(text) <= 40 else repr(text[:30]) + f"... ({len(text)} characters)"
 
 
 class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
@@ -53,11 +75,12 @@ START = Span(1, 1, 1, 1)
 class YNode:
     """A YAML node with its location.
 
-    `kind` is "map" (value: tuple of (key, key span, YNode)), "seq" (value: tuple of YNode) or "scalar" (value: the
-    Python value of a plain YAML scalar: None, bool, int, float or str).
+    `kind` is "map" (value: tuple of (key, key span, YNode)), "seq" (value: tuple of YNode), "scalar" (value: the
+    Python value of a plain YAML scalar: None, bool, int, float or str) or "error" (value: None), a node already
+    reported as unusable, kept so that its place is not mistaken for a missing key or a missing list item.
     """
 
-    kind: Literal["map", "seq", "scalar"]
+    kind: Literal["map", "seq", "scalar", "error"]
     value: Any
     span: Span
     tag: str = ""
@@ -68,7 +91,14 @@ class _Conversion:
         self.file = file
         self.count = 0
         self.diagnostics: list[Diagnostic] = []
-        self.constructor = yaml.constructor.SafeConstructor()
+        constructor = yaml.constructor.SafeConstructor()
+        self.constructors = {
+            _YAML_TAG + "null": constructor.construct_yaml_null,
+            _YAML_TAG + "bool": constructor.construct_yaml_bool,
+            _YAML_TAG + "int": constructor.construct_yaml_int,
+            _YAML_TAG + "float": constructor.construct_yaml_float,
+            _YAML_TAG + "str": constructor.construct_yaml_str,
+        }
         self.in_progress: set[int] = set()
 
     def error(self, span: Span, message: str, hint: str | None = None, code: str = "TC002") -> None:
@@ -95,6 +125,14 @@ class _Conversion:
             )
         if isinstance(node, yaml.ScalarNode):
             return self.scalar(node, span)
+        if node.tag not in _COLLECTION_TAGS:
+            what = "list" if isinstance(node, yaml.SequenceNode) else "mapping"
+            self.error(
+                span,
+                f"unsupported YAML tag `{_tag_name(node.tag)}` on a {what}",
+                "remove the tag: a task file uses plain lists and mappings",
+            )
+            return YNode("error", None, span)
         self.in_progress.add(id(node))
         try:
             if isinstance(node, yaml.SequenceNode):
@@ -108,18 +146,25 @@ class _Conversion:
         return None
 
     def scalar(self, node: yaml.ScalarNode, span: Span) -> YNode | None:
-        try:
-            value = self.constructor.construct_object(node, deep=True)
-        except yaml.YAMLError as exc:
-            self.error(span, f"unsupported YAML value {node.value!r} ({getattr(exc, 'problem', exc)})")
-            return None
-        if not (value is None or isinstance(value, (bool, int, float, str))):
+        """A plain scalar through PyYAML's own constructor for its tag, each failure a TC002 at the node."""
+        kind = _SCALAR_KINDS.get(node.tag)
+        if kind is None:
             self.error(
                 span,
-                f"unsupported YAML value {node.value!r} of type {type(value).__name__}",
-                "write numbers, text, true/false, lists or mappings",
+                f"unsupported YAML value {_excerpt(node.value)} (tag `{_tag_name(node.tag)}`)",
+                "write numbers, text, true/false, lists or mappings; put text in quotes",
             )
-            return None
+            return YNode("error", None, span)
+        try:
+            value = self.constructors[node.tag](node)
+        except _CONSTRUCTOR_ERRORS as exc:
+            detail = getattr(exc, "problem", None) or str(exc) or type(exc).__name__
+            self.error(
+                span,
+                f"{_excerpt(node.value)} is not a valid {kind} ({' '.join(str(detail).split())[:80]})",
+                f"write a {kind} as YAML spells it, or put the text in quotes",
+            )
+            return YNode("error", None, span)
         return YNode("scalar", value, span, node.tag)
 
     def mapping(self, node: yaml.MappingNode, depth: int) -> list[tuple[str, Span, YNode]]:
