@@ -89,9 +89,9 @@ PATH_CHECK_STEP = 0.005
 MAX_PATH_CHECK_POINTS = 20_000
 #: Most path points at which TC303 runs inverse kinematics, spread evenly along the path, segment ends included.
 MAX_IK_POINTS = 200
-#: Most inverse-kinematics solves TC303 runs in all (a solve per point, more where a point needs restarts); when
-#: they are spent, the remaining points are left to the planner.
-MAX_IK_SOLVES = 400
+#: Most inverse-kinematics iterations TC303 runs in all (a reachable point takes a few, an unreachable one up to 100
+#: per start, 17 starts); when they are spent, the remaining points are left to the planner.
+MAX_IK_ITERATIONS = 2000
 
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").

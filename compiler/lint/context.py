@@ -100,9 +100,10 @@ class LintContext:
         return q if np.all(q >= robot.limits.lower - 1e-9) and np.all(q <= robot.limits.upper + 1e-9) else None
 
     def sample(self, segment: int, step: float) -> np.ndarray:
-        """s values along one segment, at most `step` apart, both ends included."""
-        a, b = self.path.offsets[segment], self.path.offsets[segment + 1]
-        return np.linspace(a, b, max(2, int(np.ceil((b - a) / step)) + 1))
+        """s values along one segment, at most `step` apart (farther on a path longer than MAX_PATH_CHECK_POINTS
+        steps, so that the path rules' work is bounded), both ends included."""
+        assert self.path is not None
+        return self.path.sample_segment(segment, step)
 
 
 Rule = Callable[[LintContext], Iterator[Finding]]

@@ -12,7 +12,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from tcmpc.constants import ARC_COLLINEAR_SINE, ARC_RADIUS_TOLERANCE, MIN_SEGMENT_LENGTH
+from tcmpc.constants import (
+    ARC_COLLINEAR_SINE,
+    ARC_RADIUS_TOLERANCE,
+    MAX_PATH_CHECK_POINTS,
+    MIN_DIRECTION_NORM,
+    MIN_SEGMENT_LENGTH,
+)
 from tcmpc.errors import PathGeometryError
 from tcmpc.task import model as tm
 
@@ -167,7 +173,7 @@ def _arc(index: int, start: np.ndarray, arc: tm.ArcSegment) -> ArcPath:
         angle = math.atan2(float(np.linalg.norm(cross)), float(np.dot(a, b)))
     else:
         n = _vec(arc.normal)
-        if np.linalg.norm(n) == 0:
+        if np.linalg.norm(n) < MIN_DIRECTION_NORM:
             raise PathGeometryError(index, "normal", "the arc's normal is zero", code="TC201")
         n = n / np.linalg.norm(n)
         if abs(np.dot(n, a)) > ARC_RADIUS_TOLERANCE or abs(np.dot(n, b)) > ARC_RADIUS_TOLERANCE:
@@ -190,7 +196,7 @@ def _circle(index: int, start: np.ndarray, circle: tm.CircleSegment) -> ArcPath:
     r = float(np.linalg.norm(a))
     if r < MIN_SEGMENT_LENGTH:
         raise PathGeometryError(index, "center", "the circle's centre is its start point")
-    if np.linalg.norm(n) == 0:
+    if np.linalg.norm(n) < MIN_DIRECTION_NORM:
         raise PathGeometryError(index, "normal", "the circle's normal is zero", code="TC201")
     n = n / np.linalg.norm(n)
     if abs(np.dot(n, a)) > ARC_RADIUS_TOLERANCE:
@@ -215,7 +221,7 @@ def _spline(index: int, start: np.ndarray, spline: tm.SplineSegment, tangent_in:
     end_tangent = None
     if spline.end_tangent is not None:
         end_tangent = _vec(spline.end_tangent)
-        if np.linalg.norm(end_tangent) == 0:
+        if np.linalg.norm(end_tangent) < MIN_DIRECTION_NORM:
             raise PathGeometryError(index, "end_tangent", "the spline's end tangent is zero", code="TC201")
     return SplinePath(points, tangent_in, end_tangent)
 
@@ -279,12 +285,19 @@ class Path:
             return out[0][0], out[1][0], out[2][0]
         return out[0], out[1], out[2]
 
-    def sample_points(self, step: float) -> np.ndarray:
-        """s values from 0 to the length, at most `step` apart, segment ends included."""
-        values = [
-            np.linspace(a, b, max(2, int(math.ceil((b - a) / step)) + 1))
-            for a, b in zip(self.offsets[:-1], self.offsets[1:])
-        ]
+    def bounded_step(self, step: float, max_points: int = MAX_PATH_CHECK_POINTS) -> float:
+        """`step` [m], or the larger step that spreads `max_points` evenly over a long path."""
+        return max(step, self.length / max_points)
+
+    def sample_segment(self, segment: int, step: float, max_points: int = MAX_PATH_CHECK_POINTS) -> np.ndarray:
+        """s values along one segment, at most `bounded_step(step, max_points)` apart, both ends included."""
+        a, b = float(self.offsets[segment]), float(self.offsets[segment + 1])
+        return np.linspace(a, b, max(2, int(math.ceil((b - a) / self.bounded_step(step, max_points))) + 1))
+
+    def sample_points(self, step: float, max_points: int = MAX_PATH_CHECK_POINTS) -> np.ndarray:
+        """s values from 0 to the length, at most `bounded_step(step, max_points)` apart, segment ends included:
+        at most max_points plus two per segment, however long the path."""
+        values = [self.sample_segment(k, step, max_points) for k in range(len(self.segments))]
         return np.unique(np.concatenate(values))
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -20,7 +21,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from tcmpc.constants import DEG
+from tcmpc.constants import DEG, MAX_URDF_BYTES
 from tcmpc.errors import RobotModelError, UnknownJointError
 from tcmpc.task import model as tm
 
@@ -144,11 +145,37 @@ def resolve_urdf(spec: tm.Robot, task_dir: Path) -> tuple[str, Path]:
             )
         builtin = resources.files("tcmpc.model.robots") / BUILTIN_MODELS[spec.model]
         return spec.model, Path(str(builtin))
-    assert spec.urdf is not None, "a robot has a model or a URDF (the loader checks that)"
+    if spec.urdf is None:
+        raise RobotModelError("the robot names neither a built-in `model` nor a `urdf` file", field="model")
     path = (task_dir / spec.urdf) if not os.path.isabs(spec.urdf) else Path(spec.urdf)
-    if not path.is_file():
-        raise RobotModelError(f"URDF file {spec.urdf!r} not found (looked for {path})", field="urdf")
+    _check_urdf_file(spec.urdf, path)
     return path.stem, path
+
+
+def _check_urdf_file(written: str, path: Path) -> None:
+    """A URDF path must name an existing, readable regular file of at most MAX_URDF_BYTES, checked before reading.
+
+    Raises:
+        RobotModelError: it does not (TC101).
+    """
+    shown = written if len(written) <= 80 else written[:60] + f"... ({len(written)} characters)"
+    try:
+        status = os.stat(path)
+    except FileNotFoundError:
+        where = f" (looked for {path})" if len(str(path)) <= 200 else ""
+        raise RobotModelError(f"URDF file {shown!r} not found{where}", field="urdf") from None
+    except (OSError, ValueError) as exc:  # a name too long, a NUL character, a directory not searchable
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise RobotModelError(f"URDF file {shown!r} cannot be looked up: {reason}", field="urdf") from None
+    if not stat.S_ISREG(status.st_mode):
+        raise RobotModelError(f"URDF path {shown!r} is not a regular file", field="urdf")
+    if status.st_size > MAX_URDF_BYTES:
+        raise RobotModelError(
+            f"URDF file {shown!r} is too large ({status.st_size / 1e6:.1f} MB; at most {MAX_URDF_BYTES // 2**20} MiB)",
+            field="urdf",
+        )
+    if not os.access(path, os.R_OK):
+        raise RobotModelError(f"URDF file {shown!r} is not readable (permission denied)", field="urdf")
 
 
 def _parse_urdf(path: Path) -> tuple[pin.Model, pin.GeometryModel]:

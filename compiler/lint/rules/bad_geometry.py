@@ -1,4 +1,4 @@
-"""TC201 bad-geometry: a shape with a non-positive size, or a zero normal.
+"""TC201 bad-geometry: a shape with a size below MIN_SIZE (1e-6 m), or a zero normal (shorter than 1e-9).
 
 Checks obstacles, the tool's shape, surface normals and the directions a path segment gives (arc and circle
 normals, a spline's end tangent).
@@ -14,25 +14,34 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from tcmpc.constants import MIN_DIRECTION_NORM, MIN_SIZE
 from tcmpc.lint.context import Finding, LintContext
 
 CODE = "TC201"
 
 
-def _sizes(shape_owner, path: tuple) -> Iterator[Finding]:
-    if getattr(shape_owner, "box", None) is not None:
-        for k, extent in enumerate(shape_owner.box):
-            if extent <= 0:
-                yield Finding(CODE, path + ("box", k), f"box extent {extent:g} m is not positive")
+def _too_small(what: str, size: float) -> str:
+    if size <= 0:
+        return f"{what} {size:g} m is not positive"
+    return f"{what} {size:g} m is below the smallest size a shape may have, {MIN_SIZE:g} m"
+
+
+def _sizes(shape_owner: object, path: tuple[str | int, ...]) -> Iterator[Finding]:
+    box = getattr(shape_owner, "box", None)
+    if box is not None:
+        for k, extent in enumerate(box):
+            if extent < MIN_SIZE:
+                yield Finding(CODE, path + ("box", k), _too_small("box extent", extent))
     for kind in ("cylinder", "sphere", "capsule"):
         shape = getattr(shape_owner, kind, None)
         if shape is None:
             continue
-        if shape.radius <= 0:
-            yield Finding(CODE, path + (kind, "radius"), f"{kind} radius {shape.radius:g} m is not positive")
+        if shape.radius < MIN_SIZE:
+            yield Finding(CODE, path + (kind, "radius"), _too_small(f"{kind} radius", shape.radius))
         length = getattr(shape, "length", None)
-        if length is not None and (length < 0 or (length == 0 and kind == "cylinder")):
-            yield Finding(CODE, path + (kind, "length"), f"{kind} length {length:g} m is not positive")
+        # A capsule of length 0 is a sphere; a cylinder needs a length.
+        if length is not None and (length < 0 or (kind == "cylinder" and length < MIN_SIZE)):
+            yield Finding(CODE, path + (kind, "length"), _too_small(f"{kind} length", length))
 
 
 def check_scene(context: LintContext) -> Iterator[Finding]:
@@ -40,7 +49,7 @@ def check_scene(context: LintContext) -> Iterator[Finding]:
     for i, obstacle in enumerate(scene.obstacles):
         yield from _sizes(obstacle, ("scene", "obstacles", i))
     for i, surface in enumerate(scene.surfaces):
-        if np.linalg.norm(surface.normal) == 0:
+        if np.linalg.norm(surface.normal) < MIN_DIRECTION_NORM:
             yield Finding(
                 CODE,
                 ("scene", "surfaces", i, "normal"),
