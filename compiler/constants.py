@@ -10,8 +10,9 @@ import math
 #: Largest task file read [bytes]. Task files are hand-written; a bigger file is almost surely not one, and
 #: parsing it would take seconds.
 MAX_TASK_FILE_BYTES = 512 * 1024
-#: Largest number of YAML nodes a task file may expand to once aliases are followed (guards against alias bombs).
-MAX_TASK_NODES = 100_000
+#: Largest number of YAML nodes a task file may hold, and expand to once aliases are followed (guards against
+#: alias bombs, and bounds the work on a large file). A task file needs a few hundred.
+MAX_TASK_NODES = 10_000
 #: Deepest nesting of YAML collections accepted.
 MAX_TASK_DEPTH = 64
 #: Largest URDF file read [bytes].
@@ -46,7 +47,7 @@ MAX_MASS = 1000.0
 MAX_TURNS = 100
 #: Number of path segments, points of one spline, obstacles, surfaces, waypoints of one motion, points of one
 #: force profile.
-MAX_SEGMENTS = 1000
+MAX_SEGMENTS = 100
 MAX_SPLINE_POINTS = 1000
 MAX_OBSTACLES = 200
 MAX_SURFACES = 200

@@ -13,6 +13,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from tcmpc.constants import PATH_CHECK_STEP
 from tcmpc.errors import PathGeometryError, RobotModelError
 from tcmpc.model.forces import ForceProfile
 from tcmpc.model.paths import Path, build_path
@@ -104,6 +105,17 @@ class LintContext:
         steps, so that the path rules' work is bounded), both ends included."""
         assert self.path is not None
         return self.path.sample_segment(segment, step)
+
+    @functools.cached_property
+    def checked_points(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per segment, the s values `sample(segment, PATH_CHECK_STEP)` [m] and the path points there (shape
+        (n, 3)), evaluated in one pass over the whole path for the path rules to share."""
+        path = self.path
+        assert path is not None
+        s = [self.sample(k, PATH_CHECK_STEP) for k in range(len(path.segments))]
+        points = path(np.concatenate(s))
+        split = np.cumsum([len(x) for x in s])[:-1]
+        return list(zip(s, np.split(points, split)))
 
 
 Rule = Callable[[LintContext], Iterator[Finding]]

@@ -39,10 +39,20 @@ class PathSegment:
         raise NotImplementedError
 
     def tangent_at_start(self) -> np.ndarray:
-        return self.evaluate(np.array([0.0]))[1][0]
+        """y_d' at the segment's start (computed once: junction checks ask for it again and again)."""
+        cached: np.ndarray | None = getattr(self, "_tangent_at_start", None)
+        if cached is None:
+            cached = self.evaluate(np.array([0.0]))[1][0]
+            self._tangent_at_start = cached
+        return cached.copy()
 
     def tangent_at_end(self) -> np.ndarray:
-        return self.evaluate(np.array([self.length]))[1][0]
+        """y_d' at the segment's end (computed once)."""
+        cached: np.ndarray | None = getattr(self, "_tangent_at_end", None)
+        if cached is None:
+            cached = self.evaluate(np.array([self.length]))[1][0]
+            self._tangent_at_end = cached
+        return cached.copy()
 
 
 @dataclass
@@ -102,7 +112,7 @@ class SplinePath(PathSegment):
         self.d2 = self.spline.derivative(2)
         edges = np.linspace(knots[:-1], knots[1:], self.PIECES_PER_INTERVAL + 1, axis=1)[:, :-1].ravel()
         self.u_edges = np.concatenate([edges, [knots[-1]]])
-        pieces = [self._length_between(a, b) for a, b in zip(self.u_edges[:-1], self.u_edges[1:])]
+        pieces = self._length_between(self.u_edges[:-1], self.u_edges[1:])
         self.s_edges = np.concatenate([[0.0], np.cumsum(pieces)])
         self.length = float(self.s_edges[-1])
         self.start = points[0].astype(float)
@@ -276,11 +286,15 @@ class Path:
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
         out = [np.empty((s.size, 3)) for _ in range(3)]
         idx = self.segment_index(s)
-        for k in np.unique(idx):
-            mask = idx == k
-            values = self.segments[k].evaluate(s[mask] - self.offsets[k])
+        # Group the points by segment once (a stable sort keeps their order), not a mask per segment: the work
+        # is O(n log n) however many segments the path has.
+        order = np.argsort(idx, kind="stable")
+        bounds = np.searchsorted(idx[order], np.arange(len(self.segments) + 1))
+        for k in np.flatnonzero(bounds[1:] > bounds[:-1]):
+            chosen = order[bounds[k] : bounds[k + 1]]
+            values = self.segments[k].evaluate(s[chosen] - self.offsets[k])
             for o in range(3):
-                out[o][mask] = values[o]
+                out[o][chosen] = values[o]
         if scalar:
             return out[0][0], out[1][0], out[2][0]
         return out[0], out[1], out[2]

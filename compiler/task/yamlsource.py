@@ -215,6 +215,25 @@ class _Abort(Exception):
         self.span, self.message, self.hint = span, message, hint
 
 
+_NODE_EVENTS = (yaml.ScalarEvent, yaml.SequenceStartEvent, yaml.MappingStartEvent, yaml.AliasEvent)
+
+
+def _first_node_over_limit(text: str) -> Span | None:
+    """Where the text's node count (aliases counted once) first exceeds MAX_TASK_NODES, else None.
+
+    Counted on the parser's events before anything is composed, so that a large file is refused after a bounded
+    amount of work.
+    """
+    count = 0
+    for event in yaml.parse(text, Loader=_Loader):
+        if isinstance(event, _NODE_EVENTS):
+            count += 1
+            if count > MAX_TASK_NODES:
+                mark = event.start_mark
+                return Span(mark.line + 1, mark.column + 1, mark.line + 1, mark.column + 1)
+    return None
+
+
 def parse_yaml(text: str, file: str) -> tuple[YNode | None, list[Diagnostic]]:
     """Parse one YAML document into located nodes.
 
@@ -222,6 +241,18 @@ def parse_yaml(text: str, file: str) -> tuple[YNode | None, list[Diagnostic]]:
     text that is not YAML, TC002 for YAML a task file may not use (duplicate keys, unknown tags, alias bombs).
     """
     try:
+        too_many = _first_node_over_limit(text)
+        if too_many is not None:
+            return None, [
+                Diagnostic(
+                    file,
+                    too_many.line,
+                    too_many.column,
+                    "TC002",
+                    f"the document has more than {MAX_TASK_NODES} nodes",
+                    "a task file needs a few hundred nodes; is this the task file you meant?",
+                )
+            ]
         documents = list(yaml.compose_all(text, Loader=_Loader))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark

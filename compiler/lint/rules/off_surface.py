@@ -11,7 +11,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from tcmpc.constants import PATH_CHECK_STEP, SURFACE_TOLERANCE
+from tcmpc.constants import SURFACE_TOLERANCE
 from tcmpc.lint.context import Finding, LintContext
 
 CODE = "TC304"
@@ -48,8 +48,7 @@ def check(context: LintContext) -> Iterator[Finding]:
             continue
         surface = scene.surfaces[segment.contact]
         obstacle = scene.obstacle(surface.obstacle)
-        s = context.sample(i, PATH_CHECK_STEP)
-        points = path(s)
+        s, points = context.checked_points[i]
         plane = np.abs((points - surface.point) @ surface.normal)
         boundary = np.abs(obstacle.signed_distance(points))
         worst = int(np.argmax(np.maximum(plane, boundary)))

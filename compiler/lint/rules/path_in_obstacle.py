@@ -12,7 +12,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from tcmpc.constants import PATH_CHECK_STEP, SURFACE_TOLERANCE
+from tcmpc.constants import SURFACE_TOLERANCE
 from tcmpc.lint.context import Finding, LintContext
 
 CODE = "TC305"
@@ -44,8 +44,7 @@ def check(context: LintContext) -> Iterator[Finding]:
         nearby = [segments[k].contact for k in (i - 1, i, i + 1) if 0 <= k < len(segments)]
         if any(name is not None and name not in scene.surfaces for name in nearby):
             continue  # an unknown surface (TC204): which obstacle may be touched is unknown
-        s = context.sample(i, PATH_CHECK_STEP)
-        points = path(s)
+        s, points = context.checked_points[i]
         for name, allowed in allowed_distances(context, i).items():
             distance = scene.obstacle(name).signed_distance(points)
             worst = int(np.argmin(distance))

@@ -20,7 +20,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from tcmpc.constants import MAX_IK_ITERATIONS, MAX_IK_POINTS, PATH_CHECK_STEP, POINT_TOLERANCE
+from tcmpc.constants import MAX_IK_ITERATIONS, MAX_IK_POINTS, POINT_TOLERANCE
 from tcmpc.lint.context import Finding, LintContext
 from tcmpc.model.ik import reach_ball, track_points
 from tcmpc.model.paths import Path
@@ -40,8 +40,10 @@ def check(context: LintContext) -> Iterator[Finding]:
     robot, path = context.robot, context.path
     if robot is None or path is None:
         return
-    s = path.sample_points(PATH_CHECK_STEP)
-    points = path(s)
+    # The points the other path rules check, each once (segment ends are shared by neighbours).
+    s_all = np.concatenate([s for s, _ in context.checked_points])
+    s, first = np.unique(s_all, return_index=True)
+    points = np.concatenate([p for _, p in context.checked_points])[first]
     centre, radius = reach_ball(robot)
     distance = np.linalg.norm(points - centre, axis=1)
     beyond = np.flatnonzero(distance > radius + POINT_TOLERANCE)
