@@ -145,7 +145,9 @@ class Case:
 def valid_task_files() -> list[Path]:
     """Every task file of the repository that lints clean or nearly (the mutations start from these)."""
     tasks = ROOT / "tests" / "tasks"
-    return sorted(ROOT.glob("examples/*.yaml")) + sorted(tasks.glob("good_*.yaml")) + [tasks / "format_page_example.yaml"]
+    return (
+        sorted(ROOT.glob("examples/*.yaml")) + sorted(tasks.glob("good_*.yaml")) + [tasks / "format_page_example.yaml"]
+    )
 
 
 def _paths(node: Any, prefix: tuple[Any, ...] = ()) -> Iterator[tuple[Any, ...]]:
@@ -202,13 +204,17 @@ class _Mutator:
             _set(tree, path, value)
             return _dump(tree), f"{path} = {value!r}"
         if kind == "extreme":
-            numbers = [p for p in paths if isinstance(_get(tree, p), (int, float)) and not isinstance(_get(tree, p), bool)]
+            numbers = [
+                p for p in paths if isinstance(_get(tree, p), (int, float)) and not isinstance(_get(tree, p), bool)
+            ]
             path = self.pick(numbers) if numbers else path
             value = self.pick(EXTREME)
             _set(tree, path, value)
             return _dump(tree), f"{path} = {str(value)[:40]}"
         if kind == "scale":
-            numbers = [p for p in paths if isinstance(_get(tree, p), (int, float)) and not isinstance(_get(tree, p), bool)]
+            numbers = [
+                p for p in paths if isinstance(_get(tree, p), (int, float)) and not isinstance(_get(tree, p), bool)
+            ]
             if numbers:
                 path = self.pick(numbers)
                 factor = self.pick([1e9, 1e6, 1e3, -1.0, 0.0, 1e-9, 10.0])
