@@ -119,10 +119,105 @@ def test_a_stop_allows_corners_and_nonsmooth_transitions():
     assert codes == set()
 
 
-def test_lint_is_quick_on_the_examples():
-    import time
+@pytest.fixture
+def ik_work(monkeypatch):
+    """Counts the inverse-kinematics iterations and the points tracked while linting."""
+    from tcmpc.model import ik
 
-    started = time.perf_counter()
-    for path in EXAMPLES.glob("*.yaml"):
-        lint_file(str(path))
-    assert time.perf_counter() - started < 5.0
+    work = {"iterations": 0, "points": 0}
+    solve, track = ik._solve, ik.track_points
+
+    def counted_solve(*args):
+        result = solve(*args)
+        work["iterations"] += result[2]
+        return result
+
+    def counted_track(robot, points, *args, **kwargs):
+        work["points"] += len(points)
+        return track(robot, points, *args, **kwargs)
+
+    monkeypatch.setattr(ik, "_solve", counted_solve)
+    monkeypatch.setattr("tcmpc.lint.rules.unreachable.track_points", counted_track)
+    return work
+
+
+@pytest.mark.parametrize(
+    "old, new",
+    [
+        ("- line: {to: [0.70, 0.20, 0.50]}", "- line: {to: [10.70, 0.20, 0.50]}"),
+        ("- line: {to: [0.70, 0.20, 0.50]}", "- circle: {center: [1000.0, -0.05, 0.50], normal: [0, 0, 1]}"),
+        ("  model: kuka_lwr4\n", "  model: kuka_lwr4\n  base: {xyz: [10, 0, 0]}\n"),
+    ],
+    ids=["10 m line", "circle of radius 1000 m", "base 10 m away"],
+)
+def test_far_points_are_unreachable_without_inverse_kinematics(old, new, ik_work):
+    text = BASE.replace(old, new).replace("      contact: board\n      force: {normal: 10, ramp: 0.05}\n", "")
+    text = text.replace("  q_init: [-17.57, -12.77, -16.05, 83.3, -5.78, -62.14]\n", "")
+    diagnostics = [d for d in lint_text(text, "t.yaml") if d.code == "TC303"]
+    assert len(diagnostics) == 1 and "the arm reaches at most" in diagnostics[0].message
+    assert ik_work["iterations"] == 0
+
+
+def test_reachability_work_is_bounded_on_a_long_path(ik_work):
+    from tcmpc.constants import MAX_IK_ITERATIONS, MAX_IK_POINTS
+
+    back_and_forth = "".join(
+        f"    - line: {{to: [0.55, {y}, 0.50]}}\n      stop: true\n" for _ in range(40) for y in ("0.10", "-0.30")
+    )
+    head = BASE.split("  path:\n")[0].replace("start: [0.45, -0.30, 0.50]", "start: [0.55, -0.30, 0.50]")
+    diagnostics = lint_text(head + "  path:\n" + back_and_forth, "t.yaml")
+    assert "TC303" not in {d.code for d in diagnostics}
+    # 32 m of path: 6400 points 5 mm apart, of which a bounded number get inverse kinematics.
+    assert ik_work["points"] <= MAX_IK_POINTS and ik_work["iterations"] <= MAX_IK_ITERATIONS
+
+
+def test_an_unreachable_point_inside_the_reach_ball_is_found_by_inverse_kinematics(ik_work):
+    # With A1 and E1 held within 1 deg the arm moves in its x-z plane (and the wrist a little off it): the start,
+    # 0.3 m to the side and well inside the reach ball, is out of reach.
+    text = BASE.replace("  q_init: [-17.57, -12.77, -16.05, 83.3, -5.78, -62.14]\n", "")
+    text = text.replace(
+        "  frozen: {A6: 0}\n", "  frozen: {A6: 0}\n  limits: {joints: {A1: {position: 1}, E1: {position: 1}}}\n"
+    )
+    diagnostics = [d for d in lint_text(text, "t.yaml") if d.code == "TC303"]
+    assert len(diagnostics) == 1 and "the nearest tip position found is" in diagnostics[0].message
+    assert (diagnostics[0].line, diagnostics[0].column) == (16, 10)  # task.start, a line further down for the limits
+    assert 0 < ik_work["iterations"]
+
+
+@pytest.mark.parametrize(
+    "old, new, node",
+    [
+        ("box: [0.02, 1.0, 0.8]", "box: [0.02, 1e-9, 0.8]", "box extent 1e-09 m is below"),
+        ("normal: [-1, 0, 0]", "normal: [-1e-12, 0, 0]", "zero normal"),
+    ],
+)
+def test_tiny_sizes_and_directions_are_bad_geometry(old, new, node):
+    diagnostics = lint_text(BASE.replace(old, new), "t.yaml")
+    assert any(d.code == "TC201" and node in d.message for d in diagnostics), diagnostics
+
+
+@pytest.mark.parametrize(
+    "urdf, says",
+    [
+        ("x" * 5000 + ".urdf", "cannot be looked up"),
+        ("/", "not a regular file"),
+        ("/dev/zero", "not a regular file"),
+        ("nowhere.urdf", "not found"),
+    ],
+)
+def test_urdf_paths_are_checked_before_reading(urdf, says):
+    text = BASE.replace("model: kuka_lwr4", f"urdf: {urdf!r}")
+    diagnostics = [d for d in lint_text(text, str(TASKS / "t.yaml")) if d.code == "TC101"]
+    assert len(diagnostics) == 1 and says in diagnostics[0].message
+
+
+def test_a_urdf_over_the_size_bound_is_not_read(tmp_path, monkeypatch):
+    import tcmpc.model.robot as robot
+
+    big = tmp_path / "big.urdf"
+    big.write_text("<robot name='x'>" + " " * 100 + "</robot>")
+    monkeypatch.setattr(robot, "MAX_URDF_BYTES", 64)
+    monkeypatch.setattr(robot, "_parse_urdf", lambda path: pytest.fail("an oversized URDF was read"))
+    diagnostics = lint_text(BASE.replace("model: kuka_lwr4", "urdf: big.urdf"), str(tmp_path / "t.yaml"))
+    assert [d.code for d in diagnostics if d.code == "TC101"] == ["TC101"]
+    assert "too large" in next(d.message for d in diagnostics if d.code == "TC101")

@@ -158,3 +158,33 @@ def test_random_paths_are_continuous_at_every_junction(task):
         np.testing.assert_allclose(before, after, atol=1e-9)
         np.testing.assert_allclose(path(s - 1e-9), after, atol=1e-8)
     np.testing.assert_allclose(np.linalg.norm(path(path.sample_points(0.01), 1), axis=1), 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("turns, radius", [(1, 0.1), (100, 500.0)])
+def test_sampling_is_bounded_however_long_the_path(turns, radius):
+    from tcmpc.constants import MAX_PATH_CHECK_POINTS, PATH_CHECK_STEP
+
+    circle = Segment(circle=CircleSegment(center=(radius, 0.0, 0.5), normal=(0, 0, 1), turns=turns))
+    path = build_path(make((0.0, 0.0, 0.5), circle, Segment(line=LineSegment(to=(0.0, 0.1, 0.5)))))
+    s = path.sample_points(PATH_CHECK_STEP)
+    assert len(s) <= MAX_PATH_CHECK_POINTS + 2 * len(path.segments)
+    assert s[0] == 0 and s[-1] == path.length and np.all(np.diff(s) > 0)
+    assert np.max(np.diff(s)) <= max(PATH_CHECK_STEP, path.length / MAX_PATH_CHECK_POINTS) + 1e-9
+    assert set(path.offsets) <= set(s)
+
+
+def test_evaluation_groups_points_by_segment_in_any_order():
+    path = build_path(CASES["spline"])
+    s = np.random.default_rng(0).uniform(0, path.length, 200)
+    for k in range(3):
+        together = path.evaluate(s)[k]
+        one_by_one = np.array([path.evaluate(x)[k] for x in s])
+        assert np.allclose(together, one_by_one, atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("normal", [(0, 0, 0), (1e-12, 0, 0), (0, 1e-300, 0)])
+def test_a_normal_too_short_to_give_a_direction_is_zero(normal):
+    circle = Segment(circle=CircleSegment(center=(0.5, 0.1, 0.5), normal=normal))
+    with pytest.raises(PathGeometryError) as err:
+        build_path(make((0.5, 0.0, 0.5), circle))
+    assert err.value.code == "TC201" and "zero" in err.value.reason

@@ -14,6 +14,8 @@ from .robot import Robot
 
 _DAMPING = 1e-6
 _MAX_STEP = 0.3  # [rad] per iteration: keeps the iteration inside the basin it starts in
+#: [m] A target this far (or not finite) is not tried: no robot reaches it, and its squared error would overflow.
+_FAR = 1e100
 
 
 def tip_and_jacobian(robot: Robot, data: pin.Data, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -41,7 +43,7 @@ def _solve(
     q = np.clip(np.asarray(q0, dtype=float), lower, upper)
     target = np.asarray(target, dtype=float)
     error = np.inf
-    if not (np.all(np.isfinite(target)) and np.all(np.isfinite(q))):
+    if not (np.all(np.abs(target) < _FAR) and np.all(np.isfinite(q))):
         return q, error, 0
     iterations = 0
     while iterations < max_iterations:

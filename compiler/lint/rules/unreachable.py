@@ -4,7 +4,7 @@ A reachability test on the fitted robot (base pose, frozen joints, tool tip and 
 grow with the path's length. First a quick test of every checked path point (at most PATH_CHECK_STEP, 5 mm, apart,
 at most MAX_PATH_CHECK_POINTS in all) against the ball the arm can reach (its first joint's origin, the sum of its
 link lengths to the tip). Then inverse kinematics of the tip position at MAX_IK_POINTS (200) of them spread evenly
-along the path, each seeded from the previous solution and, where that fails, from 16 seeded random
+along the path, each seeded from the previous solution and, where that fails, from RESTARTS (8) seeded random
 configurations, MAX_IK_ITERATIONS IK iterations in all; the points left when they are spent are the planner's to
 find.
 Collisions are not considered here (TC305 checks the path against the obstacles; the planner the whole arm). The
@@ -26,6 +26,8 @@ from tcmpc.model.ik import reach_ball, track_points
 from tcmpc.model.paths import Path
 
 CODE = "TC303"
+#: Random starts tried at a point the previous solution does not lead to.
+RESTARTS = 8
 _HINT = "move the path closer to the robot or move the robot's base"
 
 
@@ -58,7 +60,7 @@ def check(context: LintContext) -> Iterator[Finding]:
         return
     chosen = np.unique(np.linspace(0, len(s) - 1, min(len(s), MAX_IK_POINTS)).round().astype(int))
     solutions, errors = track_points(
-        robot, points[chosen], context.q_init, np.random.default_rng(0), max_iterations=MAX_IK_ITERATIONS
+        robot, points[chosen], context.q_init, np.random.default_rng(0), RESTARTS, MAX_IK_ITERATIONS
     )
     for k, q in enumerate(solutions):
         if q is None:
