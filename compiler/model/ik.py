@@ -5,6 +5,8 @@ Used by lint (is every path point reachable?) and to find q_init when the task l
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 
@@ -169,7 +171,7 @@ def reach_ball(robot: Robot) -> tuple[np.ndarray, float]:
 
 
 def initial_configuration(
-    robot: Robot, target: np.ndarray, rng: np.random.Generator, is_free, tries: int = 64
+    robot: Robot, target: np.ndarray, rng: np.random.Generator, is_free: Callable[[np.ndarray], bool], tries: int = 64
 ) -> np.ndarray | None:
     """A configuration with the tip at `target` for a task that leaves q_init out.
 

@@ -25,6 +25,8 @@ from tcmpc.task import model as tm
 from .geometry import unit
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(16)
+#: Position, first and second derivative with respect to arc length, each of shape (n, 3).
+Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class PathSegment:
@@ -34,7 +36,7 @@ class PathSegment:
     end: np.ndarray
     length: float
 
-    def evaluate(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, d: np.ndarray) -> Triple:
         """Position, first and second derivative with respect to arc length at distances d [m]. Shapes (n, 3)."""
         raise NotImplementedError
 
@@ -65,7 +67,7 @@ class LinePath(PathSegment):
         self.length = float(np.linalg.norm(self.end - self.start))
         self.direction = (self.end - self.start) / self.length if self.length > 0 else np.zeros(3)
 
-    def evaluate(self, d):
+    def evaluate(self, d: np.ndarray) -> Triple:
         d = np.asarray(d, dtype=float)[:, None]
         n = d.shape[0]
         return self.start + d * self.direction, np.tile(self.direction, (n, 1)), np.zeros((n, 3))
@@ -86,7 +88,7 @@ class ArcPath(PathSegment):
         self.start = self.center + self.radius * self.u
         self.end = self.evaluate(np.array([self.length]))[0][0]
 
-    def evaluate(self, d):
+    def evaluate(self, d: np.ndarray) -> Triple:
         phi = np.asarray(d, dtype=float)[:, None] / self.radius
         c, s = np.cos(phi), np.sin(phi)
         radial = c * self.u + s * self.w
@@ -119,13 +121,15 @@ class SplinePath(PathSegment):
         self.end = points[-1].astype(float)
 
     def _speed(self, u: np.ndarray) -> np.ndarray:
-        return np.linalg.norm(self.d1(u), axis=-1)
+        speed: np.ndarray = np.linalg.norm(self.d1(u), axis=-1)
+        return speed
 
     def _length_between(self, a: float | np.ndarray, b: float | np.ndarray) -> np.ndarray:
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         mid, half = (a + b) / 2, (b - a) / 2
         u = mid[..., None] + half[..., None] * _GAUSS_X
-        return half * (self._speed(u) * _GAUSS_W).sum(axis=-1)
+        length: np.ndarray = half * (self._speed(u) * _GAUSS_W).sum(axis=-1)
+        return length
 
     def parameter(self, d: np.ndarray) -> np.ndarray:
         """The spline parameter u at arc length d."""
@@ -137,9 +141,10 @@ class SplinePath(PathSegment):
         for _ in range(8):
             residual = s0 + self._length_between(u0, u) - d
             u = np.clip(u - residual / self._speed(u), u0, u1)
-        return u
+        out: np.ndarray = u
+        return out
 
-    def evaluate(self, d):
+    def evaluate(self, d: np.ndarray) -> Triple:
         u = self.parameter(d)
         yu, yuu = self.d1(u), self.d2(u)
         speed = np.linalg.norm(yu, axis=-1, keepdims=True)
@@ -148,7 +153,7 @@ class SplinePath(PathSegment):
         return self.spline(u), t, normal_part / speed**2
 
 
-def _vec(v) -> np.ndarray:
+def _vec(v: tuple[float, ...]) -> np.ndarray:
     return np.asarray(v, dtype=float)
 
 
@@ -276,23 +281,23 @@ class Path:
         idx = np.searchsorted(self.offsets, np.asarray(s, dtype=float), side="right") - 1
         return np.clip(idx, 0, len(self.segments) - 1)
 
-    def __call__(self, s, order: int = 0) -> np.ndarray:
+    def __call__(self, s: float | np.ndarray, order: int = 0) -> np.ndarray:
         """y_d (order 0), y_d' (1) or y_d'' (2) at s. Shape (n, 3) for an array s, (3,) for a scalar."""
         return self.evaluate(s)[order]
 
-    def evaluate(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, s: float | np.ndarray) -> Triple:
         """y_d, y_d', y_d'' at s [m]; shapes (n, 3) for an array s, (3,) for a scalar."""
         scalar = np.ndim(s) == 0
-        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
-        out = [np.empty((s.size, 3)) for _ in range(3)]
-        idx = self.segment_index(s)
+        at = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
+        out = [np.empty((at.size, 3)) for _ in range(3)]
+        idx = self.segment_index(at)
         # Group the points by segment once (a stable sort keeps their order), not a mask per segment: the work
         # is O(n log n) however many segments the path has.
         order = np.argsort(idx, kind="stable")
         bounds = np.searchsorted(idx[order], np.arange(len(self.segments) + 1))
         for k in np.flatnonzero(bounds[1:] > bounds[:-1]):
             chosen = order[bounds[k] : bounds[k + 1]]
-            values = self.segments[k].evaluate(s[chosen] - self.offsets[k])
+            values = self.segments[k].evaluate(at[chosen] - self.offsets[k])
             for o in range(3):
                 out[o][chosen] = values[o]
         if scalar:

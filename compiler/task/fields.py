@@ -54,12 +54,13 @@ def spec(
     return dataclasses.field(default=default, metadata=metadata)
 
 
-def yaml_key(f: dataclasses.Field) -> str:
+def yaml_key(f: dataclasses.Field[Any]) -> str:
     """The YAML key of a task-model field."""
-    return f.metadata.get("key") or f.name
+    key: str | None = f.metadata.get("key")
+    return key or f.name
 
 
-def model_fields(cls: type) -> list[dataclasses.Field]:
+def model_fields(cls: type) -> list[dataclasses.Field[Any]]:
     """The fields of a task-model dataclass that come from the task file (in declaration order)."""
     return [f for f in dataclasses.fields(cls) if "doc" in f.metadata]
 

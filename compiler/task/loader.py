@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import operator
 import types
 import typing
 from collections.abc import Mapping
@@ -95,7 +96,7 @@ class _Builder:
         if node.kind == "error":  # reported where it was read
             return _INVALID
         origin = typing.get_origin(tp)
-        if dataclasses.is_dataclass(tp):
+        if isinstance(tp, type) and dataclasses.is_dataclass(tp):
             return self.build_dataclass(tp, node, path)
         if origin in (Union, types.UnionType):
             return self.build_union(tp, node, path, meta)
@@ -209,14 +210,14 @@ class _Builder:
     def check_range(self, value: float, node: YNode, meta: Mapping[str, Any], tp: type = float) -> Any:
         unit = f" {meta['unit']}" if meta.get("unit") else ""
         checks = [
-            ("minimum", lambda b: value >= b, "at least"),
-            ("exclusive_minimum", lambda b: value > b, "greater than"),
-            ("maximum", lambda b: value <= b, "at most"),
-            ("exclusive_maximum", lambda b: value < b, "less than"),
+            ("minimum", operator.ge, "at least"),
+            ("exclusive_minimum", operator.gt, "greater than"),
+            ("maximum", operator.le, "at most"),
+            ("exclusive_maximum", operator.lt, "less than"),
         ]
         for key, ok, words in checks:
             bound = meta.get(key)
-            if bound is not None and not ok(bound):
+            if bound is not None and not ok(value, bound):
                 self.error(
                     node.span,
                     f"value {_short(value)}{unit} out of range: must be {words} {bound:g}{unit}",

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Literal
+from typing import Any, Literal
 
 from tcmpc.constants import (
     MAX_ANGLE,
@@ -40,14 +40,14 @@ Vec3 = tuple[float, float, float]
 FORMAT_VERSION = 1
 OUTPUT_FORMATS = ("csv", "fmu", "modelica", "c", "plots")
 
-_EMPTY: Mapping = MappingProxyType({})
+_EMPTY: Mapping[str, Any] = MappingProxyType({})
 
 # The format's physical bounds, as keyword arguments of `spec` (see tcmpc.constants).
-_COORDINATE = {"minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
-_ANGLE = {"minimum": -MAX_ANGLE, "maximum": MAX_ANGLE}
-_DIRECTION = {"minimum": -MAX_DIRECTION, "maximum": MAX_DIRECTION}
-_SIZE = {"minimum": 0.0, "maximum": MAX_SIZE}
-_FORCE = {"minimum": -MAX_FORCE, "maximum": MAX_FORCE}
+_COORDINATE: dict[str, Any] = {"minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
+_ANGLE: dict[str, Any] = {"minimum": -MAX_ANGLE, "maximum": MAX_ANGLE}
+_DIRECTION: dict[str, Any] = {"minimum": -MAX_DIRECTION, "maximum": MAX_DIRECTION}
+_SIZE: dict[str, Any] = {"minimum": 0.0, "maximum": MAX_SIZE}
+_FORCE: dict[str, Any] = {"minimum": -MAX_FORCE, "maximum": MAX_FORCE}
 
 
 @dataclass(frozen=True)
@@ -307,7 +307,8 @@ class Segment:
 
     @property
     def geometry(self) -> LineSegment | ArcSegment | CircleSegment | SplineSegment:
-        return getattr(self, self.kind)
+        chosen: LineSegment | ArcSegment | CircleSegment | SplineSegment = getattr(self, self.kind)
+        return chosen
 
 
 @dataclass(frozen=True)

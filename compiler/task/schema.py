@@ -28,16 +28,16 @@ _BOUNDS = {
 
 def _description(meta: Mapping[str, Any]) -> str:
     unit = f" [{meta['unit']}]" if meta.get("unit") else ""
-    return meta["doc"] + unit
+    return str(meta["doc"]) + unit
 
 
 class _SchemaWriter:
     def __init__(self) -> None:
-        self.definitions: dict[str, dict] = {}
+        self.definitions: dict[str, dict[str, Any]] = {}
 
-    def of_type(self, tp: Any, meta: Mapping[str, Any]) -> dict:
+    def of_type(self, tp: Any, meta: Mapping[str, Any]) -> dict[str, Any]:
         origin = typing.get_origin(tp)
-        if dataclasses.is_dataclass(tp):
+        if isinstance(tp, type) and dataclasses.is_dataclass(tp):
             self.define(tp)
             return {"$ref": f"#/$defs/{tp.__name__}"}
         if origin in (Union, types.UnionType):
@@ -50,7 +50,7 @@ class _SchemaWriter:
         if origin is tuple:
             args = typing.get_args(tp)
             if len(args) == 2 and args[1] is Ellipsis:
-                out = {"type": "array", "items": self.of_type(args[0], self.item_meta(meta))}
+                out: dict[str, Any] = {"type": "array", "items": self.of_type(args[0], self.item_meta(meta))}
                 if meta.get("min_items") is not None:
                     out["minItems"] = meta["min_items"]
                 if meta.get("max_items") is not None:
@@ -60,9 +60,13 @@ class _SchemaWriter:
             return {"type": "array", "prefixItems": items, "minItems": len(items), "maxItems": len(items)}
         if origin is not None and issubclass(origin, Mapping):
             return {"type": "object", "additionalProperties": self.of_type(typing.get_args(tp)[1], meta)}
-        out = {float: {"type": "number"}, int: {"type": "integer"}, bool: {"type": "boolean"}, str: {"type": "string"}}[
-            tp
-        ].copy()
+        scalars: dict[type, dict[str, Any]] = {
+            float: {"type": "number"},
+            int: {"type": "integer"},
+            bool: {"type": "boolean"},
+            str: {"type": "string"},
+        }
+        out = dict(scalars[tp])
         if tp in (float, int):
             for key, name in _BOUNDS.items():
                 if meta.get(key) is not None:
@@ -72,7 +76,7 @@ class _SchemaWriter:
         return out
 
     @staticmethod
-    def item_meta(meta: Mapping[str, Any]) -> dict:
+    def item_meta(meta: Mapping[str, Any]) -> dict[str, Any]:
         return {k: v for k, v in meta.items() if k not in ("min_items", "max_items")}
 
     def define(self, cls: type) -> None:
@@ -81,7 +85,7 @@ class _SchemaWriter:
             return
         self.definitions[name] = {}  # placeholder against recursion
         hints = typing.get_type_hints(cls)
-        properties: dict[str, dict] = {}
+        properties: dict[str, dict[str, Any]] = {}
         required: list[str] = []
         for f in model_fields(cls):
             key = yaml_key(f)
@@ -111,7 +115,7 @@ class _SchemaWriter:
         self.definitions[name] = body
 
 
-def task_schema() -> dict:
+def task_schema() -> dict[str, Any]:
     """The JSON Schema (2020-12) of a task file, format 1."""
     writer = _SchemaWriter()
     writer.define(Task)

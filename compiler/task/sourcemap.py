@@ -17,8 +17,8 @@ class SourceMap:
 
     file: str = "<task>"
     text: str = ""
-    values: dict = field(default_factory=dict)
-    keys: dict = field(default_factory=dict)
+    values: dict[NodePath, Span] = field(default_factory=dict)
+    keys: dict[NodePath, Span] = field(default_factory=dict)
 
     @property
     def stem(self) -> str:
