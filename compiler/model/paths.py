@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from tcmpc.constants import (
     ARC_COLLINEAR_SINE,
@@ -106,6 +105,10 @@ class SplinePath(PathSegment):
     PIECES_PER_INTERVAL = 4
 
     def __init__(self, points: np.ndarray, start_tangent: np.ndarray | None, end_tangent: np.ndarray | None) -> None:
+        # Imported here, not with the module: scipy.interpolate takes seconds to import, and only splines need it
+        # (lint of a task without one starts that much sooner).
+        from scipy.interpolate import CubicSpline
+
         knots = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         bc_start = (1, unit(start_tangent)) if start_tangent is not None else (2, np.zeros(3))
         bc_end = (1, unit(end_tangent)) if end_tangent is not None else (2, np.zeros(3))
