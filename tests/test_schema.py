@@ -60,3 +60,32 @@ def test_schema_rejects_what_the_loader_rejects(fragment):
         jsonschema.validate(document, task_schema())
     task, diagnostics = parse_task(yaml.safe_dump(document), "f.yaml")
     assert task is None and diagnostics[0].code == "TC002"
+
+
+def _numbers_and_lists(schema, where="$"):
+    """Every number or integer schema and every list schema of unbounded length, with where it sits."""
+    if isinstance(schema, dict):
+        if schema.get("type") in ("number", "integer"):
+            yield where, schema
+        if schema.get("type") == "array" and "items" in schema:
+            yield where, schema
+        for key, value in schema.items():
+            yield from _numbers_and_lists(value, f"{where}.{key}")
+    elif isinstance(schema, list):
+        for i, value in enumerate(schema):
+            yield from _numbers_and_lists(value, f"{where}[{i}]")
+
+
+def test_every_number_and_list_in_the_format_is_bounded():
+    for where, schema in _numbers_and_lists(task_schema()):
+        if schema["type"] == "array":
+            assert "maxItems" in schema, f"{where}: a list without a bound on its length"
+        else:
+            assert "minimum" in schema or "exclusiveMinimum" in schema, f"{where}: a number without a lower bound"
+            assert "maximum" in schema or "exclusiveMaximum" in schema, f"{where}: a number without an upper bound"
+
+
+def test_the_schema_refuses_a_clearance_between_zero_and_its_floor():
+    validator = jsonschema.Draft202012Validator(task_schema()["$defs"]["Scene"] | {"$defs": task_schema()["$defs"]})
+    assert validator.is_valid({"clearance": 0}) and validator.is_valid({"clearance": 0.01})
+    assert not validator.is_valid({"clearance": 1e-300}) and not validator.is_valid({"clearance": 2.0})

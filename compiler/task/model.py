@@ -392,7 +392,7 @@ class OutputOptions:
         "samples per second in every exported table", default=1000.0, unit="Hz", minimum=1.0, maximum=10000.0
     )
     formats: tuple[Literal["csv", "fmu", "modelica", "c", "plots"], ...] = spec(
-        "files to write besides plan.json", default=OUTPUT_FORMATS
+        "files to write besides plan.json", default=OUTPUT_FORMATS, max_items=len(OUTPUT_FORMATS)
     )
     c_type: Literal["float", "double"] = spec("C type of the arrays in plan.c", default="float")
 
