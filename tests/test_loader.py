@@ -215,17 +215,17 @@ def only(text: str):
 @pytest.mark.parametrize(
     "spelling, says",
     [
-        ("!!int 0x", "not a valid integer"),
-        ("!!int '-'", "not a valid integer"),
-        ("!!int 0o", "not a valid integer"),
-        ("!!int 3.5", "not a valid integer"),
-        ("!!float 'x'", "not a valid number"),
-        ("!!bool maybe", "not a valid boolean"),
+        ("!!int 0x", "is not an integer"),
+        ("!!int '-'", "is not an integer"),
+        ("!!int 0o", "is not an integer"),
+        ("!!int 3.5", "is not an integer"),
+        ("!!float 'x'", "is not a number"),
+        ("!!bool maybe", "is not a boolean"),
         ("!!timestamp 2001-13-45", "tag `!!timestamp`"),
         ("2001-12-14", "tag `!!timestamp`"),
         ("!!binary aGVsbG8=", "tag `!!binary`"),
         ("!foo 1", "tag `!foo`"),
-        ("1" * 5000, "not a valid integer"),
+        ("1" * 5000, "is not an integer"),
     ],
 )
 def test_scalars_pyyaml_cannot_convert_are_located_diagnostics(spelling, says):
@@ -318,3 +318,8 @@ def test_too_many_segments_are_refused():
 def test_a_shape_given_as_a_number_names_the_expected_form(shape, form):
     d = only(MINIMAL.replace("robot: {model: kuka_lwr4}", f"robot: {{model: kuka_lwr4, tool: {{shape: {{{shape}}}}}}}"))
     assert d.code == "TC002" and "expected a mapping" in d.message and d.hint == f"write `{form}`"
+
+
+def test_an_unconvertible_version_gets_its_own_diagnostic_only():
+    d = only("tcmpc: !!int 0x\nrobot: {model: kuka_lwr4}\n")
+    assert (d.code, d.line, d.column) == ("TC002", 1, 8) and "is not an integer" in d.message

@@ -383,6 +383,8 @@ def parse_task(text: str, file: str = "<task>") -> tuple[Task | None, list[Diagn
         )
         return None, builder.diagnostics
     key_span, version = entries["tcmpc"]
+    if version.kind == "error":  # its own diagnostic says why
+        return None, builder.diagnostics
     if version.kind != "scalar" or version.value != FORMAT_VERSION or isinstance(version.value, bool):
         builder.error(
             version.span,

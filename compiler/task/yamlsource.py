@@ -23,9 +23,9 @@ _COLLECTION_TAGS = {_YAML_TAG + "seq", _YAML_TAG + "map"}
 #: The scalar tags a task file may use, and the kind of value each one is, for messages.
 _SCALAR_KINDS = {
     _YAML_TAG + "null": "null",
-    _YAML_TAG + "bool": "boolean",
-    _YAML_TAG + "int": "integer",
-    _YAML_TAG + "float": "number",
+    _YAML_TAG + "bool": "a boolean",
+    _YAML_TAG + "int": "an integer",
+    _YAML_TAG + "float": "a number",
     _YAML_TAG + "str": "text",
 }
 #: What PyYAML's scalar constructors raise on a value they cannot convert (`!!int 0x`, `!!bool maybe`, ...).
@@ -161,8 +161,8 @@ class _Conversion:
             detail = getattr(exc, "problem", None) or str(exc) or type(exc).__name__
             self.error(
                 span,
-                f"{_excerpt(node.value)} is not a valid {kind} ({' '.join(str(detail).split())[:80]})",
-                f"write a {kind} as YAML spells it, or put the text in quotes",
+                f"{_excerpt(node.value)} is not {kind} ({' '.join(str(detail).split())[:80]})",
+                f"write {kind} as YAML spells it, or put the text in quotes",
             )
             return YNode("error", None, span)
         return YNode("scalar", value, span, node.tag)
