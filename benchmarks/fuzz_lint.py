@@ -5,6 +5,7 @@ longer than the limit and the slowest calls, each with the mutation that made it
 escaped or a call ran over the limit.
 
     python benchmarks/fuzz_lint.py --count 10000 [--seed 0] [--limit 1.0] [--show 5]
+    python benchmarks/fuzz_lint.py --count 10000 --seed 0 --cases 5465,5999 --repeat 3   # rerun cases alone
 """
 
 from __future__ import annotations
@@ -38,29 +39,37 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the mutations")
     parser.add_argument("--limit", type=float, default=1.0, help="a call longer than this is reported [s]")
     parser.add_argument("--timeout", type=float, default=30.0, help="a call is cut off after this long [s]")
+    parser.add_argument("--cases", default="", help="comma-separated case numbers: lint only these")
+    parser.add_argument("--repeat", type=int, default=1, help="lint each case this often, keep the fastest time")
     parser.add_argument("--show", type=int, default=5, help="tracebacks and slow calls to print")
     args = parser.parse_args(argv)
 
     escaped: list[tuple[str, str]] = []
     timings: list[tuple[float, str]] = []
     no_diagnostic = 0
+    only = {int(c) for c in args.cases.split(",") if c.strip()}
     signal.signal(signal.SIGALRM, _cut_off)
     with tempfile.TemporaryDirectory() as tmp:
         for index, case in enumerate(cases(args.count, args.seed)):
+            if only and index not in only:
+                continue
             path = Path(tmp) / case.source.name
             path.write_bytes(case.data)
-            started = time.perf_counter()
-            signal.setitimer(signal.ITIMER_REAL, args.timeout)
-            try:
-                task, diagnostics = lint_file(str(path))
-                no_diagnostic += task is None and not diagnostics
-            except _Hang:
-                pass  # counted by its time
-            except Exception:  # noqa: BLE001 -- what escapes is what this script counts
-                escaped.append((f"case {index} ({case})", traceback.format_exc()))
-            finally:
-                signal.setitimer(signal.ITIMER_REAL, 0)
-            timings.append((time.perf_counter() - started, f"case {index} ({case})"))
+            fastest = float("inf")
+            for _ in range(args.repeat):
+                started = time.perf_counter()
+                signal.setitimer(signal.ITIMER_REAL, args.timeout)
+                try:
+                    task, diagnostics = lint_file(str(path))
+                    no_diagnostic += task is None and not diagnostics
+                except _Hang:
+                    pass  # counted by its time
+                except Exception:  # noqa: BLE001 -- what escapes is what this script counts
+                    escaped.append((f"case {index} ({case})", traceback.format_exc()))
+                finally:
+                    signal.setitimer(signal.ITIMER_REAL, 0)
+                fastest = min(fastest, time.perf_counter() - started)
+            timings.append((fastest, f"case {index} ({case})"))
     slow = sorted((t for t in timings if t[0] > args.limit), reverse=True)
     print(f"cases: {len(timings)} (seed {args.seed})")
     print(f"exceptions escaping: {len(escaped)}")

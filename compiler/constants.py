@@ -92,7 +92,7 @@ MAX_PATH_CHECK_POINTS = 20_000
 MAX_IK_POINTS = 200
 #: Most inverse-kinematics iterations TC303 runs in all (a reachable point takes a few, an unreachable one up to 100
 #: per start, 17 starts); when they are spent, the remaining points are left to the planner.
-MAX_IK_ITERATIONS = 3000
+MAX_IK_ITERATIONS = 2000
 
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").
