@@ -87,17 +87,18 @@ class LintContext:
 
     @functools.cached_property
     def junctions(self) -> list[Junction] | None:
-        if self.path is None or not self.scene_valid:
+        scene, forces = self.scene, self.forces
+        if self.path is None or scene is None or forces is None:
             return None
-        return junctions(self.task, self.path, self.scene, self.forces)
+        return junctions(self.task, self.path, scene, forces)
 
     @functools.cached_property
     def q_init(self) -> np.ndarray | None:
         """q_init [rad] when given, of the right length and inside the limits."""
-        robot, q = self.robot, self.task.robot.q_init
-        if robot is None or q is None or len(q) != robot.nq:
+        robot, given = self.robot, self.task.robot.q_init
+        if robot is None or given is None or len(given) != robot.nq:
             return None
-        q = robot.to_model_units(q)
+        q = robot.to_model_units(given)
         return q if np.all(q >= robot.limits.lower - 1e-9) and np.all(q <= robot.limits.upper + 1e-9) else None
 
     def sample(self, segment: int, step: float) -> np.ndarray:

@@ -14,19 +14,23 @@ CODE = "TC202"
 
 def check_scene(context: LintContext) -> Iterator[Finding]:
     scene = context.task.scene
-    for kind, items in (("obstacles", scene.obstacles), ("surfaces", scene.surfaces)):
+    named: tuple[tuple[str, tuple[str, ...]], ...] = (
+        ("obstacles", tuple(o.name for o in scene.obstacles)),
+        ("surfaces", tuple(s.name for s in scene.surfaces)),
+    )
+    for kind, names in named:
         first: dict[str, int] = {}
-        for i, item in enumerate(items):
-            if item.name in first:
-                line = context.task.source.span(("scene", kind, first[item.name], "name")).line
+        for i, name in enumerate(names):
+            if name in first:
+                line = context.task.source.span(("scene", kind, first[name], "name")).line
                 yield Finding(
                     CODE,
                     ("scene", kind, i, "name"),
-                    f"{kind[:-1]} name {item.name!r} is already used (line {line})",
+                    f"{kind[:-1]} name {name!r} is already used (line {line})",
                     "give each a unique name",
                 )
             else:
-                first[item.name] = i
+                first[name] = i
 
 
 check = check_scene

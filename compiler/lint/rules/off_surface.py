@@ -22,22 +22,22 @@ def check(context: LintContext) -> Iterator[Finding]:
     if scene is None:
         return
     for i, surface in enumerate(context.task.scene.surfaces):
-        s = scene.surfaces[surface.name]
-        obstacle = scene.obstacle(s.obstacle)
-        d = obstacle.signed_distance(s.point)[0]
-        outside = obstacle.signed_distance(s.point + 1e-3 * s.normal)[0]
+        face = scene.surfaces[surface.name]
+        obstacle = scene.obstacle(face.obstacle)
+        d = obstacle.signed_distance(face.point)[0]
+        outside = obstacle.signed_distance(face.point + 1e-3 * face.normal)[0]
         if abs(d) > SURFACE_TOLERANCE:
             yield Finding(
                 CODE,
                 ("scene", "surfaces", i, "point"),
-                f"surface {s.name!r}'s point is {d:.4g} m from the boundary of {s.obstacle!r}",
+                f"surface {face.name!r}'s point is {d:.4g} m from the boundary of {face.obstacle!r}",
                 "put the point on a face of the obstacle",
             )
         elif outside <= 0:
             yield Finding(
                 CODE,
                 ("scene", "surfaces", i, "normal"),
-                f"surface {s.name!r}'s normal points into {s.obstacle!r}",
+                f"surface {face.name!r}'s normal points into {face.obstacle!r}",
                 "the normal points out of the obstacle, away from its material",
             )
     path = context.path
@@ -46,17 +46,17 @@ def check(context: LintContext) -> Iterator[Finding]:
     for i, segment in enumerate(context.task.task.path):
         if segment.contact is None or segment.contact not in scene.surfaces:
             continue
-        surface = scene.surfaces[segment.contact]
-        obstacle = scene.obstacle(surface.obstacle)
+        contact = scene.surfaces[segment.contact]
+        obstacle = scene.obstacle(contact.obstacle)
         s, points = context.checked_points[i]
-        plane = np.abs((points - surface.point) @ surface.normal)
+        plane = np.abs((points - contact.point) @ contact.normal)
         boundary = np.abs(obstacle.signed_distance(points))
         worst = int(np.argmax(np.maximum(plane, boundary)))
         if plane[worst] > SURFACE_TOLERANCE:
             yield Finding(
                 CODE,
                 ("task", "path", i, segment.kind),
-                f"segment {i + 1} leaves the plane of surface {surface.name!r}: {plane[worst]:.4g} m off at "
+                f"segment {i + 1} leaves the plane of surface {contact.name!r}: {plane[worst]:.4g} m off at "
                 f"s = {s[worst]:.4f} m",
                 "a contact segment must lie in its surface's plane",
             )
@@ -64,7 +64,7 @@ def check(context: LintContext) -> Iterator[Finding]:
             yield Finding(
                 CODE,
                 ("task", "path", i, segment.kind),
-                f"segment {i + 1} leaves surface {surface.name!r} (the face of {obstacle.name!r}): "
+                f"segment {i + 1} leaves surface {contact.name!r} (the face of {obstacle.name!r}): "
                 f"{boundary[worst]:.4g} m off at s = {s[worst]:.4f} m",
                 "keep the contact segment inside the face of the obstacle",
             )

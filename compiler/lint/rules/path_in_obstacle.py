@@ -21,6 +21,7 @@ CODE = "TC305"
 def allowed_distances(context: LintContext, segment: int) -> dict[str, float]:
     """The smallest distance [m] the tip may have from each static obstacle on a segment (absent: not checked)."""
     scene, task = context.scene, context.task
+    assert scene is not None, "called by check() on a usable scene"
     path = task.task.path
     out = {o.name: scene.clearance for o in scene.obstacles if not o.moving}
     contact = path[segment].contact

@@ -30,7 +30,7 @@ def check(context: LintContext) -> Iterator[Finding]:
     spec = context.task.robot
     limits = robot.full_limits
     revolute = robot.revolute
-    configurations = [(("robot", "q_init"), spec.q_init)]
+    configurations: list[tuple[tuple[str, ...], tuple[float, ...] | None]] = [(("robot", "q_init"), spec.q_init)]
     for move in ("approach", "retract"):
         m = getattr(context.task.task, move)
         if m is not None:
