@@ -291,6 +291,11 @@ def test_null_for_a_choice_is_an_error(old, new, node):
             "scene: {obstacles: [{name: o, sphere: {radius: 1}, motion: [{t: 1e308, xyz: [0, 0, 0]}]}]}\ntask:",
             "[0, 86400] s",
         ),
+        (
+            "- line: {to: [0.6, 0, 0.5]}",
+            "- {line: {to: [0.6, 0, 0.5]}, contact: c, force: {normal: 5, ramp: 1e-300}}",
+            "0, or [1e-06, 1000] m",
+        ),
     ],
 )
 def test_numbers_are_checked_against_the_format_bounds(old, new, allowed):

@@ -31,6 +31,7 @@ from tcmpc.constants import (
     MAX_TORQUE,
     MAX_TURNS,
     MAX_WAYPOINTS,
+    MIN_SIZE,
 )
 
 from .fields import spec
@@ -268,6 +269,7 @@ class Force:
         default=0.0,
         unit="m",
         minimum=0.0,
+        minimum_unless_zero=MIN_SIZE,
         maximum=MAX_SIZE,
     )
     profile: tuple[tuple[float, float], ...] | None = spec(
