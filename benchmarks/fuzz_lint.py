@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from fuzzcases import cases  # noqa: E402
+from fuzzcases import cases, valid_task_files  # noqa: E402
 
 from tcmpc.lint.driver import lint_file  # noqa: E402
 
@@ -31,6 +31,16 @@ class _Hang(Exception):
 
 def _cut_off(signum: int, frame: object) -> None:
     raise _Hang
+
+
+def _warm_up() -> None:
+    """Pay the one-time costs before anything is timed: every valid file linted once, and the import a spline
+    path does on first use (scipy.interpolate), so that they are not counted as the time of the first case that
+    needs them."""
+    import scipy.interpolate  # noqa: F401
+
+    for path in valid_task_files():
+        lint_file(str(path))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     timings: list[tuple[float, str]] = []
     no_diagnostic = 0
     only = {int(c) for c in args.cases.split(",") if c.strip()}
+    _warm_up()
     signal.signal(signal.SIGALRM, _cut_off)
     with tempfile.TemporaryDirectory() as tmp:
         for index, case in enumerate(cases(args.count, args.seed)):
