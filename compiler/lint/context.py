@@ -13,6 +13,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from tcmpc.constants import PATH_CHECK_STEP
 from tcmpc.errors import PathGeometryError, RobotModelError
 from tcmpc.model.forces import ForceProfile
 from tcmpc.model.paths import Path, build_path
@@ -86,23 +87,36 @@ class LintContext:
 
     @functools.cached_property
     def junctions(self) -> list[Junction] | None:
-        if self.path is None or not self.scene_valid:
+        scene, forces = self.scene, self.forces
+        if self.path is None or scene is None or forces is None:
             return None
-        return junctions(self.task, self.path, self.scene, self.forces)
+        return junctions(self.task, self.path, scene, forces)
 
     @functools.cached_property
     def q_init(self) -> np.ndarray | None:
         """q_init [rad] when given, of the right length and inside the limits."""
-        robot, q = self.robot, self.task.robot.q_init
-        if robot is None or q is None or len(q) != robot.nq:
+        robot, given = self.robot, self.task.robot.q_init
+        if robot is None or given is None or len(given) != robot.nq:
             return None
-        q = robot.to_model_units(q)
+        q = robot.to_model_units(given)
         return q if np.all(q >= robot.limits.lower - 1e-9) and np.all(q <= robot.limits.upper + 1e-9) else None
 
     def sample(self, segment: int, step: float) -> np.ndarray:
-        """s values along one segment, at most `step` apart, both ends included."""
-        a, b = self.path.offsets[segment], self.path.offsets[segment + 1]
-        return np.linspace(a, b, max(2, int(np.ceil((b - a) / step)) + 1))
+        """s values along one segment, at most `step` apart (farther on a path longer than MAX_PATH_CHECK_POINTS
+        steps, so that the path rules' work is bounded), both ends included."""
+        assert self.path is not None
+        return self.path.sample_segment(segment, step)
+
+    @functools.cached_property
+    def checked_points(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per segment, the s values `sample(segment, PATH_CHECK_STEP)` [m] and the path points there (shape
+        (n, 3)), evaluated in one pass over the whole path for the path rules to share."""
+        path = self.path
+        assert path is not None
+        s = [self.sample(k, PATH_CHECK_STEP) for k in range(len(path.segments))]
+        points = path(np.concatenate(s))
+        split = np.cumsum([len(x) for x in s])[:-1]
+        return list(zip(s, np.split(points, split)))
 
 
 Rule = Callable[[LintContext], Iterator[Finding]]

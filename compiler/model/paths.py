@@ -10,15 +10,22 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
-from tcmpc.constants import ARC_COLLINEAR_SINE, ARC_RADIUS_TOLERANCE, MIN_SEGMENT_LENGTH
+from tcmpc.constants import (
+    ARC_COLLINEAR_SINE,
+    ARC_RADIUS_TOLERANCE,
+    MAX_PATH_CHECK_POINTS,
+    MIN_DIRECTION_NORM,
+    MIN_SEGMENT_LENGTH,
+)
 from tcmpc.errors import PathGeometryError
 from tcmpc.task import model as tm
 
 from .geometry import unit
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(16)
+#: Position, first and second derivative with respect to arc length, each of shape (n, 3).
+Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class PathSegment:
@@ -28,15 +35,25 @@ class PathSegment:
     end: np.ndarray
     length: float
 
-    def evaluate(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, d: np.ndarray) -> Triple:
         """Position, first and second derivative with respect to arc length at distances d [m]. Shapes (n, 3)."""
         raise NotImplementedError
 
     def tangent_at_start(self) -> np.ndarray:
-        return self.evaluate(np.array([0.0]))[1][0]
+        """y_d' at the segment's start (computed once: junction checks ask for it again and again)."""
+        cached: np.ndarray | None = getattr(self, "_tangent_at_start", None)
+        if cached is None:
+            cached = self.evaluate(np.array([0.0]))[1][0]
+            self._tangent_at_start = cached
+        return cached.copy()
 
     def tangent_at_end(self) -> np.ndarray:
-        return self.evaluate(np.array([self.length]))[1][0]
+        """y_d' at the segment's end (computed once)."""
+        cached: np.ndarray | None = getattr(self, "_tangent_at_end", None)
+        if cached is None:
+            cached = self.evaluate(np.array([self.length]))[1][0]
+            self._tangent_at_end = cached
+        return cached.copy()
 
 
 @dataclass
@@ -49,7 +66,7 @@ class LinePath(PathSegment):
         self.length = float(np.linalg.norm(self.end - self.start))
         self.direction = (self.end - self.start) / self.length if self.length > 0 else np.zeros(3)
 
-    def evaluate(self, d):
+    def evaluate(self, d: np.ndarray) -> Triple:
         d = np.asarray(d, dtype=float)[:, None]
         n = d.shape[0]
         return self.start + d * self.direction, np.tile(self.direction, (n, 1)), np.zeros((n, 3))
@@ -70,7 +87,7 @@ class ArcPath(PathSegment):
         self.start = self.center + self.radius * self.u
         self.end = self.evaluate(np.array([self.length]))[0][0]
 
-    def evaluate(self, d):
+    def evaluate(self, d: np.ndarray) -> Triple:
         phi = np.asarray(d, dtype=float)[:, None] / self.radius
         c, s = np.cos(phi), np.sin(phi)
         radial = c * self.u + s * self.w
@@ -88,6 +105,10 @@ class SplinePath(PathSegment):
     PIECES_PER_INTERVAL = 4
 
     def __init__(self, points: np.ndarray, start_tangent: np.ndarray | None, end_tangent: np.ndarray | None) -> None:
+        # Imported here, not with the module: scipy.interpolate takes seconds to import, and only splines need it
+        # (lint of a task without one starts that much sooner).
+        from scipy.interpolate import CubicSpline
+
         knots = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         bc_start = (1, unit(start_tangent)) if start_tangent is not None else (2, np.zeros(3))
         bc_end = (1, unit(end_tangent)) if end_tangent is not None else (2, np.zeros(3))
@@ -96,20 +117,22 @@ class SplinePath(PathSegment):
         self.d2 = self.spline.derivative(2)
         edges = np.linspace(knots[:-1], knots[1:], self.PIECES_PER_INTERVAL + 1, axis=1)[:, :-1].ravel()
         self.u_edges = np.concatenate([edges, [knots[-1]]])
-        pieces = [self._length_between(a, b) for a, b in zip(self.u_edges[:-1], self.u_edges[1:])]
+        pieces = self._length_between(self.u_edges[:-1], self.u_edges[1:])
         self.s_edges = np.concatenate([[0.0], np.cumsum(pieces)])
         self.length = float(self.s_edges[-1])
         self.start = points[0].astype(float)
         self.end = points[-1].astype(float)
 
     def _speed(self, u: np.ndarray) -> np.ndarray:
-        return np.linalg.norm(self.d1(u), axis=-1)
+        speed: np.ndarray = np.linalg.norm(self.d1(u), axis=-1)
+        return speed
 
     def _length_between(self, a: float | np.ndarray, b: float | np.ndarray) -> np.ndarray:
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         mid, half = (a + b) / 2, (b - a) / 2
         u = mid[..., None] + half[..., None] * _GAUSS_X
-        return half * (self._speed(u) * _GAUSS_W).sum(axis=-1)
+        length: np.ndarray = half * (self._speed(u) * _GAUSS_W).sum(axis=-1)
+        return length
 
     def parameter(self, d: np.ndarray) -> np.ndarray:
         """The spline parameter u at arc length d."""
@@ -121,9 +144,10 @@ class SplinePath(PathSegment):
         for _ in range(8):
             residual = s0 + self._length_between(u0, u) - d
             u = np.clip(u - residual / self._speed(u), u0, u1)
-        return u
+        out: np.ndarray = u
+        return out
 
-    def evaluate(self, d):
+    def evaluate(self, d: np.ndarray) -> Triple:
         u = self.parameter(d)
         yu, yuu = self.d1(u), self.d2(u)
         speed = np.linalg.norm(yu, axis=-1, keepdims=True)
@@ -132,7 +156,7 @@ class SplinePath(PathSegment):
         return self.spline(u), t, normal_part / speed**2
 
 
-def _vec(v) -> np.ndarray:
+def _vec(v: tuple[float, ...]) -> np.ndarray:
     return np.asarray(v, dtype=float)
 
 
@@ -167,7 +191,7 @@ def _arc(index: int, start: np.ndarray, arc: tm.ArcSegment) -> ArcPath:
         angle = math.atan2(float(np.linalg.norm(cross)), float(np.dot(a, b)))
     else:
         n = _vec(arc.normal)
-        if np.linalg.norm(n) == 0:
+        if np.linalg.norm(n) < MIN_DIRECTION_NORM:
             raise PathGeometryError(index, "normal", "the arc's normal is zero", code="TC201")
         n = n / np.linalg.norm(n)
         if abs(np.dot(n, a)) > ARC_RADIUS_TOLERANCE or abs(np.dot(n, b)) > ARC_RADIUS_TOLERANCE:
@@ -190,7 +214,7 @@ def _circle(index: int, start: np.ndarray, circle: tm.CircleSegment) -> ArcPath:
     r = float(np.linalg.norm(a))
     if r < MIN_SEGMENT_LENGTH:
         raise PathGeometryError(index, "center", "the circle's centre is its start point")
-    if np.linalg.norm(n) == 0:
+    if np.linalg.norm(n) < MIN_DIRECTION_NORM:
         raise PathGeometryError(index, "normal", "the circle's normal is zero", code="TC201")
     n = n / np.linalg.norm(n)
     if abs(np.dot(n, a)) > ARC_RADIUS_TOLERANCE:
@@ -215,7 +239,7 @@ def _spline(index: int, start: np.ndarray, spline: tm.SplineSegment, tangent_in:
     end_tangent = None
     if spline.end_tangent is not None:
         end_tangent = _vec(spline.end_tangent)
-        if np.linalg.norm(end_tangent) == 0:
+        if np.linalg.norm(end_tangent) < MIN_DIRECTION_NORM:
             raise PathGeometryError(index, "end_tangent", "the spline's end tangent is zero", code="TC201")
     return SplinePath(points, tangent_in, end_tangent)
 
@@ -260,31 +284,42 @@ class Path:
         idx = np.searchsorted(self.offsets, np.asarray(s, dtype=float), side="right") - 1
         return np.clip(idx, 0, len(self.segments) - 1)
 
-    def __call__(self, s, order: int = 0) -> np.ndarray:
+    def __call__(self, s: float | np.ndarray, order: int = 0) -> np.ndarray:
         """y_d (order 0), y_d' (1) or y_d'' (2) at s. Shape (n, 3) for an array s, (3,) for a scalar."""
         return self.evaluate(s)[order]
 
-    def evaluate(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, s: float | np.ndarray) -> Triple:
         """y_d, y_d', y_d'' at s [m]; shapes (n, 3) for an array s, (3,) for a scalar."""
         scalar = np.ndim(s) == 0
-        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
-        out = [np.empty((s.size, 3)) for _ in range(3)]
-        idx = self.segment_index(s)
-        for k in np.unique(idx):
-            mask = idx == k
-            values = self.segments[k].evaluate(s[mask] - self.offsets[k])
+        at = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
+        out = [np.empty((at.size, 3)) for _ in range(3)]
+        idx = self.segment_index(at)
+        # Group the points by segment once (a stable sort keeps their order), not a mask per segment: the work
+        # is O(n log n) however many segments the path has.
+        order = np.argsort(idx, kind="stable")
+        bounds = np.searchsorted(idx[order], np.arange(len(self.segments) + 1))
+        for k in np.flatnonzero(bounds[1:] > bounds[:-1]):
+            chosen = order[bounds[k] : bounds[k + 1]]
+            values = self.segments[k].evaluate(at[chosen] - self.offsets[k])
             for o in range(3):
-                out[o][mask] = values[o]
+                out[o][chosen] = values[o]
         if scalar:
             return out[0][0], out[1][0], out[2][0]
         return out[0], out[1], out[2]
 
-    def sample_points(self, step: float) -> np.ndarray:
-        """s values from 0 to the length, at most `step` apart, segment ends included."""
-        values = [
-            np.linspace(a, b, max(2, int(math.ceil((b - a) / step)) + 1))
-            for a, b in zip(self.offsets[:-1], self.offsets[1:])
-        ]
+    def bounded_step(self, step: float, max_points: int = MAX_PATH_CHECK_POINTS) -> float:
+        """`step` [m], or the larger step that spreads `max_points` evenly over a long path."""
+        return max(step, self.length / max_points)
+
+    def sample_segment(self, segment: int, step: float, max_points: int = MAX_PATH_CHECK_POINTS) -> np.ndarray:
+        """s values along one segment, at most `bounded_step(step, max_points)` apart, both ends included."""
+        a, b = float(self.offsets[segment]), float(self.offsets[segment + 1])
+        return np.linspace(a, b, max(2, int(math.ceil((b - a) / self.bounded_step(step, max_points))) + 1))
+
+    def sample_points(self, step: float, max_points: int = MAX_PATH_CHECK_POINTS) -> np.ndarray:
+        """s values from 0 to the length, at most `bounded_step(step, max_points)` apart, segment ends included:
+        at most max_points plus two per segment, however long the path."""
+        values = [self.sample_segment(k, step, max_points) for k in range(len(self.segments))]
         return np.unique(np.concatenate(values))
 
 

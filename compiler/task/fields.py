@@ -23,6 +23,7 @@ def spec(
     exclusive_minimum: float | None = None,
     maximum: float | None = None,
     exclusive_maximum: float | None = None,
+    minimum_unless_zero: float | None = None,
     min_items: int | None = None,
     max_items: int | None = None,
 ) -> Any:
@@ -30,6 +31,7 @@ def spec(
 
     A field without `default` is required in the task file. `key` is the YAML key when it is not the field name
     (`from`, a Python keyword). Bounds apply to numbers and to every number of a list; item counts to lists.
+    `minimum_unless_zero`: the value is 0 or at least this (a clearance: none, or one the planner can resolve).
     """
     metadata = {
         "doc": doc,
@@ -39,6 +41,7 @@ def spec(
         "exclusive_minimum": exclusive_minimum,
         "maximum": maximum,
         "exclusive_maximum": exclusive_maximum,
+        "minimum_unless_zero": minimum_unless_zero,
         "min_items": min_items,
         "max_items": max_items,
     }
@@ -51,12 +54,13 @@ def spec(
     return dataclasses.field(default=default, metadata=metadata)
 
 
-def yaml_key(f: dataclasses.Field) -> str:
+def yaml_key(f: dataclasses.Field[Any]) -> str:
     """The YAML key of a task-model field."""
-    return f.metadata.get("key") or f.name
+    key: str | None = f.metadata.get("key")
+    return key or f.name
 
 
-def model_fields(cls: type) -> list[dataclasses.Field]:
+def model_fields(cls: type) -> list[dataclasses.Field[Any]]:
     """The fields of a task-model dataclass that come from the task file (in declaration order)."""
     return [f for f in dataclasses.fields(cls) if "doc" in f.metadata]
 
