@@ -82,8 +82,8 @@ def _robot(cell: Workcell, trajectory: Trajectory, rows: np.ndarray) -> tuple[li
     robot = cell.robot
     model, geometry = robot.model, robot.geometry
     data, gdata = model.createData(), pin.GeometryData(geometry)
-    drawn = [(k, _body_shape(o.geometry)) for k, o in enumerate(geometry.geometryObjects)]
-    drawn = [(k, shape) for k, shape in drawn if shape is not None]
+    shapes = [(k, _body_shape(o.geometry)) for k, o in enumerate(geometry.geometryObjects)]
+    drawn = [(k, shape) for k, shape in shapes if shape is not None]
     bodies = [
         {
             "name": geometry.geometryObjects[k].name,

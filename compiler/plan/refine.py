@@ -40,6 +40,7 @@ def refine(problem: Problem, result: PlanResult, refinements: tuple[Refinement, 
     started = time.perf_counter()
     kin, checker = Kinematics(problem.robot), SampleChecker(problem, deadline)
     found = result.path
+    assert found is not None  # a result that is ok has its path
     try:
         path = shortcut(problem, kin, checker, found) if Refinement.SHORTCUT in refinements else found
         shortcut_path = path
@@ -75,7 +76,8 @@ def refine_across(
     kins = [Kinematics(p.robot) for p in problems]
     checkers = [SampleChecker(p, deadline) for p in problems]
     try:
-        paths = across_subproblems(problems, kins, checkers, [r.path for r in results])
+        found = [r.path for r in results if r.path is not None]  # every result is ok here, with its path
+        paths = across_subproblems(problems, kins, checkers, found)
         if paths is None:
             return results
         out = []
