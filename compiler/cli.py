@@ -47,7 +47,7 @@ EXIT_MEANINGS = {
     "an output folder refused",
     ExitCode.NO_PLAN: "no plan: no start configuration, no path found, no feasible timing, a cycle not closed",
     ExitCode.CERTIFICATE: "the certificate failed (a build then exports nothing)",
-    ExitCode.SIMULATION: "simulation outside its tolerance (reserved for `tcmpc simulate`)",
+    ExitCode.SIMULATION: "`tcmpc simulate`: a tolerance the task sets (simulation.tolerance) was exceeded",
     ExitCode.INTERRUPTED: "interrupted (Ctrl-C); no partial output is left",
     ExitCode.INTERNAL: "internal error of tcmpc; its traceback is written to a file the message names",
 }
