@@ -1,5 +1,5 @@
 """The verify stage: an independent certificate of an exported trajectory against its task."""
 
-from .certificate import Certificate, CertificateUnsupported, certify
+from .certificate import CHECKS, Certificate, CertificateUnsupported, CheckResult, Failure, certify
 
-__all__ = ["Certificate", "CertificateUnsupported", "certify"]
+__all__ = ["CHECKS", "Certificate", "CertificateUnsupported", "CheckResult", "Failure", "certify"]

@@ -1,0 +1,175 @@
+"""Check: clearance to every obstacle (moving ones at their time) and between bodies, with python-fcl.
+
+python-fcl, not the planner's coal checker, and the rule of the task format read here on its own: every robot body
+keeps `scene.clearance` from every obstacle, except that on a contact segment and on the free segments right
+before and after it the tool may touch the surface's obstacle with its last CONTACT_TIP_ALLOWANCE (its "shaft",
+the rest of it, may not go into it). Bodies fixed to the base are not checked against static obstacles. Between
+two samples the configuration is interpolated finely enough that no point of the robot moves more than the check
+step, nor a moving obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import fcl
+import numpy as np
+import pinocchio as pin
+
+from tcmpc.model.robot import TOOL_BODY, Robot, body_labels, self_collision_pairs
+from tcmpc.model.scene import Scene, SceneObstacle
+from tcmpc.task import model as tm
+
+from .context import CheckContext
+from .result import CertificateUnsupported, CheckResult, Failure, Where
+from .tolerances import DISTANCE_TOLERANCE
+from .worst import exceeds
+
+NAME = "clearance to every obstacle (moving ones at their time) and between bodies, with python-fcl"
+#: Length of the tool, from its tip, that may touch a contact surface's obstacle [m] (at most half the tool).
+CONTACT_TIP_ALLOWANCE = 0.02
+
+
+def _fcl_shape(kind: str, radius: float = 0.0, half_length: float = 0.0, half_extents=(0, 0, 0)):
+    if kind == "sphere":
+        return fcl.Sphere(radius)
+    if kind == "capsule":
+        return fcl.Capsule(radius, 2 * half_length)
+    if kind == "cylinder":
+        return fcl.Cylinder(radius, 2 * half_length)
+    return fcl.Box(*(2 * np.asarray(half_extents, dtype=float)))
+
+
+def _robot_shape(geometry):
+    name = type(geometry).__name__
+    if name == "Sphere":
+        return _fcl_shape("sphere", geometry.radius)
+    if name == "Capsule":
+        return _fcl_shape("capsule", geometry.radius, geometry.halfLength)
+    if name == "Cylinder":
+        return _fcl_shape("cylinder", geometry.radius, geometry.halfLength)
+    if name == "Box":
+        return _fcl_shape("box", half_extents=geometry.halfSide)
+    raise CertificateUnsupported(
+        f"the certificate checks collision bodies that are boxes, spheres, cylinders or "
+        f"capsules; this robot has a {name}: describe its collision geometry with those"
+    )
+
+
+def _obstacle_shape(obstacle: SceneObstacle):
+    s = obstacle.shape
+    return _fcl_shape(s.kind, s.radius, s.half_length, s.half_extents)
+
+
+class Clearance:
+    """Distances between the robot's bodies and the obstacles (and between bodies), with python-fcl."""
+
+    def __init__(self, robot: Robot, scene: Scene, task: tm.Task) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        objects = robot.geometry.geometryObjects
+        self.labels = body_labels(robot)
+        self.bodies = [(o.parentJoint, o.placement, fcl.CollisionObject(_robot_shape(o.geometry))) for o in objects]
+        self.tool = self.labels.index(TOOL_BODY) if TOOL_BODY in self.labels else None
+        self.shaft = None
+        if self.tool is not None:
+            g = objects[self.tool].geometry
+            if type(g).__name__ in ("Cylinder", "Capsule"):
+                cut = min(CONTACT_TIP_ALLOWANCE, g.halfLength)
+                shape = (
+                    fcl.Cylinder(g.radius, 2 * g.halfLength - cut)
+                    if type(g).__name__ == "Cylinder"
+                    else fcl.Capsule(g.radius, max(2 * g.halfLength - cut, 1e-6))
+                )
+                placement = objects[self.tool].placement * pin.SE3(np.eye(3), np.array([0.0, 0.0, -cut / 2]))
+                self.shaft = (objects[self.tool].parentJoint, placement, fcl.CollisionObject(shape))
+        self.obstacles = [(o, fcl.CollisionObject(_obstacle_shape(o))) for o in scene.obstacles]
+        self.self_pairs = self_collision_pairs(robot)
+        self.clearance = scene.clearance
+        self.segments = task.task.path
+        self.surface_obstacle = {n: s.obstacle for n, s in scene.surfaces.items()}
+
+    def touched(self, segment: int) -> str | None:
+        """The obstacle the tool tip may touch on this segment (its contact's, or a neighbouring contact's)."""
+        if segment < 0:
+            return None
+        for k in (segment, segment - 1, segment + 1):
+            if 0 <= k < len(self.segments) and self.segments[k].contact in self.surface_obstacle:
+                if k == segment or self.segments[segment].contact is None:
+                    return self.surface_obstacle[self.segments[k].contact]
+        return None
+
+    @staticmethod
+    def _place(obj, M: pin.SE3) -> None:
+        obj.setTransform(fcl.Transform(M.rotation, M.translation))
+
+    def worst(self, q: np.ndarray, t: float, segment: int) -> tuple[float, str]:
+        """The smallest margin (distance minus the distance required) at q and time t [m], and its pair."""
+        pin.forwardKinematics(self.model, self.data, q)
+        for joint, placement, obj in self.bodies:
+            self._place(obj, self.data.oMi[joint] * placement)
+        if self.shaft is not None:
+            self._place(self.shaft[2], self.data.oMi[self.shaft[0]] * self.shaft[1])
+        touched = self.touched(segment)
+        best, where = math.inf, ""
+        for obstacle, obj in self.obstacles:
+            self._place(obj, obstacle.placement(t))
+            for k, (joint, _, body) in enumerate(self.bodies):
+                if joint == 0 and not obstacle.moving:
+                    continue
+                if obstacle.name == touched and k == self.tool:
+                    if self.shaft is None:
+                        continue
+                    d, required, label = self._distance(self.shaft[2], obj), 0.0, f"tool shaft / {obstacle.name}"
+                else:
+                    d, required, label = (
+                        self._distance(body, obj),
+                        self.clearance,
+                        f"{self.labels[k]} / {obstacle.name}",
+                    )
+                if d - required < best:
+                    best, where = d - required, label
+        for i, j in self.self_pairs:
+            d = self._distance(self.bodies[i][2], self.bodies[j][2])
+            if d < best:
+                best, where = d, f"{self.labels[i]} / {self.labels[j]}"
+        return best, where
+
+    @staticmethod
+    def _distance(a, b) -> float:
+        return float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult()))
+
+
+def reach(robot: Robot) -> float:
+    """An upper bound on how far a point of the robot moves per radian of joint motion [m/rad]."""
+    model = robot.model
+    return sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(2, model.njoints)) + 0.5
+
+
+def check_clearance(ctx: CheckContext) -> CheckResult:
+    """worst: the smallest margin, distance minus the distance required, over samples and between them [m]."""
+    tr, scene = ctx.trajectory, ctx.scene
+    clearance = Clearance(ctx.robot, scene, ctx.task)
+    lever = reach(ctx.robot)
+    n = len(tr)
+    best, where = math.inf, Where(0.0, 0.0, "")
+    q_active = tr.q[:, ctx.robot.active_index]
+    max_speed = max((o.max_speed(o.bounding_radius()) for o in scene.obstacles), default=0.0)
+    step = min(scene.clearance, 0.01) if scene.clearance > 0 else 0.005
+    for k in range(n):
+        subdivide = 1
+        if k + 1 < n:
+            moved = lever * float(np.abs(q_active[k + 1] - q_active[k]).sum()) + max_speed * tr.period
+            subdivide = max(1, int(math.ceil(moved / step)))
+        for i in range(subdivide if k + 1 < n else 1):
+            a = i / subdivide
+            q = q_active[k] if i == 0 else q_active[k] + a * (q_active[k + 1] - q_active[k])
+            t = tr.t[k] + a * tr.period
+            margin, pair = clearance.worst(q, float(t), int(tr.segment[k]))
+            if margin < best:
+                best, where = margin, Where(float(t), float(tr.s[k]), pair)
+    failures = []
+    if exceeds(-best, DISTANCE_TOLERANCE):
+        failures.append(Failure("clearance", where.time, where.s, where.subject, -best, 0.0, " m short"))
+    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures))

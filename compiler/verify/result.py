@@ -1,0 +1,57 @@
+"""What a check of the certificate returns: its worst value, where it occurs, its limit and its failures."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from tcmpc.errors import TcmpcError
+
+
+class CertificateUnsupported(TcmpcError):
+    """The certificate cannot check this task (a collision body it does not handle)."""
+
+
+@dataclass(frozen=True)
+class Failure:
+    """One violated requirement: where (time [s], s [m], joint or obstacle) and by how much."""
+
+    requirement: str
+    time: float
+    s: float
+    subject: str
+    value: float
+    limit: float
+    unit: str = ""
+
+    @property
+    def message(self) -> str:
+        return (
+            f"{self.requirement}: {self.subject} {self.value:.6g}{self.unit} exceeds {self.limit:.6g}{self.unit} "
+            f"at t = {self.time:.3f} s (s = {self.s:.4f} m)"
+        ).replace("  ", " ")
+
+
+@dataclass(frozen=True)
+class Where:
+    """A place on the trajectory: time [s], path parameter s [m], and the joint, body pair or point concerned."""
+
+    time: float
+    s: float
+    subject: str = ""
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The outcome of one check: `name` as listed in plan.json's checks, the worst value found over the whole
+    trajectory and where, the limit it is held to (in `unit`), and the failures (none when it passed)."""
+
+    name: str
+    worst: float
+    where: Where
+    limit: float
+    unit: str
+    failures: tuple[Failure, ...] = ()
+
+    @property
+    def passed(self) -> bool:
+        return not self.failures
