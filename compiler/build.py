@@ -24,6 +24,9 @@ from tcmpc.task.model import OUTPUT_FORMATS
 from tcmpc.timelaw.law import TimedTask, time_task
 from tcmpc.timelaw.reference import TimeLawInfeasible
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
+from tcmpc.verify.folder import verify_folder
+
+__all__ = ["build", "export", "verify_folder"]
 
 
 class LintFailed(TcmpcError):
@@ -223,65 +226,3 @@ def build(  # noqa: C901, PLR0915 -- to be split up
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return BuildResult(out, cell, plan, timed, certificate, tuple(written), planning_time)
-
-
-def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
-    """Re-run the certificate on an exported plan, from its files and the task copy stored in it.
-
-    Returns the certificate and notes (files changed since the build).
-
-    Raises:
-        UsageError: the folder is not a plan folder (no plan.json, task.yaml or trajectory.csv).
-    """
-    from dataclasses import replace
-
-    import numpy as np
-
-    from tcmpc.backends.csv_ import FILE as CSV
-    from tcmpc.backends.csv_ import read_csv
-    from tcmpc.backends.table import from_matrix
-    from tcmpc.manifest import expand_runs, read_manifest
-    from tcmpc.task.loader import parse_task
-
-    folder = Path(folder)
-    for needed in ("plan.json", TASK_COPY, CSV):
-        if not (folder / needed).is_file():
-            raise UsageError(f"{folder}: not a plan folder ({needed} is missing)")
-    try:
-        content = read_manifest(folder)
-    except ValueError as exc:
-        raise UsageError(f"{folder}/plan.json is not a valid manifest ({exc})") from None
-    task, diagnostics = parse_task((folder / TASK_COPY).read_text(), str(folder / TASK_COPY))
-    if task is None:
-        raise UsageError(f"{folder / TASK_COPY}: the task copy does not load ({diagnostics[0]})")
-    if task.robot.urdf is not None:
-        task = replace(task, robot=replace(task.robot, urdf=f"robot/{Path(task.robot.urdf).name}"))
-    cell = build_workcell(task)
-    try:
-        names, values = read_csv(folder / CSV)
-    except ValueError as exc:
-        raise UsageError(f"{folder}/{CSV} is not a trajectory table ({exc})") from None
-    n = values.shape[0]
-    phases = tuple(p["label"] for p in content["phases"])
-    phase = np.zeros(n, dtype=int)
-    for k, p in enumerate(content["phases"]):
-        phase[p["first_row"] : p["last_row"] + 1] = k
-    trajectory = from_matrix(
-        names,
-        values,
-        tuple(content["robot"]["joints"]),
-        float(content["rate"]),
-        expand_runs(content["segments"], n),
-        phase,
-        phases,
-        expand_runs(content["rest"], n).astype(bool),
-    )
-    notes = [
-        f"{name} differs from the file the build wrote (sha256)"
-        for name, entry in content["files"].items()
-        if (folder / name).is_file() and sha256(folder / name) != entry["sha256"]
-    ]
-    try:
-        return certify(cell, trajectory), notes
-    except CertificateUnsupported as exc:
-        raise UsageError(str(exc)) from None

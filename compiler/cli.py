@@ -196,11 +196,16 @@ def build(
 def verify(folder: str) -> None:
     """Re-run the certificate on an exported plan folder."""
     from tcmpc.build import verify_folder
+    from tcmpc.verify.gate import FolderRejected
 
     try:
         certificate, notes = verify_folder(folder)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
+    except FolderRejected as exc:
+        for failure in exc.failures:
+            click.echo(f"verify failed: {failure.message}")
+        sys.exit(EXIT_CERTIFICATE)
     for note in notes:
         click.echo(f"note: {note}")
     if not certificate.passed:

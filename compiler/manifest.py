@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
@@ -15,14 +14,11 @@ from tcmpc.plan.result import describe_rejections
 from tcmpc.timelaw.law import TimedTask
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate
+from tcmpc.verify.plan_file import FILE, TASK_COPY, expand_runs, read_manifest, sha256
+
+__all__ = ["FILE", "FORMAT", "TASK_COPY", "expand_runs", "manifest", "read_manifest", "sha256", "write_manifest"]
 
 FORMAT = 1
-FILE = "plan.json"
-TASK_COPY = "task.yaml"
-
-
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _runs(values: np.ndarray) -> list[list[int]]:
@@ -33,13 +29,6 @@ def _runs(values: np.ndarray) -> list[list[int]]:
         if k == len(values) or values[k] != values[start]:
             out.append([int(start), int(k - 1), int(values[start])])
             start = k
-    return out
-
-
-def expand_runs(runs: list[list[int]], n: int) -> np.ndarray:
-    out = np.zeros(n, dtype=int)
-    for first, last, value in runs:
-        out[first : last + 1] = value
     return out
 
 
@@ -134,7 +123,3 @@ def manifest(
 
 def write_manifest(folder: Path, content: dict) -> None:
     (folder / FILE).write_text(json.dumps(content, indent=2, sort_keys=False) + "\n")
-
-
-def read_manifest(folder: Path) -> dict:
-    return json.loads((folder / FILE).read_text())

@@ -73,9 +73,16 @@ def test_verify_passes_then_fails_on_an_edited_torque(built_smooth, tmp_path):
     (copy / "trajectory.csv").write_text("\n".join(lines) + "\n")
     result = run("verify", copy)
     assert result.exit_code == 4
-    time = float(cells[0])
-    assert "torque limit: A2 250" in result.output and f"t = {time:.3f} s" in result.output
-    assert "trajectory.csv differs from the file the build wrote" in result.output
+    assert "trajectory.csv: every listed file exists with its sha256" in result.output
+    manifest = json.loads((copy / "plan.json").read_text())
+    manifest["files"]["trajectory.csv"] = {
+        "sha256": hashlib.sha256((copy / "trajectory.csv").read_bytes()).hexdigest(),
+        "bytes": (copy / "trajectory.csv").stat().st_size,
+    }
+    (copy / "plan.json").write_text(json.dumps(manifest))
+    result = run("verify", copy)  # with its sha256 rewritten, the table no longer matches its exported copies
+    assert result.exit_code == 4
+    assert f"sample {row - 1} (trajectory.csv row {row + 1}), column tau_A2: " in result.output
 
 
 def test_a_task_with_lint_errors_builds_nothing(tmp_path):

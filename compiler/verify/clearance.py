@@ -26,6 +26,8 @@ from .tolerances import DISTANCE_TOLERANCE
 from .worst import exceeds
 
 NAME = "clearance to every obstacle (moving ones at their time) and between bodies, with python-fcl"
+#: Most configurations checked between two samples; a trajectory that needs more jumps (a real one needs a few).
+MAX_SUBDIVISIONS = 10_000
 #: Length of the tool, from its tip, that may touch a contact surface's obstacle [m] (at most half the tool).
 CONTACT_TIP_ALLOWANCE = 0.02
 
@@ -157,11 +159,19 @@ def check_clearance(ctx: CheckContext) -> CheckResult:
     q_active = tr.q[:, ctx.robot.active_index]
     max_speed = max((o.max_speed(o.bounding_radius()) for o in scene.obstacles), default=0.0)
     step = min(scene.clearance, 0.01) if scene.clearance > 0 else 0.005
+    failures = []
     for k in range(n):
         subdivide = 1
         if k + 1 < n:
             moved = lever * float(np.abs(q_active[k + 1] - q_active[k]).sum()) + max_speed * tr.period
-            subdivide = max(1, int(math.ceil(moved / step)))
+            subdivide = max(1, int(math.ceil(moved / step))) if moved / step <= MAX_SUBDIVISIONS else 0
+        if subdivide == 0:
+            failures.append(
+                Failure(
+                    "clearance between samples", tr.t[k], tr.s[k], "robot", moved, MAX_SUBDIVISIONS * step, " m moved"
+                )
+            )
+            subdivide = 1
         for i in range(subdivide if k + 1 < n else 1):
             a = i / subdivide
             q = q_active[k] if i == 0 else q_active[k] + a * (q_active[k + 1] - q_active[k])
@@ -169,7 +179,6 @@ def check_clearance(ctx: CheckContext) -> CheckResult:
             margin, pair = clearance.worst(q, float(t), int(tr.segment[k]))
             if margin < best:
                 best, where = margin, Where(float(t), float(tr.s[k]), pair)
-    failures = []
     if exceeds(-best, DISTANCE_TOLERANCE):
-        failures.append(Failure("clearance", where.time, where.s, where.subject, -best, 0.0, " m short"))
+        failures.insert(0, Failure("clearance", where.time, where.s, where.subject, -best, 0.0, " m short"))
     return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures))
