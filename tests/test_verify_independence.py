@@ -1,0 +1,93 @@
+"""The certificate leans on nothing it checks: no import of the planner, the time law, the planner's collision
+checker or a later layer, and its own reading of the task's limits and of the contact allowance."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+from conftest import EXAMPLES, task_variant
+
+import tcmpc.verify
+from tcmpc.task.loader import load_task
+from tcmpc.verify.limits import limits_on_segment
+
+VERIFY = Path(tcmpc.verify.__file__).parent
+FORBIDDEN = (
+    "tcmpc.plan",
+    "tcmpc.timelaw",
+    "tcmpc.model.collision",
+    "coal",
+    "tcmpc.backends",
+    "tcmpc.build",
+    "tcmpc.manifest",
+    "tcmpc.cli",
+)
+
+
+def imports(path: Path) -> list[str]:
+    """Every module a file imports, relative imports resolved inside tcmpc.verify."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            out.append(f"tcmpc.verify.{base}" if node.level == 1 else ("tcmpc." + base if node.level == 2 else base))
+    return out
+
+
+def test_verify_imports_nothing_from_the_planner_the_time_law_or_a_later_layer():
+    found = {
+        (path.name, name)
+        for path in VERIFY.glob("*.py")
+        for name in imports(path)
+        if any(name == f or name.startswith(f + ".") for f in FORBIDDEN)
+    }
+    assert not found
+
+
+def test_the_import_reader_sees_a_forbidden_import(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text("from tcmpc.plan.driver import plan_task\nfrom ..timelaw import law\nimport coal\n")
+    assert imports(probe) == ["tcmpc.plan.driver", "tcmpc.timelaw", "coal"]
+
+
+def test_verify_never_reads_the_planners_collision_world():
+    uses = [
+        (path.name, node.lineno)
+        for path in VERIFY.glob("*.py")
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.Attribute) and node.attr == "world"
+    ]
+    assert not uses
+
+
+def test_the_contact_allowance_is_the_one_the_task_format_states_for_the_planner_too():
+    from tcmpc.model.collision import CONTACT_TIP_ALLOWANCE as planner
+    from tcmpc.verify.clearance import CONTACT_TIP_ALLOWANCE as certificate
+
+    assert certificate == planner
+
+
+def test_segment_limits_scale_the_models_on_their_segment_only(tmp_path, lwr):
+    path = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {
+            "      force: {normal: 10, ramp: 0.05}\n": "      force: {normal: 10, ramp: 0.05}\n"
+            "      limits: {velocity_scale: 0.5, torque_scale: 0.8}\n"
+        },
+    )
+    task, diagnostics = load_task(path)
+    assert task is not None, diagnostics
+    model = lwr.full_limits
+    scaled = limits_on_segment(task, lwr, 1)
+    assert np.array_equal(scaled.velocity, model.velocity * 0.5)
+    assert np.array_equal(scaled.torque, model.torque * 0.8)
+    assert scaled.velocity.shape == scaled.torque.shape == (lwr.full_model.nq,)
+    for segment in (-1, 0, 2):
+        plain = limits_on_segment(task, lwr, segment)
+        assert np.array_equal(plain.velocity, model.velocity) and np.array_equal(plain.torque, model.torque)
+        assert np.array_equal(plain.lower, model.lower) and np.array_equal(plain.upper, model.upper)
