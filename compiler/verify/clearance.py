@@ -21,7 +21,7 @@ from tcmpc.model.scene import Scene, SceneObstacle
 from tcmpc.task import model as tm
 
 from .context import CheckContext
-from .result import CertificateUnsupported, CheckResult, Failure, Where
+from .result import Bound, CertificateUnsupported, CheckResult, Failure, Where
 from .tolerances import DISTANCE_TOLERANCE
 from .worst import exceeds
 
@@ -181,4 +181,4 @@ def check_clearance(ctx: CheckContext) -> CheckResult:
                 best, where = margin, Where(float(t), float(tr.s[k]), pair)
     if exceeds(-best, DISTANCE_TOLERANCE):
         failures.insert(0, Failure("clearance", where.time, where.s, where.subject, -best, 0.0, " m short"))
-    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures))
+    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures), Bound.AT_LEAST)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import Enum
 
 from tcmpc.errors import TcmpcError
 
@@ -40,10 +41,18 @@ class Where:
     subject: str = ""
 
 
+class Bound(Enum):
+    """Which side of its limit a check's worst value must stay on."""
+
+    AT_MOST = "at most"
+    AT_LEAST = "at least"
+
+
 @dataclass(frozen=True)
 class CheckResult:
     """The outcome of one check: `name` as listed in plan.json's checks, the worst value found over the whole
-    trajectory and where, the limit it is held to (in `unit`), and the failures (none when it passed)."""
+    trajectory and where, the limit it is held to (in `unit`; `bound` says on which side), and the failures (none
+    when it passed)."""
 
     name: str
     worst: float
@@ -51,7 +60,13 @@ class CheckResult:
     limit: float
     unit: str
     failures: tuple[Failure, ...] = ()
+    bound: Bound = Bound.AT_MOST
 
     @property
     def passed(self) -> bool:
         return not self.failures
+
+    @property
+    def within(self) -> bool:
+        """The worst value is on the right side of the limit (False for a NaN)."""
+        return self.worst <= self.limit if self.bound is Bound.AT_MOST else self.worst >= self.limit
