@@ -14,11 +14,9 @@ from tcmpc.plan.result import describe_rejections
 from tcmpc.timelaw.law import TimedTask
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate
-from tcmpc.verify.plan_file import FILE, TASK_COPY, expand_runs, read_manifest, sha256
+from tcmpc.verify.plan_file import FILE, FORMAT, TASK_COPY, expand_runs, read_manifest, sha256
 
 __all__ = ["FILE", "FORMAT", "TASK_COPY", "expand_runs", "manifest", "read_manifest", "sha256", "write_manifest"]
-
-FORMAT = 1
 
 
 def _runs(values: np.ndarray) -> list[list[int]]:

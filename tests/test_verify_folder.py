@@ -264,6 +264,27 @@ CASES = [
     ("header-only table", _table(_header_only), ["trajectory.csv", "0 rows"]),
     ("rate 0", edit_manifest(lambda c: c.update(rate=0)), ["plan.json", "rate", "positive"]),
     ("phases missing", edit_manifest(lambda c: c.pop("phases")), ["plan.json", "phases", "missing"]),
+    (
+        "a file's listing removed",
+        edit_manifest(lambda c: c["files"].pop("references.txt")),
+        ["references.txt", "not listed"],
+    ),
+    (
+        "active joints edited",
+        edit_manifest(lambda c: c["robot"]["active_joints"].pop()),
+        ["plan.json", "robot.active_joints"],
+    ),
+    (
+        "format changed",
+        edit_manifest(lambda c: c.update(format=2)),
+        ["plan.json", "format", "reads plan.json format 1"],
+    ),
+    ("plan.json not JSON", lambda folder: (folder / "plan.json").write_text("{"), ["plan.json", "not JSON"]),
+    (
+        "table with CRLF lines",
+        edit_text("trajectory.csv", "\n", "\r\n"),
+        ["trajectory.csv", "row 1", "carriage return"],
+    ),
 ]
 
 

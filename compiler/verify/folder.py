@@ -74,6 +74,50 @@ def check_files(folder: Path, declared: Declared) -> list[GateFailure]:
     return failures
 
 
+def check_unlisted(folder: Path, declared: Declared) -> list[GateFailure]:
+    """No file in the folder that plan.json does not list (a listing removed while its file stays)."""
+    known = set(declared.files) | {FILE, TASK_COPY}
+    present = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    return [
+        GateFailure(name, Gate.FILE_HASH, f"{FILE} files", "is in the folder but not listed")
+        for name in present
+        if name not in known
+    ][:1]
+
+
+def column_units(joints: tuple[str, ...]) -> list[str]:
+    """The unit of each column of the table (the format of trajectory.csv), in order."""
+    units = ["s", "m"]
+    for unit in ("rad", "rad/s", "rad/s2", "N.m"):
+        units += [unit] * len(joints)
+    return units + ["m"] * 6 + ["N"] * 3
+
+
+def check_described(cell: Workcell, content: dict) -> list[GateFailure]:
+    """What plan.json states about the task, the robot and the columns is what the task copy gives."""
+    task, robot = cell.task, cell.robot
+    expected = {
+        "task.name": task.title,
+        "task.file": TASK_COPY,
+        "robot.name": robot.name,
+        "robot.active_joints": list(robot.active_joints),
+        "robot.frozen": {n: float(robot.frozen_q[robot.joint_names.index(n)]) for n in task.robot.frozen},
+        "time_law.smoothing": task.time_law.smoothing,
+        "time_law.torque_margin": task.time_law.torque_margin,
+        "time_law.force_rate": task.time_law.force_rate,
+    }
+    for k, unit in enumerate(column_units(robot.joint_names)):
+        expected[f"columns[{k}].unit"] = unit
+    failures = []
+    for key, value in expected.items():
+        node: object = content
+        for part in key.replace("[", ".").replace("]", "").split("."):
+            node = node.get(part) if isinstance(node, dict) else (node[int(part)] if isinstance(node, list) else None)
+        if first_difference(node, value, key) is not None:
+            failures.append(GateFailure(FILE, Gate.FIGURES, key, f"is {node!r}, the task copy gives {value!r}"))
+    return failures[:1]
+
+
 def load_cell(folder: Path, declared: Declared) -> Workcell:
     """The workcell of the task copy (its URDF, if any, from the folder's robot/)."""
     try:
@@ -264,8 +308,9 @@ def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
     declared, failures = read_declared(content)
     _reject(failures)
     assert declared is not None
-    _reject(check_files(folder, declared))
+    _reject(check_files(folder, declared) + check_unlisted(folder, declared))
     cell = load_cell(folder, declared)
+    _reject(check_described(cell, content))
     values, failures = read_table(folder, declared)
     _reject(failures)
     assert values is not None

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import PurePosixPath
 
 from .gate import Gate, GateFailure
-from .plan_file import FILE
+from .plan_file import FILE, FORMAT
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,9 @@ def expected_columns(joints: tuple[str, ...]) -> tuple[str, ...]:
     for prefix in ("tip", "tip_d", "force"):
         out += [f"{prefix}_{axis}" for axis in "xyz"]
     return tuple(out)
+
+
+_COLUMN_KEYS = ("name", "unit", "description")
 
 
 class _Missing(Exception):
@@ -109,13 +112,15 @@ def _files(content: dict) -> dict[str, tuple[str, int]]:
 def read_declared(content: object) -> tuple[Declared | None, list[GateFailure]]:
     """What plan.json declares, or the first key that is missing or malformed."""
     try:
+        if _get(content, "format", int) != FORMAT:
+            raise _Missing("format", f"is {content['format']!r}; this tcmpc reads plan.json format {FORMAT}")
         joints = tuple(_get(content, "robot.joints", list))
         if not joints or not all(isinstance(j, str) for j in joints):
             raise _Missing("robot.joints", "is not a list of joint names")
         columns = _get(content, "columns", list)
         names = []
         for k, column in enumerate(columns):
-            if not isinstance(column, dict) or not isinstance(column.get("name"), str):
+            if not isinstance(column, dict) or not all(isinstance(column.get(k), str) for k in _COLUMN_KEYS):
                 raise _Missing(f"columns[{k}]", "is not a {name, unit, description} record")
             names.append(column["name"])
         rate = _number(content, "rate")

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+#: The version of plan.json's layout that tcmpc writes and reads.
+FORMAT = 1
 FILE = "plan.json"
 TASK_COPY = "task.yaml"
 

@@ -22,12 +22,23 @@ TIME_TOLERANCE = 1e-9
 def read_table(folder: Path, declared: Declared) -> tuple[np.ndarray | None, list[GateFailure]]:
     """The table's values, shape (samples, columns), or the first thing wrong with it."""
     try:
-        lines = (folder / CSV).read_text(encoding="ascii").splitlines()
+        with open(folder / CSV, encoding="ascii", newline="") as file:
+            text = file.read()
     except (OSError, UnicodeDecodeError) as exc:
         return None, [GateFailure(CSV, Gate.COLUMNS, "file", f"cannot be read as ASCII text ({exc})")]
+    if "\r" in text:
+        row = text[: text.index("\r")].count("\n") + 1
+        return None, [GateFailure(CSV, Gate.COLUMNS, f"row {row}", "a carriage return: lines end with a newline only")]
+    lines = text.split("\n")
+    if lines[-1] == "":
+        lines.pop()
     if not lines:
         return None, [GateFailure(CSV, Gate.COLUMNS, "row 1", "the file is empty, no header")]
     header = [name.strip().strip('"') for name in lines[0].split(",")]
+    if tuple(header) == declared.columns and lines[0] != ",".join(f'"{name}"' for name in header):
+        return None, [
+            GateFailure(CSV, Gate.COLUMNS, "header", "each column name is written in double quotes, no spaces")
+        ]
     if tuple(header) != declared.columns:
         missing = [c for c in declared.columns if c not in header]
         extra = [c for c in header if c not in declared.columns]
