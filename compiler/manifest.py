@@ -34,6 +34,7 @@ def manifest(
     cell: Workcell,
     plan: TaskPlan,
     timed: TimedTask,
+    tr: Trajectory,
     certificate: Certificate,
     columns: list,
     files: dict[str, str],
@@ -42,7 +43,6 @@ def manifest(
 ) -> dict:
     """The manifest's content (deterministic unless a planning time is recorded)."""
     task, robot = cell.task, cell.robot
-    tr: Trajectory = timed.trajectory
     subproblems = []
     for sub, result, timing in zip(cell.subproblems, plan.results, timed.subproblems):
         subproblems.append(

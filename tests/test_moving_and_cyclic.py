@@ -22,21 +22,28 @@ def moving_cell():
     return build_workcell(task)
 
 
+def assert_the_part_has_passed(cell, t: float) -> None:
+    """At time t [s], when the tip is on the conveyor's line (s = CROSSING), the part has gone past the path: its
+    centre downstream of the tip, its surface at least the clearance away from the tip."""
+    part = cell.scene.obstacle("part")
+    tip = cell.path(np.array([CROSSING]))[0]
+    centre = part.placement(t).translation
+    assert centre[0] > tip[0], (t, centre)  # the part moves along +x
+    assert part.signed_distance(tip[None, :], t)[0] >= cell.scene.clearance - 1e-9
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["kinematic", "dynamic"])
 def test_the_robot_lets_the_part_pass(moving_cell, method):
     plan = plan_task(moving_cell, 0, method=method)
     assert plan.ok, plan.failed.message
     path = plan.results[0].path
-    # The part sits on the crossing until t = 1.5 s: the tip may only cross after it has gone.
+    # The part creeps across the path's line until t = 1.5 s: the tip may only cross once it has gone.
     crossing = path.t[np.argmin(np.abs(path.s - CROSSING))]
-    assert crossing > 1.4
-    assert path.t[-1] > 1.5
-    if method == "dynamic":
-        backs_up = path.sdot.min() < 0.0
-        slows_down = np.percentile(np.abs(path.sdot), 10) < 0.1
-        assert backs_up or slows_down
+    assert_the_part_has_passed(moving_cell, float(crossing))
 
 
+@pytest.mark.slow
 def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
     frozen = task_variant(
         EXAMPLES / "moving_obstacle.yaml",
@@ -54,13 +61,13 @@ def test_the_part_frozen_on_the_crossing_is_reported(tmp_path):
     assert "part" in plan.failed.message and "collision" in plan.failed.message
 
 
-def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path):
+@pytest.mark.slow
+def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path, moving_cell):
     result = build(EXAMPLES / "moving_obstacle.yaml", tmp_path / "plan")
     assert result.certificate.passed
-    tr = result.timed.trajectory
+    tr = result.trajectory
     crossing = tr.t[np.argmin(np.abs(tr.s - CROSSING))]
-    assert crossing > 1.4
-    assert any("waits" in note for note in result.timed.notes) or tr.duration > 1.5
+    assert_the_part_has_passed(moving_cell, float(crossing))
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +77,7 @@ def cyclic_cell():
     return build_workcell(task)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_cyclic_plan_closes_in_joint_space(cyclic_cell, seed):
     plan = plan_task(cyclic_cell, seed)
@@ -81,18 +89,21 @@ def test_cyclic_plan_closes_in_joint_space(cyclic_cell, seed):
     assert np.linalg.norm(tips - cyclic_cell.path(path.s), axis=1).max() <= 1e-6
 
 
+@pytest.mark.slow
 def test_the_pseudoinverse_drifts_over_one_cycle(cyclic_cell):
     naive = plan_task(cyclic_cell, 0, method="naive")
     assert naive.ok and naive.closure > 1e-3
 
 
+@pytest.mark.slow
 def test_cyclic_build_certifies_the_closure(tmp_path):
     result = build(EXAMPLES / "cyclic_circle.yaml", tmp_path / "plan")
     assert result.certificate.passed and result.certificate.closure <= 1e-6
-    tr = result.timed.trajectory
+    tr = result.trajectory
     np.testing.assert_allclose(tr.q[-1], tr.q[0], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_cyclic_with_the_dynamic_method_says_what_to_change(tmp_path):
     variant = task_variant(EXAMPLES / "cyclic_circle.yaml", tmp_path, {"  method: kinematic": "  method: dynamic"})
     task, _ = lint_file(str(variant))

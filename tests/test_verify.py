@@ -12,6 +12,7 @@ from tcmpc.model.workcell import build_workcell
 from tcmpc.verify import certify
 
 
+@pytest.mark.slow
 def test_built_plan_passes_with_its_figures(built_smooth):
     result, _ = built_smooth
     certificate = result.certificate
@@ -20,13 +21,14 @@ def test_built_plan_passes_with_its_figures(built_smooth):
     assert certificate.clearance_min.value >= 0
     assert all(e.value <= 1.0 for e in certificate.torque_ratio_max.values())
     assert all(e.value <= 1.0 for e in certificate.velocity_ratio_max.values())
-    assert certificate.duration == pytest.approx(result.timed.trajectory.duration)
+    assert certificate.duration == pytest.approx(result.trajectory.duration)
     assert len(certificate.checks) >= 9
 
 
+@pytest.mark.slow
 def test_a_torque_past_its_limit_is_named_with_joint_and_time(built_smooth):
     result, _ = built_smooth
-    tr = result.timed.trajectory
+    tr = result.trajectory
     tau = tr.tau.copy()
     k = len(tr) // 2
     tau[k, 1] = 1.5 * result.cell.robot.full_limits.torque[1]
@@ -37,9 +39,10 @@ def test_a_torque_past_its_limit_is_named_with_joint_and_time(built_smooth):
     assert "A2" in failure.message and f"t = {tr.t[k]:.3f} s" in failure.message
 
 
+@pytest.mark.slow
 def test_a_tip_off_the_path_is_a_task_error(built_smooth):
     result, _ = built_smooth
-    tr = result.timed.trajectory
+    tr = result.trajectory
     q = tr.q.copy()
     k = len(tr) // 3
     q[k, 0] += 1e-3
@@ -49,9 +52,10 @@ def test_a_tip_off_the_path_is_a_task_error(built_smooth):
     assert "continuity of q" in requirements
 
 
+@pytest.mark.slow
 def test_an_obstacle_in_the_way_is_named(built_smooth, tmp_path):
     result, _ = built_smooth
-    tr = result.timed.trajectory
+    tr = result.trajectory
     k = len(tr) // 2
     robot = result.cell.robot
     elbow = robot.model.getJointId("A3")

@@ -32,7 +32,7 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def smooth(built_smooth):
     result, _ = built_smooth
-    return result.cell, result.timed.trajectory
+    return result.cell, result.trajectory
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,7 @@ def cyclic(tmp_path_factory):
     from tcmpc.build import build
 
     result = build(EXAMPLES / "cyclic_circle.yaml", tmp_path_factory.mktemp("cyclic") / "plan")
-    return result.cell, result.timed.trajectory
+    return result.cell, result.trajectory
 
 
 def tampered(trajectory, **arrays):
@@ -231,7 +231,7 @@ def test_continuity_of_qd(smooth):
 
 def test_rest_at_a_stop(built_nonsmooth):
     result, _ = built_nonsmooth
-    cell, tr = result.cell, result.timed.trajectory
+    cell, tr = result.cell, result.trajectory
     assert_passes(check_rest(check_context(cell, tr)))
     stop = cell.subproblems[0].s_end
     at_stop = np.isclose(tr.s, stop, atol=1e-9, rtol=0.0)

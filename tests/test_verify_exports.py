@@ -18,7 +18,7 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def table(built_smooth):
-    tr = built_smooth[0].timed.trajectory
+    tr = built_smooth[0].trajectory
     declared = Declared(
         tr.joint_names,
         tuple(c.name for c in columns(tr)),

@@ -7,6 +7,7 @@ import ast
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import EXAMPLES, task_variant
 
 import tcmpc.verify
@@ -71,7 +72,8 @@ def test_the_contact_allowance_is_the_one_the_task_format_states_for_the_planner
     assert certificate == planner
 
 
-def test_segment_limits_scale_the_models_on_their_segment_only(tmp_path, lwr):
+def scaled_task(tmp_path):
+    """whiteboard_smooth with its second segment at half speed and 80 % torque."""
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",
         tmp_path,
@@ -82,12 +84,44 @@ def test_segment_limits_scale_the_models_on_their_segment_only(tmp_path, lwr):
     )
     task, diagnostics = load_task(path)
     assert task is not None, diagnostics
+    return task
+
+
+def test_segment_limits_scale_the_models_on_their_segment_only(tmp_path, lwr):
+    task = scaled_task(tmp_path)
     model = lwr.full_limits
     scaled = limits_on_segment(task, lwr, 1)
-    assert np.array_equal(scaled.velocity, model.velocity * 0.5)
+    assert np.array_equal(scaled.full_velocity, model.velocity * 0.5)
+    assert np.array_equal(scaled.velocity, model.velocity[lwr.active_index] * 0.5)
     assert np.array_equal(scaled.torque, model.torque * 0.8)
-    assert scaled.velocity.shape == scaled.torque.shape == (lwr.full_model.nq,)
+    assert scaled.velocity.shape == (lwr.nq,) and scaled.torque.shape == (lwr.full_model.nv,)
     for segment in (-1, 0, 2):
         plain = limits_on_segment(task, lwr, segment)
-        assert np.array_equal(plain.velocity, model.velocity) and np.array_equal(plain.torque, model.torque)
+        assert np.array_equal(plain.full_velocity, model.velocity) and np.array_equal(plain.torque, model.torque)
         assert np.array_equal(plain.lower, model.lower) and np.array_equal(plain.upper, model.upper)
+
+
+@pytest.mark.parametrize("example", sorted(p.stem for p in EXAMPLES.glob("*.yaml")))
+def test_the_certificates_limits_agree_with_the_planners_on_every_segment(example, tmp_path):
+    from tcmpc.model.limits import path_limits
+    from tcmpc.model.robot import load_robot
+
+    task, diagnostics = load_task(EXAMPLES / f"{example}.yaml")
+    assert task is not None, diagnostics
+    robot = load_robot(task.robot, EXAMPLES)
+    planner = path_limits(task, robot)
+    for segment in range(len(task.task.path)):
+        ours, theirs = limits_on_segment(task, robot, segment), planner.on_segment(segment)
+        np.testing.assert_array_equal(ours.velocity, theirs.velocity)
+        np.testing.assert_array_equal(ours.torque, theirs.torque)
+
+
+def test_scaled_segment_limits_agree_with_the_planners(tmp_path, lwr):
+    from tcmpc.model.limits import path_limits
+
+    task = scaled_task(tmp_path)
+    planner = path_limits(task, lwr)
+    for segment in range(len(task.task.path)):
+        ours, theirs = limits_on_segment(task, lwr, segment), planner.on_segment(segment)
+        np.testing.assert_array_equal(ours.velocity, theirs.velocity)
+        np.testing.assert_array_equal(ours.torque, theirs.torque)

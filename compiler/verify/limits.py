@@ -17,17 +17,19 @@ from tcmpc.task import model as tm
 
 @dataclass(frozen=True)
 class SegmentLimits:
-    """The limits that hold on one path segment, for every joint of the full model (frozen ones too).
+    """The limits that hold on one path segment: the model's (after robot.limits) times the segment's scales.
 
-    lower, upper: position limits [rad], shape (nq,); velocity [rad/s] and torque [Nm], shape (nq,): the model's
-    limits (after robot.limits) times the segment's velocity_scale and torque_scale.
+    velocity [rad/s]: the active joints', shape (nq,); torque [Nm]: every joint's of the full model (a frozen joint
+    still holds its torque), shape (nv,); full_velocity [rad/s] and lower, upper [rad] (position limits, not
+    scaled): every joint's of the full model.
     """
 
     segment: int
-    lower: np.ndarray
-    upper: np.ndarray
     velocity: np.ndarray
     torque: np.ndarray
+    full_velocity: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
     velocity_scale: float
     torque_scale: float
 
@@ -39,17 +41,18 @@ def limits_on_segment(task: tm.Task, robot: Robot, segment: int) -> SegmentLimit
     scaled = path[segment].limits if 0 <= segment < len(path) else None
     velocity_scale = scaled.velocity_scale if scaled is not None else 1.0
     torque_scale = scaled.torque_scale if scaled is not None else 1.0
-    velocity = np.array(limits.velocity, dtype=float)
+    full_velocity = np.array(limits.velocity, dtype=float)
     torque = np.array(limits.torque, dtype=float)
     if scaled is not None:
-        velocity *= velocity_scale
+        full_velocity *= velocity_scale
         torque *= torque_scale
     return SegmentLimits(
         segment,
+        full_velocity[robot.active_index],
+        torque,
+        full_velocity,
         np.array(limits.lower, dtype=float),
         np.array(limits.upper, dtype=float),
-        velocity,
-        torque,
         float(velocity_scale),
         float(torque_scale),
     )
@@ -62,6 +65,6 @@ def limits_at_samples(task: tm.Task, robot: Robot, segments: np.ndarray) -> tupl
     for segment in np.unique(segments):
         on = limits_on_segment(task, robot, int(segment))
         mask = segments == segment
-        velocity[mask] = on.velocity
+        velocity[mask] = on.full_velocity
         torque[mask] = on.torque
     return velocity, torque
