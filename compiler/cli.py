@@ -196,7 +196,7 @@ def build(
 @cli.command()
 @click.argument("folder", type=click.Path(file_okay=False))
 def verify(folder: str) -> None:
-    """Re-run the certificate on an exported plan folder."""
+    """Check an exported plan folder (its files, sha256s, table and exported copies), then re-run its certificate."""
     from tcmpc.build import verify_folder
     from tcmpc.verify.gate import FolderRejected
 
