@@ -533,7 +533,7 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
     from tcmpc.model.workcell import build_workcell
     from tcmpc.plan.driver import plan_task
     from tcmpc.plan.result import describe_rejections
-    from tcmpc.verify.certificate import CLOSURE_TOLERANCE
+    from tcmpc.verify.tolerances import CLOSURE_TOLERANCE
 
     loaded = _linted_task(task)
     cell = build_workcell(loaded)

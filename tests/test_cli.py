@@ -290,7 +290,7 @@ def test_build_shows_lint_errors_with_their_source_and_hint(tmp_path):
 
 @pytest.mark.slow
 def test_the_naive_planner_on_a_cyclic_task_reports_the_closure_it_misses():
-    from tcmpc.verify.certificate import CLOSURE_TOLERANCE
+    from tcmpc.verify.tolerances import CLOSURE_TOLERANCE
 
     result = run("plan", str(EXAMPLES / "cyclic_circle.yaml"), "--method", "naive")
     assert result.exit_code == 3, result.output

@@ -97,9 +97,10 @@ class Clearance:
         if segment < 0:
             return None
         for k in (segment, segment - 1, segment + 1):
-            if 0 <= k < len(self.segments) and self.segments[k].contact in self.surface_obstacle:
+            contact = self.segments[k].contact if 0 <= k < len(self.segments) else None
+            if contact is not None and contact in self.surface_obstacle:
                 if k == segment or self.segments[segment].contact is None:
-                    return self.surface_obstacle[self.segments[k].contact]
+                    return self.surface_obstacle[contact]
         return None
 
     @staticmethod

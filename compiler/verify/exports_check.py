@@ -118,10 +118,11 @@ def check_modelica(folder: Path, declared: Declared, table: np.ndarray) -> list[
         lines = (folder / MODELICA).read_text(encoding="ascii").splitlines()
         if not lines or lines[0] != "#1":
             raise _Unreadable("line 1", "is not the format line #1")
-        start = next((k for k, line in enumerate(lines) if line.startswith("double ")), None)
-        size = re.fullmatch(r"double tcmpc\((\d+),(\d+)\)", lines[start]) if start is not None else None
-        if size is None:
+        found = next((k for k, line in enumerate(lines) if line.startswith("double ")), None)
+        size = re.fullmatch(r"double tcmpc\((\d+),(\d+)\)", lines[found]) if found is not None else None
+        if found is None or size is None:
             raise _Unreadable("table", "no 'double tcmpc(rows,columns)' line")
+        start: int = found
         rows, columns = int(size.group(1)), int(size.group(2))
         if (rows, columns) != table.shape:
             raise _Unreadable(f"line {start + 1}", f"declares {rows} x {columns}, the table is {table.shape}")

@@ -148,14 +148,17 @@ def trajectory_of(declared: Declared, values: np.ndarray) -> Trajectory:
     phase = np.zeros(n, dtype=int)
     for k, (_, first, last) in enumerate(declared.phases):
         phase[first : last + 1] = k
-    block = [values[:, 2 + k * nq : 2 + (k + 1) * nq] for k in range(4)]
+    q, qd, qdd, tau = (values[:, 2 + k * nq : 2 + (k + 1) * nq] for k in range(4))
     tail = 2 + 4 * nq
     return Trajectory(
         declared.joints,
         declared.rate,
         values[:, 0],
         values[:, 1],
-        *block,
+        q,
+        qd,
+        qdd,
+        tau,
         values[:, tail : tail + 3],
         values[:, tail + 3 : tail + 6],
         values[:, tail + 6 : tail + 9],

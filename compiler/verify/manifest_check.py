@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import PurePosixPath
+from typing import Any
 
 from .gate import Gate, GateFailure
 from .plan_file import FILE, FORMAT
@@ -67,13 +68,16 @@ def _number(content: dict, key: str) -> float:
 def _runs(content: dict, key: str, n: int, labelled: bool = False) -> tuple:
     """[[first, last, value], ...] (or {label, first_row, last_row} for phases) covering rows 0..n-1 in order."""
     runs = _get(content, key, list)
-    out, expect = [], 0
+    out: list[tuple[Any, Any, Any]] = []
+    expect = 0
     for k, run in enumerate(runs):
         where = f"{key}[{k}]"
         if labelled:
             if not isinstance(run, dict):
                 raise _Missing(where, "is not a {label, first_row, last_row} record")
-            label, first, last = run.get("label"), run.get("first_row"), run.get("last_row")
+            label: Any = run.get("label")
+            first: Any = run.get("first_row")
+            last: Any = run.get("last_row")
             if not isinstance(label, str):
                 raise _Missing(f"{where}.label", "missing or not text")
             value = label
@@ -109,7 +113,7 @@ def _files(content: dict) -> dict[str, tuple[str, int]]:
     return out
 
 
-def read_declared(content: object) -> tuple[Declared | None, list[GateFailure]]:
+def read_declared(content: Any) -> tuple[Declared | None, list[GateFailure]]:
     """What plan.json declares, or the first key that is missing or malformed."""
     try:
         if _get(content, "format", int) != FORMAT:
@@ -147,8 +151,8 @@ def read_declared(content: object) -> tuple[Declared | None, list[GateFailure]]:
         return None, [GateFailure(FILE, Gate.MANIFEST, missing.key, missing.detail)]
     failures = []
     if declared.columns != expected_columns(joints):
-        k = next((k for k, (a, b) in enumerate(zip(declared.columns, expected_columns(joints))) if a != b), None)
-        where = f"columns[{k}]" if k is not None else "columns"
+        bad = next((k for k, (a, b) in enumerate(zip(declared.columns, expected_columns(joints))) if a != b), None)
+        where = f"columns[{bad}]" if bad is not None else "columns"
         failures.append(
             GateFailure(
                 FILE, Gate.MANIFEST, where, f"the columns are not those of a table of joints {', '.join(joints)}"
