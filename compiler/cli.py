@@ -469,10 +469,18 @@ def build(
 @cli.command(epilog=_epilog("tcmpc verify plan/"))
 @click.argument("folder", type=click.Path(file_okay=False))
 def verify(folder: str) -> None:
-    """Re-run the certificate on a plan folder, from its files and the task copy in it (exit 4 if it fails)."""
+    """Check an exported plan folder (its files, sha256s, table and exported copies), then re-run its certificate."""
     from tcmpc.build import verify_folder
+    from tcmpc.verify.gate import FolderRejected
 
-    certificate, notes = verify_folder(folder)
+    try:
+        certificate, notes = verify_folder(folder)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    except FolderRejected as exc:
+        for failure in exc.failures:
+            click.echo(f"verify failed: {failure.message}")
+        sys.exit(EXIT_CERTIFICATE)
     for note in notes:
         click.echo(f"note: {note}")
     if not certificate.passed:
