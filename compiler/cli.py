@@ -480,7 +480,7 @@ def verify(folder: str) -> None:
     except FolderRejected as exc:
         for failure in exc.failures:
             click.echo(f"verify failed: {failure.message}")
-        sys.exit(EXIT_CERTIFICATE)
+        click.get_current_context().exit(ExitCode.CERTIFICATE)
     for note in notes:
         click.echo(f"note: {note}")
     if not certificate.passed:

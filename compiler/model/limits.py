@@ -14,18 +14,24 @@ from tcmpc.task import model as tm
 
 from .robot import Robot
 
-#: Fraction of each velocity limit the time laws keep in reserve: they bound the velocity at grid points only, and
-#: between them |q'(lambda)| varies; this absorbs that (the sampled law is checked against the full limits).
-VELOCITY_MARGIN = 1e-3
+#: Fraction of each velocity limit the time laws keep in reserve besides the task's margin: they bound the velocity
+#: at grid points only, and between them |q'(lambda)| varies; this absorbs that (the sampled law is checked against
+#: the full limits).
+GRID_VELOCITY_RESERVE = 1e-3
 
 
 @dataclass(frozen=True)
 class SegmentLimits:
     """The limits on one segment: `velocity` of the active joints [rad/s], shape (nq,); `torque` of every joint of
-    the full model (a frozen joint still holds its torque) [Nm], shape (nv,)."""
+    the full model (a frozen joint still holds its torque) [Nm], shape (nv,); `acceleration` [rad/s^2] and `jerk`
+    [rad/s^3] of the active joints, shape (nq,), and `torque_rate` [Nm/s] of every joint, shape (nv,) (inf where
+    there is none)."""
 
     velocity: np.ndarray
     torque: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    torque_rate: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -34,8 +40,10 @@ class PathLimits:
 
     `velocity` [rad/s] (active joints, shape (nq,)) and `torque` [Nm] (every joint, shape (nv,)) are the robot's
     own; `velocity_scale` and `torque_scale` (shape (segments,)) each segment's `limits` (1 where it has none).
-    `torque_margin` is the fraction of every torque limit the time law keeps in reserve, `velocity_margin` the
-    fraction of every velocity limit.
+    `acceleration` [rad/s^2], `jerk` [rad/s^3] (active joints) and `torque_rate` [Nm/s] (every joint) likewise, with
+    their scales in `rate_scales` (shape (segments, 3): acceleration, jerk, torque rate).
+    `torque_margin` is the fraction of every torque limit the time law keeps in reserve for feedback,
+    `velocity_margin` the fraction of every velocity limit (the certificate checks the limits themselves).
     """
 
     velocity: np.ndarray
@@ -43,15 +51,36 @@ class PathLimits:
     velocity_scale: np.ndarray
     torque_scale: np.ndarray
     torque_margin: float
-    velocity_margin: float = VELOCITY_MARGIN
+    velocity_margin: float = 0.0
+    acceleration: np.ndarray | None = None
+    jerk: np.ndarray | None = None
+    torque_rate: np.ndarray | None = None
+    rate_scales: np.ndarray | None = None
 
     @property
     def segments(self) -> int:
         return len(self.velocity_scale)
 
+    def _rates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        nq, nv = len(self.velocity), len(self.torque)
+        scales = np.ones((self.segments, 3)) if self.rate_scales is None else self.rate_scales
+        return (
+            np.full(nq, np.inf) if self.acceleration is None else self.acceleration,
+            np.full(nq, np.inf) if self.jerk is None else self.jerk,
+            np.full(nv, np.inf) if self.torque_rate is None else self.torque_rate,
+            scales,
+        )
+
     def on_segment(self, segment: int) -> SegmentLimits:
         """The limits on segment `segment` (0-based)."""
-        return SegmentLimits(self.velocity * self.velocity_scale[segment], self.torque * self.torque_scale[segment])
+        acceleration, jerk, torque_rate, scales = self._rates()
+        return SegmentLimits(
+            self.velocity * self.velocity_scale[segment],
+            self.torque * self.torque_scale[segment],
+            acceleration * scales[segment, 0],
+            jerk * scales[segment, 1],
+            torque_rate * scales[segment, 2],
+        )
 
     def along(self, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The velocity [rad/s] and torque [Nm] limits at samples on the given segments: shapes (n, nq), (n, nv)."""
@@ -60,9 +89,25 @@ class PathLimits:
         torque = self.torque[None, :] * self.torque_scale[segments][:, None]
         return velocity, torque
 
+    def rates_along(self, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The acceleration [rad/s^2], jerk [rad/s^3] and torque-rate [Nm/s] limits at samples on the given segments:
+        shapes (n, nq), (n, nq), (n, nv)."""
+        segments = np.asarray(segments, dtype=int)
+        acceleration, jerk, torque_rate, scales = self._rates()
+        return (
+            acceleration[None, :] * scales[segments, 0][:, None],
+            jerk[None, :] * scales[segments, 1][:, None],
+            torque_rate[None, :] * scales[segments, 2][:, None],
+        )
+
     def time_law_torque(self, torque: np.ndarray) -> np.ndarray:
         """Torque limits [Nm] as the time law bounds them: `torque` less the time law's margin."""
         return torque * (1.0 - self.torque_margin)
+
+    def time_law_velocity(self, velocity: np.ndarray) -> np.ndarray:
+        """Velocity limits [rad/s] as the time law bounds them: `velocity` less the time law's margin and the reserve
+        for the variation between grid points."""
+        return velocity * (1.0 - self.velocity_margin) * (1.0 - GRID_VELOCITY_RESERVE)
 
 
 def path_limits(task: tm.Task, robot: Robot) -> PathLimits:
@@ -77,4 +122,9 @@ def path_limits(task: tm.Task, robot: Robot) -> PathLimits:
         scales("velocity_scale"),
         scales("torque_scale"),
         float(task.time_law.torque_margin),
+        float(task.time_law.velocity_margin),
+        np.array(robot.limits.acceleration, dtype=float),
+        np.array(robot.limits.jerk, dtype=float),
+        np.array(robot.full_limits.torque_rate, dtype=float),
+        np.stack([scales("acceleration_scale"), scales("jerk_scale"), scales("torque_rate_scale")], axis=1),
     )

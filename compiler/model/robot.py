@@ -34,15 +34,34 @@ TIP_FRAME = "tool_tip"
 TOOL_BODY = "tool"
 
 
+#: The built-in models' acceleration [rad/s^2], jerk [rad/s^3] and torque-rate [Nm/s] limits, per joint in model
+#: order. KUKA publishes no such figures for the LWR-IV; these are those Franka Emika publishes for its 7-joint,
+#: 1 kHz torque-controlled arm of the same class (libfranka rate_limiting.h: acceleration 15, 7.5, 10, 12.5, 15, 20,
+#: 20 rad/s^2, jerk 7500, 3750, 5000, 6250, 7500, 10000, 10000 rad/s^3, torque rate 1000 Nm/s), joint for joint
+#: (A1, A2, E1, A3, A4, A5, A6): an assumption, to be replaced by the figures of the actual controller.
+BUILTIN_RATE_LIMITS: dict[str, tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]] = {
+    "kuka_lwr4": (
+        (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+        (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
+        (1000.0,) * 7,
+    )
+}
+
+
 @dataclass(frozen=True)
 class JointLimits:
-    """Limits of a set of joints, in model order: positions [rad or m], velocities [rad/s or m/s], torques [Nm or N]."""
+    """Limits of a set of joints, in model order: positions [rad or m], velocities [rad/s or m/s], torques [Nm or N],
+    accelerations [rad/s^2 or m/s^2], jerks [rad/s^3 or m/s^3] and torque rates [Nm/s or N/s] (inf where neither the
+    model nor the task gives one: a URDF holds none of the last three)."""
 
     names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
     velocity: np.ndarray
     torque: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    torque_rate: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -259,11 +278,24 @@ def _default_flange(name: str, model: pin.Model) -> str:
     return str(bodies[-1].name if bodies else model.names[deepest])
 
 
-def _apply_limits(full: pin.Model, spec: tm.RobotLimits, names: list[str], revolute: np.ndarray) -> JointLimits:
+def _rate_limits(name: str, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The model's acceleration, jerk and torque-rate limits (inf for a model that gives none)."""
+    if name in BUILTIN_RATE_LIMITS:
+        acceleration, jerk, torque_rate = BUILTIN_RATE_LIMITS[name]
+        return np.array(acceleration), np.array(jerk), np.array(torque_rate)
+    return np.full(nv, np.inf), np.full(nv, np.inf), np.full(nv, np.inf)
+
+
+def _apply_limits(  # noqa: C901 -- one override per kind of limit
+    full: pin.Model, spec: tm.RobotLimits, names: list[str], revolute: np.ndarray, model_name: str = ""
+) -> JointLimits:
     lower = np.array(full.lowerPositionLimit, dtype=float)
     upper = np.array(full.upperPositionLimit, dtype=float)
     velocity = np.array(full.velocityLimit, dtype=float) * spec.velocity_scale
     torque = np.array(full.effortLimit, dtype=float) * spec.torque_scale
+    acceleration, jerk, torque_rate = _rate_limits(model_name, full.nv)
+    acceleration, jerk = acceleration * spec.acceleration_scale, jerk * spec.jerk_scale
+    torque_rate = torque_rate * spec.torque_rate_scale
     for joint, override in spec.joints.items():
         if joint not in names:
             raise UnknownJointError(joint, names, where="limits")
@@ -278,6 +310,12 @@ def _apply_limits(full: pin.Model, spec: tm.RobotLimits, names: list[str], revol
             velocity[k] = override.velocity * unit
         if override.torque is not None:
             torque[k] = override.torque
+        if override.acceleration is not None:
+            acceleration[k] = override.acceleration * unit
+        if override.jerk is not None:
+            jerk[k] = override.jerk * unit
+        if override.torque_rate is not None:
+            torque_rate[k] = override.torque_rate
     for k, name in enumerate(names):
         if not np.isfinite(lower[k]) or not np.isfinite(upper[k]) or lower[k] >= upper[k]:
             raise RobotModelError(
@@ -289,7 +327,7 @@ def _apply_limits(full: pin.Model, spec: tm.RobotLimits, names: list[str], revol
                 f"joint {name!r} has no velocity or torque limit in the model; give them in robot.limits.joints.{name}",
                 field="limits",
             )
-    return JointLimits(tuple(names), lower, upper, velocity, torque)
+    return JointLimits(tuple(names), lower, upper, velocity, torque, acceleration, jerk, torque_rate)
 
 
 def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
@@ -350,7 +388,7 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
         )
         tool_geometry.append(TOOL_BODY)
 
-    full_limits = _apply_limits(full, spec.limits, names, revolute)
+    full_limits = _apply_limits(full, spec.limits, names, revolute, spec.model or "")
     frozen_q = pin.neutral(full)
     locked: list[int] = []
     for joint, value in spec.frozen.items():
@@ -373,6 +411,9 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
         full_limits.upper[active_index],
         full_limits.velocity[active_index],
         full_limits.torque[active_index],
+        full_limits.acceleration[active_index],
+        full_limits.jerk[active_index],
+        full_limits.torque_rate[active_index],
     )
     model.lowerPositionLimit = limits.lower.copy()
     model.upperPositionLimit = limits.upper.copy()

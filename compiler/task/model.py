@@ -48,6 +48,10 @@ _EMPTY: Mapping[str, Any] = MappingProxyType({})
 # The format's physical bounds, as keyword arguments of `spec` (see tcmpc.constants).
 _COORDINATE: dict[str, Any] = {"minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
 _ANGLE: dict[str, Any] = {"minimum": -MAX_ANGLE, "maximum": MAX_ANGLE}
+#: Largest joint acceleration [deg/s^2], jerk [deg/s^3] and torque rate [Nm/s] a task may give.
+MAX_JOINT_ACCELERATION = 1e5
+MAX_JOINT_JERK = 1e8
+MAX_TORQUE_RATE = 1e6
 _DIRECTION: dict[str, Any] = {"minimum": -MAX_DIRECTION, "maximum": MAX_DIRECTION}
 _SIZE: dict[str, Any] = {"minimum": 0.0, "maximum": MAX_SIZE}
 _FORCE: dict[str, Any] = {"minimum": -MAX_FORCE, "maximum": MAX_FORCE}
@@ -128,6 +132,13 @@ class JointLimit:
         "velocity limit", default=None, unit="deg/s", minimum=1e-3, maximum=MAX_JOINT_VELOCITY
     )
     torque: float | None = spec("torque limit", default=None, unit="Nm", minimum=1e-3, maximum=MAX_TORQUE)
+    acceleration: float | None = spec(
+        "acceleration limit", default=None, unit="deg/s^2", minimum=1e-3, maximum=MAX_JOINT_ACCELERATION
+    )
+    jerk: float | None = spec("jerk limit", default=None, unit="deg/s^3", minimum=1e-3, maximum=MAX_JOINT_JERK)
+    torque_rate: float | None = spec(
+        "torque-rate limit", default=None, unit="Nm/s", minimum=1e-3, maximum=MAX_TORQUE_RATE
+    )
 
 
 @dataclass(frozen=True)
@@ -136,7 +147,16 @@ class RobotLimits:
 
     velocity_scale: float = spec("factor on every velocity limit of the model", default=1.0, minimum=1e-3, maximum=1.0)
     torque_scale: float = spec("factor on every torque limit of the model", default=1.0, minimum=1e-3, maximum=1.0)
-    joints: Mapping[str, JointLimit] = spec("per joint: position, velocity, torque", default=_EMPTY)
+    acceleration_scale: float = spec(
+        "factor on every acceleration limit of the model", default=1.0, minimum=1e-3, maximum=1.0
+    )
+    jerk_scale: float = spec("factor on every jerk limit of the model", default=1.0, minimum=1e-3, maximum=1.0)
+    torque_rate_scale: float = spec(
+        "factor on every torque-rate limit of the model", default=1.0, minimum=1e-3, maximum=1.0
+    )
+    joints: Mapping[str, JointLimit] = spec(
+        "per joint: position, velocity, torque, acceleration, jerk, torque rate", default=_EMPTY
+    )
 
 
 @dataclass(frozen=True)
@@ -306,6 +326,9 @@ class SegmentLimits:
 
     velocity_scale: float = spec("factor on every velocity limit", default=1.0, minimum=1e-3, maximum=1.0)
     torque_scale: float = spec("factor on every torque limit", default=1.0, minimum=1e-3, maximum=1.0)
+    acceleration_scale: float = spec("factor on every acceleration limit", default=1.0, minimum=1e-3, maximum=1.0)
+    jerk_scale: float = spec("factor on every jerk limit", default=1.0, minimum=1e-3, maximum=1.0)
+    torque_rate_scale: float = spec("factor on every torque-rate limit", default=1.0, minimum=1e-3, maximum=1.0)
 
 
 @dataclass(frozen=True)
@@ -391,7 +414,10 @@ class TimeLawOptions:
         "weight of the torque-rate penalty; 0 means time-optimal", default=1.0, minimum=0.0, maximum=1e6
     )
     torque_margin: float = spec(
-        "fraction of each torque limit kept in reserve", default=0.02, minimum=0.0, exclusive_maximum=1.0
+        "fraction of each torque limit kept in reserve for feedback", default=0.05, minimum=0.0, exclusive_maximum=1.0
+    )
+    velocity_margin: float = spec(
+        "fraction of each velocity limit kept in reserve for feedback", default=0.05, minimum=0.0, exclusive_maximum=1.0
     )
     force_rate: float = spec(
         "how fast a force is built up or released while at rest",

@@ -92,7 +92,7 @@ def path_dynamics(
     velocity, torque = limits.along(segments)
     speed = np.abs(q1)
     with np.errstate(divide="ignore"):
-        allowed = velocity * (1.0 - limits.velocity_margin) / np.maximum(speed, 1e-12)
+        allowed = limits.time_law_velocity(velocity) / np.maximum(speed, 1e-12)
         xmax = np.min(np.where(speed > 1e-12, allowed**2, np.inf), axis=1)
     return PathDynamics(lam, A, B, C, limits.time_law_torque(torque), xmax, q1)
 

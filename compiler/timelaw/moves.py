@@ -48,9 +48,11 @@ def joint_move(
     inp.target_position = list(map(float, q_to))
     inp.target_velocity = [0.0] * n
     inp.target_acceleration = [0.0] * n
-    inp.max_velocity = list(map(float, robot.limits.velocity))
-    inp.max_acceleration = [move.acceleration * DEG] * n
-    inp.max_jerk = [move.jerk * DEG] * n
+    # The move's own limits, never beyond the robot's; the velocity keeps the time law's margin.
+    velocity = robot.limits.velocity * (1.0 - cell.task.time_law.velocity_margin)
+    inp.max_velocity = list(map(float, velocity))
+    inp.max_acceleration = list(map(float, np.minimum(move.acceleration * DEG, robot.limits.acceleration)))
+    inp.max_jerk = list(map(float, np.minimum(move.jerk * DEG, robot.limits.jerk)))
     trajectory = RuckigTrajectory(n)
     result = otg.calculate(inp, trajectory)
     if result not in (Result.Working, Result.Finished):

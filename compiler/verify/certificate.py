@@ -18,6 +18,7 @@ import numpy as np
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import Trajectory
 
+from .acceleration import check_acceleration
 from .clearance import NAME as CLEARANCE
 from .clearance import Clearance, check_clearance
 from .closure import NAME as CLOSURE
@@ -25,6 +26,7 @@ from .closure import check_closure
 from .context import CheckContext, check_context
 from .continuity import check_continuity
 from .frozen_joints import check_frozen_joints
+from .jerk import check_jerk
 from .joint_limits import check_joint_limits
 from .rest import check_rest
 from .result import CertificateUnsupported, CheckResult, Failure
@@ -33,6 +35,7 @@ from .task_error import check_task_error
 from .tolerances import TASK_ERROR_TOLERANCE
 from .torque import check_torque
 from .torque_consistency import check_torque_consistency
+from .torque_rate import check_torque_rate
 from .transition_force import check_transition_force
 from .velocity import check_velocity
 
@@ -56,6 +59,9 @@ CHECKS: tuple[Check, ...] = (
     check_frozen_joints,
     check_velocity,
     check_torque,
+    check_acceleration,
+    check_jerk,
+    check_torque_rate,
     check_torque_consistency,
     check_task_error,
     check_clearance,
