@@ -1,0 +1,15 @@
+"""Check: every joint's acceleration within the limit the task sets for it, at every sample (see .rates for how it is
+measured from the exported columns and the slack sampling allows)."""
+
+from __future__ import annotations
+
+from .context import CheckContext
+from .rates import Rate, check_rate
+from .result import CheckResult
+
+NAME = "acceleration limits (from the exported columns)"
+
+
+def check_acceleration(ctx: CheckContext) -> CheckResult | None:
+    """worst: the largest |acceleration| / limit (a ratio; 1 is the limit); None where the task sets no such limit."""
+    return check_rate(ctx, Rate.ACCELERATION, NAME)
