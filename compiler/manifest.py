@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from tcmpc import __version__
+from tcmpc.model.limits import limits_record
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
 from tcmpc.plan.result import describe_rejections
@@ -91,6 +92,7 @@ def manifest(
             "active_joints": list(robot.active_joints),
             "frozen": {name: float(robot.frozen_q[robot.joint_names.index(name)]) for name in task.robot.frozen},
         },
+        "limits": limits_record(task, robot),
         "rate": tr.rate,
         "period": tr.period,
         "samples": len(tr),
@@ -106,6 +108,7 @@ def manifest(
         "time_law": {
             "smoothing": task.time_law.smoothing,
             "torque_margin": task.time_law.torque_margin,
+            "velocity_margin": task.time_law.velocity_margin,
             "force_rate": task.time_law.force_rate,
             "notes": list(timed.notes),
         },

@@ -301,3 +301,42 @@ def test_a_subproblem_without_a_planned_path_is_reported_not_timed(smooth_cell):
     plan = TaskPlan("kinematic", 0, np.zeros(smooth_cell.robot.nq), (failed,), 0.0)
     with pytest.raises(TimeLawInfeasible, match="subproblem 1 has no planned path"):
         time_task(smooth_cell, plan)
+
+
+def test_the_path_limits_carry_the_rate_limits_the_task_gives_and_the_margins(smooth_task):
+    import dataclasses
+
+    from tcmpc.constants import DEG
+    from tcmpc.model.limits import GRID_VELOCITY_RESERVE, limits_record, path_limits
+    from tcmpc.model.robot import BUILTIN_RATE_LIMITS, load_robot
+    from tcmpc.task import model as tm
+
+    joints = {"A2": tm.JointLimit(acceleration=100.0, jerk=2000.0, torque_rate=300.0)}
+    limits = dataclasses.replace(smooth_task.robot.limits, joints=joints, torque_rate_scale=0.5)
+    first = dataclasses.replace(smooth_task.task.path[0], limits=tm.SegmentLimits(jerk_scale=0.25))
+    task = dataclasses.replace(
+        smooth_task,
+        robot=dataclasses.replace(smooth_task.robot, limits=limits),
+        task=dataclasses.replace(smooth_task.task, path=(first, *smooth_task.task.path[1:])),
+        time_law=dataclasses.replace(smooth_task.time_law, velocity_margin=0.1, torque_margin=0.2),
+    )
+    robot = load_robot(task.robot, EXAMPLES)
+    a2 = robot.joint_names.index("A2")
+    path = path_limits(task, robot)
+    acceleration, jerk, torque_rate = BUILTIN_RATE_LIMITS["kuka_lwr4"]
+    on_first, on_second = path.on_segment(0), path.on_segment(1)
+    # A given value replaces the model's, unscaled by the robot-wide scale; a segment's scale applies to both.
+    assert on_second.acceleration[a2] == pytest.approx(100.0 * DEG)
+    assert on_second.acceleration[0] == acceleration[0]
+    assert on_first.jerk[a2] == pytest.approx(0.25 * 2000.0 * DEG) and on_second.jerk[a2] == pytest.approx(2000 * DEG)
+    assert on_second.torque_rate[a2] == 300.0 and on_second.torque_rate[0] == 0.5 * torque_rate[0]
+    _, rates_jerk, _ = path.rates_along(np.array([0, 1]))
+    np.testing.assert_allclose(rates_jerk[:, a2], [on_first.jerk[a2], on_second.jerk[a2]])
+    # The margins are the time law's: the velocity less the margin and the grid's reserve, the torque less its own.
+    v = robot.limits.velocity
+    np.testing.assert_allclose(path.time_law_velocity(v), v * 0.9 * (1 - GRID_VELOCITY_RESERVE))
+    np.testing.assert_allclose(path.time_law_torque(path.torque), path.torque * 0.8)
+    record = limits_record(task, robot)
+    assert record["joints"]["A2"]["certified"] == ["acceleration", "jerk", "torque_rate"]
+    assert record["joints"]["A1"]["certified"] == [] and record["joints"]["A1"]["jerk"] == jerk[0]
+    assert record["segments"][0]["jerk_scale"] == 0.25 and record["margins"] == {"velocity": 0.1, "torque": 0.2}

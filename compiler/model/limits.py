@@ -128,3 +128,35 @@ def path_limits(task: tm.Task, robot: Robot) -> PathLimits:
         np.array(robot.full_limits.torque_rate, dtype=float),
         np.stack([scales("acceleration_scale"), scales("jerk_scale"), scales("torque_rate_scale")], axis=1),
     )
+
+
+def _finite_or_none(values: np.ndarray) -> list[float | None]:
+    return [float(v) if np.isfinite(v) else None for v in values]
+
+
+def limits_record(task: tm.Task, robot: Robot) -> dict:
+    """Every limit a plan is computed and checked under, for plan.json: per joint of the full model (in model
+    order) its position range [rad or m], velocity [rad/s or m/s], torque [Nm or N], acceleration [rad/s^2], jerk
+    [rad/s^3] and torque rate [Nm/s] (None where there is none), after the task's overrides and robot-wide scales;
+    `certified`: the rates the certificate checks on each joint (those the task gives); per path segment its scales;
+    and the time law's margins."""
+    limits = robot.full_limits
+    given = task.robot.limits.joints
+    joints = {}
+    for j, name in enumerate(limits.names):
+        own = given.get(name)
+        joints[name] = {
+            "position": [float(limits.lower[j]), float(limits.upper[j])],
+            "velocity": float(limits.velocity[j]),
+            "torque": float(limits.torque[j]),
+            "acceleration": _finite_or_none(limits.acceleration[j : j + 1])[0],
+            "jerk": _finite_or_none(limits.jerk[j : j + 1])[0],
+            "torque_rate": _finite_or_none(limits.torque_rate[j : j + 1])[0],
+            "certified": [k for k in ("acceleration", "jerk", "torque_rate") if own and getattr(own, k) is not None],
+        }
+    keys = ("velocity_scale", "torque_scale", "acceleration_scale", "jerk_scale", "torque_rate_scale")
+    segments = [
+        {k: 1.0 if seg.limits is None else float(getattr(seg.limits, k)) for k in keys} for seg in task.task.path
+    ]
+    margins = {"velocity": task.time_law.velocity_margin, "torque": task.time_law.torque_margin}
+    return {"joints": joints, "segments": segments, "margins": margins}
