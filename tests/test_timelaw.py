@@ -340,3 +340,28 @@ def test_the_path_limits_carry_the_rate_limits_the_task_gives_and_the_margins(sm
     assert record["joints"]["A2"]["certified"] == ["acceleration", "jerk", "torque_rate"]
     assert record["joints"]["A1"]["certified"] == [] and record["joints"]["A1"]["jerk"] == jerk[0]
     assert record["segments"][0]["jerk_scale"] == 0.25 and record["margins"] == {"velocity": 0.1, "torque": 0.2}
+
+
+@pytest.fixture(scope="module")
+def rated(smooth_task):
+    import dataclasses
+
+    task = dataclasses.replace(smooth_task, time_law=dataclasses.replace(smooth_task.time_law, law="rate_limited"))
+    cell = build_workcell(task)
+    return cell, time_task(cell, plan_task(cell, 0, method="kinematic"))
+
+
+@pytest.mark.slow
+def test_the_rate_limited_law_holds_every_limit_at_every_sample_rest_ends_included(rated):
+    cell, timed = rated
+    tr = join(timed, cell.robot)
+    within_limits(cell, tr)
+    acceleration, jerk, torque_rate = cell.limits.rates_along(np.maximum(tr.segment, 0))
+    active, dt = cell.robot.active_index, np.diff(tr.t)[:, None]
+    assert np.all(np.abs(tr.qdd[:, active]) <= acceleration)
+    assert np.all(np.abs(np.diff(tr.qdd[:, active], axis=0)) / dt <= jerk[1:])
+    assert np.all(np.abs(np.diff(tr.tau, axis=0)) / dt <= torque_rate[1:])
+    # The first and last samples of each motion are at rest, on the holding torque: the law ramps from it.
+    assert np.all(tr.qd[0] == 0) and np.all(tr.qd[-1] == 0)
+    # Never faster than toppra's law under the velocity and torque limits alone.
+    assert all(p.time_optimal < p.duration for sp in timed.subproblems for p in sp.pieces)

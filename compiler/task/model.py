@@ -413,6 +413,11 @@ class TimeLawOptions:
     smoothing: float = spec(
         "weight of the torque-rate penalty; 0 means time-optimal", default=1.0, minimum=0.0, maximum=1e6
     )
+    law: Literal["smoothed", "rate_limited"] = spec(
+        "smoothed: near time-optimal, torques ramped by a moving average; rate_limited: minimum time that also holds "
+        "the acceleration, jerk and torque-rate limits at every output sample (experimental)",
+        default="smoothed",
+    )
     torque_margin: float = spec(
         "fraction of each torque limit kept in reserve for feedback", default=0.05, minimum=0.0, exclusive_maximum=1.0
     )

@@ -19,6 +19,7 @@ from tcmpc.trajectory import TrajectoryPart
 
 from .coefficients import PathDynamics, path_dynamics, segment_limits, segments_of, static_torque_violation
 from .geometric import JointPath
+from .rated import rate_limited_law
 from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
 from .sampling import node_times, periods, sample_at, sample_law
 from .smoothing import SmoothLaw, TimeWindows, smooth_law
@@ -432,6 +433,67 @@ def _stretched(
     )
 
 
+#: The rate-limited law's moving average [s] (fixed in time: the law does not depend on the output rate), the
+#: fraction of each rate limit it starts from (see `rated`), and how it corrects where a sample still exceeds one.
+RATED_WIDTH = 0.008
+RATED_FRACTION = 0.3
+RATED_TRIES, RATED_SAFETY = 8, 0.97
+
+
+def rate_ratios(cell: Workcell, part: TrajectoryPart) -> tuple[float, float]:
+    """The largest |acceleration| / limit, and the largest of |jerk| / limit and |torque rate| / limit, over the
+    samples of a part (the rates as finite differences between consecutive samples)."""
+    acceleration, jerk, torque_rate = cell.limits.rates_along(part.segment)
+    active = cell.robot.active_index
+    qdd = part.qdd[:, active]
+    acc = float(np.max(np.abs(qdd) / acceleration)) if len(qdd) else 0.0
+    if len(part.t) < 2:
+        return acc, 0.0
+    dt = np.diff(part.t)[:, None]
+    jerks = np.abs(np.diff(qdd, axis=0)) / dt / np.minimum(jerk[1:], jerk[:-1])
+    rates = np.abs(np.diff(part.tau, axis=0)) / dt / np.minimum(torque_rate[1:], torque_rate[:-1])
+    return acc, float(max(jerks.max(), rates.max()))
+
+
+def _time_rated(
+    cell: Workcell, request: PieceRequest, law: LawOptions, prepared: PreparedPiece
+) -> tuple[TrajectoryPart, PieceTiming, float]:
+    """The rate-limited law of one piece, its fraction of the rate limits lowered until every sample holds them."""
+    grid = _Grid(prepared.lam, prepared.dynamics, prepared.reference, np.ones(len(prepared.lam)))
+    dynamics = grid.dynamics
+    assert dynamics.q_second is not None and dynamics.acceleration_max is not None
+    # toppra's law, slowed down until its accelerations are within their limits: a start IPOPT converges from.
+    x = grid.reference.x
+    u = np.diff(x) / (2 * np.diff(grid.lam))
+    acc = np.abs(dynamics.q_prime[:-1] * u[:, None] + dynamics.q_second[:-1] * x[:-1, None])
+    warm = 0.8 * x / max(1.0, float(np.max(acc / dynamics.acceleration_max[:-1])))
+    fraction, acceleration_factor = RATED_FRACTION, 1.0
+    plain = replace(law, largest_step=None)
+    for _ in range(RATED_TRIES):
+        tightened = replace(dynamics, tau_max=dynamics.tau_max * grid.tighten[:, None])
+        smooth = rate_limited_law(tightened, grid.reference.duration, warm, fraction, acceleration_factor)
+        if not smooth.ok:
+            raise TimeLawInfeasible(f"{request.label}: the rate-limited time law failed (IPOPT: {smooth.status})")
+        solved = _Solved(smooth.x, "casadi, rate-limited", smooth.duration, smooth, smooth.solve_time, 0.0)
+        sampled = _sample_widened(cell, request, plain, grid.lam, solved, RATED_WIDTH, False)
+        ratio = _ratios(cell, sampled.part)
+        over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
+        acc_ratio, rate_ratio = rate_ratios(cell, sampled.part)
+        if not len(over) and acc_ratio <= 1.0 and rate_ratio <= 1.0:
+            return sampled.part, _timing(grid, solved, solved.duration + sampled.spread, solved.law), 0.0
+        if len(over):
+            grid = replace(grid, tighten=_tightened(grid, smooth.x, sampled, ratio, over))
+        if acc_ratio > 1.0:
+            acceleration_factor *= RATED_SAFETY / acc_ratio
+        if rate_ratio > 1.0:
+            fraction *= RATED_SAFETY / rate_ratio
+        warm = smooth.x
+    raise TimeLawInfeasible(
+        f"{request.label}: the rate-limited law still exceeds a limit after {RATED_TRIES} corrections "
+        f"(acceleration {acc_ratio:.3g}, jerk or torque rate {rate_ratio:.3g} times its limit)"
+    )
+
+
 def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[TrajectoryPart, PieceTiming, float]:
     """Time one joint path between two rests and sample it (with toppra's law alone if `law.reference_only`).
 
@@ -449,6 +511,8 @@ def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[
     prepared = request.prepared or prepare_piece(cell, request.sub, request.joint_path, request.label, law.period)
     if law.reference_only:
         return prepared.part, _reference_timing(prepared), 0.0
+    if cell.task.time_law.law == "rate_limited" and not cell.scene.moving:
+        return _time_rated(cell, request, law, prepared)
     width = FILTER_WIDTH * law.smoothing if request.width is None else request.width
     windows = _moving_windows(cell, request, prepared.lam, width)
     moving = windows[0] is not None
