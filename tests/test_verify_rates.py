@@ -132,3 +132,30 @@ def test_a_nan_fails(smooth_task, robot):
     tr.tau[500, 1] = np.nan
     result = check_torque_rate(context(with_limit(smooth_task, "A2", torque_rate=1e6), robot, tr))
     assert not result.passed
+
+
+@pytest.mark.slow
+def test_a_build_under_the_rate_limited_law_passes_the_rate_checks_the_task_asks_for(tmp_path):
+    from conftest import EXAMPLES, task_variant
+
+    from tcmpc.build import build
+
+    # The LWR-IV's assumed rate limits, given in the task (so certified), and the law that holds them.
+    given = "\n".join(
+        f"      {joint}: {{acceleration: {a / DEG:.6g}, jerk: {j / DEG:.6g}, torque_rate: 1000}}"
+        for joint, a, j in zip(
+            ("A1", "A2", "E1", "A3", "A4", "A5"), (15, 7.5, 10, 12.5, 15, 20), (7500, 3750, 5000, 6250, 7500, 10000)
+        )
+    )
+    variant = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {"  model: kuka_lwr4\n": f"  model: kuka_lwr4\n  limits:\n    joints:\n{given}\n"},
+    )
+    text = variant.read_text() + "\ntime_law:\n  law: rate_limited\n"
+    assert "\ntime_law:" not in variant.read_text()
+    variant.write_text(text)
+    result = build(variant, tmp_path / "plan")
+    names = result.certificate.checks
+    assert result.certificate.passed, result.certificate.failures
+    assert {"acceleration", "jerk", "torque rate"} <= {name.split(" limits")[0] for name in names}
