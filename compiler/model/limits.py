@@ -134,7 +134,7 @@ def _finite_or_none(values: np.ndarray) -> list[float | None]:
     return [float(v) if np.isfinite(v) else None for v in values]
 
 
-def limits_record(task: tm.Task, robot: Robot) -> dict:
+def limits_record(task: tm.Task, robot: Robot) -> dict[str, object]:
     """Every limit a plan is computed and checked under, for plan.json: per joint of the full model (in model
     order) its position range [rad or m], velocity [rad/s or m/s], torque [Nm or N], acceleration [rad/s^2], jerk
     [rad/s^3] and torque rate [Nm/s] (None where there is none), after the task's overrides and robot-wide scales;
