@@ -32,7 +32,7 @@ from .rest import check_rest
 from .result import CertificateUnsupported, CheckResult, Failure
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
-from .tolerances import TASK_ERROR_TOLERANCE
+from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
 from .torque import check_torque
 from .torque_consistency import check_torque_consistency
 from .torque_rate import check_torque_rate
@@ -41,6 +41,7 @@ from .velocity import check_velocity
 
 __all__ = [
     "CHECKS",
+    "CLOSURE_TOLERANCE",
     "Certificate",
     "CertificateUnsupported",
     "CheckResult",
