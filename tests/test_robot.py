@@ -70,6 +70,30 @@ def test_tip_jacobian_matches_finite_differences(lwr):
         assert np.abs(J - numeric).max() < 1e-8
 
 
+def test_pseudoinverse_is_a_right_inverse_with_the_smallest_singular_value(lwr):
+    from tcmpc.model.kinematics import Kinematics
+
+    kin = Kinematics(lwr)
+    for q in random_q(lwr, np.random.default_rng(3), 200):
+        _, J = kin.tip_jacobian(q)
+        J_pinv, sigma_min = kin.pseudoinverse(J)
+        sigma = np.linalg.svd(J, compute_uv=False)
+        assert abs(sigma_min - sigma[-1]) <= 1e-9 * sigma[0]
+        if sigma_min > 1e-6:
+            assert np.abs(J @ J_pinv - np.eye(3)).max() < 1e-12 / sigma_min**2
+            np.testing.assert_allclose(J_pinv, np.linalg.pinv(J), atol=1e-12 / sigma_min**2)
+
+
+def test_pseudoinverse_of_a_rank_deficient_jacobian_is_zero_and_singular(lwr):
+    from tcmpc.model.kinematics import Kinematics
+
+    J = np.zeros((3, lwr.nq))
+    J[0, 0], J[1, 1] = 0.5, 0.3
+    J_pinv, sigma_min = Kinematics.pseudoinverse(J)
+    assert sigma_min < 1e-12 and Kinematics.singular(sigma_min)
+    assert not J_pinv.any()
+
+
 def test_inertias_are_physically_consistent(lwr_full):
     model = lwr_full.full_model
     total = 0.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -10,6 +12,50 @@ from tcmpc.constants import SINGULARITY_THRESHOLD
 from .robot import Robot
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+def _smallest_eigenvalue_3(a: float, b: float, c: float, d: float, e: float, f: float) -> float:
+    """The smallest eigenvalue (clipped at 0) of the symmetric positive semi-definite [[a b c] [b d e] [c e f]].
+
+    The two largest come from the trigonometric closed form (accurate relative to the trace); the smallest is
+    det / (their product), accurate relative to itself, where the closed form would lose it to cancellation.
+    """
+    mean = (a + d + f) / 3.0
+    off = b * b + c * c + e * e
+    spread = math.sqrt(((a - mean) ** 2 + (d - mean) ** 2 + (f - mean) ** 2 + 2.0 * off) / 6.0)
+    det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c)
+    if spread == 0.0:
+        return max(mean, 0.0)
+    ba, bd, bf, bb, bc, be = (
+        (a - mean) / spread,
+        (d - mean) / spread,
+        (f - mean) / spread,
+        b / spread,
+        c / spread,
+        e / spread,
+    )
+    half_det_b = (ba * (bd * bf - be * be) - bb * (bb * bf - be * bc) + bc * (bb * be - bd * bc)) / 2.0
+    phi = math.acos(max(-1.0, min(1.0, half_det_b))) / 3.0
+    largest = mean + 2.0 * spread * math.cos(phi)
+    smallest = mean + 2.0 * spread * math.cos(phi + 2.0 * math.pi / 3.0)
+    middle = 3.0 * mean - largest - smallest
+    if middle <= 0.0 or largest <= 0.0:
+        return max(smallest, 0.0)
+    return max(det / (largest * middle), 0.0)
+
+
+def _pseudoinverse_general(J: np.ndarray) -> tuple[np.ndarray, float]:
+    """J^+ and the smallest singular value of J for any task dimension (numpy's Cholesky and eigvalsh)."""
+    A = J @ J.T
+    sigma_min = float(np.sqrt(max(np.linalg.eigvalsh(A)[0], 0.0)))
+    if sigma_min < 1e-12:
+        return np.zeros(J.T.shape), sigma_min
+    try:
+        L = np.linalg.cholesky(A)
+    except np.linalg.LinAlgError:
+        return np.zeros(J.T.shape), sigma_min
+    M = np.linalg.inv(L)
+    return J.T @ (M.T @ M), sigma_min
 
 
 class Kinematics:
@@ -34,12 +80,42 @@ class Kinematics:
 
     @staticmethod
     def pseudoinverse(J: np.ndarray) -> tuple[np.ndarray, float]:
-        """J^+ = J^T (J J^T)^-1 and the smallest singular value of J [m/rad]; J^+ is None-free only when regular."""
-        values, vectors = np.linalg.eigh(J @ J.T)
-        sigma_min = float(np.sqrt(max(values[0], 0.0)))
-        if sigma_min < 1e-12:
+        """J^+ = J^T (J J^T)^-1 and the smallest singular value of J [m/rad]; J^+ is zero when J J^T is singular.
+
+        J J^T is the small task-space matrix (3 x 3 for the tip position): its Cholesky factor gives the inverse,
+        and its eigenvalues (closed form for 3 x 3) the singular values of J. Both in plain floats, which is several
+        times cheaper than numpy's LAPACK calls at this size.
+        """
+        if J.shape[0] != 3:
+            return _pseudoinverse_general(J)
+        (a, b, c), (_, d, e), (_, _, f) = (J @ J.T).tolist()
+        sigma_min = math.sqrt(_smallest_eigenvalue_3(a, b, c, d, e, f))
+        if sigma_min < 1e-12 or a <= 0.0:
             return np.zeros(J.T.shape), sigma_min
-        inverse = (vectors / values) @ vectors.T
+        # A = L L^T, then A^-1 = L^-T L^-1 with M = L^-1 lower triangular.
+        l11 = math.sqrt(a)
+        l21, l31 = b / l11, c / l11
+        p = d - l21 * l21
+        if p <= 0.0:
+            return np.zeros(J.T.shape), sigma_min
+        l22 = math.sqrt(p)
+        l32 = (e - l31 * l21) / l22
+        r = f - l31 * l31 - l32 * l32
+        if r <= 0.0:
+            return np.zeros(J.T.shape), sigma_min
+        l33 = math.sqrt(r)
+        m11, m22, m33 = 1.0 / l11, 1.0 / l22, 1.0 / l33
+        m21 = -l21 * m11 * m22
+        m32 = -l32 * m22 * m33
+        m31 = -(l31 * m11 + l32 * m21) * m33
+        i12, i13, i23 = m21 * m22 + m31 * m32, m31 * m33, m32 * m33
+        inverse = np.array(
+            [
+                [m11 * m11 + m21 * m21 + m31 * m31, i12, i13],
+                [i12, m22 * m22 + m32 * m32, i23],
+                [i13, i23, m33 * m33],
+            ]
+        )
         return J.T @ inverse, sigma_min
 
     @staticmethod
