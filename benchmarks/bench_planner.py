@@ -1,7 +1,9 @@
 """Planning benchmark: both whiteboard examples, each planner, seeds 0..N-1.
 
-Reports, per example and method, the success count and the median / p90 / max planning time over the seeds, and
-the naive baseline's outcome for comparison (it is deterministic: one run).
+Reports, per example and method, the success count and the median / p90 / max planning time over the seeds, the
+median number of collision queries (`CollisionWorld` calls that run coal: yes/no and distance queries) and of
+integration steps (Newton projections onto a leaf), and the naive baseline's outcome for comparison (it is
+deterministic: one run). `--per-run` prints every run.
 
     python benchmarks/bench_planner.py [--seeds 20] [--methods kinematic dynamic] [--time-limit S] [--json out.json]
 
@@ -28,6 +30,42 @@ from tcmpc.plan.registry import METHODS
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
+class Counter:
+    """Counts the calls of some functions while installed (wraps them in their modules, in place)."""
+
+    def __init__(self, targets: list[tuple[object, str]]) -> None:
+        self.calls = 0
+        self.saved = []
+        for owner, name in targets:
+            if not hasattr(owner, name):
+                continue
+            original = getattr(owner, name)
+            self.saved.append((owner, name, original))
+            setattr(owner, name, self._counting(original))
+
+    def _counting(self, function):
+        def counted(*args, **kwargs):
+            self.calls += 1
+            return function(*args, **kwargs)
+
+        return counted
+
+    def take(self) -> int:
+        calls, self.calls = self.calls, 0
+        return calls
+
+
+def install_counters() -> tuple[Counter, Counter]:
+    """Collision queries (every CollisionWorld method that asks coal) and integration steps (leaf projections)."""
+    from tcmpc.model import collision
+    from tcmpc.plan import motion, second_order
+
+    world = collision.CollisionWorld
+    queries = Counter([(world, name) for name in ("first_collision", "free_distances")])
+    steps = Counter([(motion, "project"), (second_order, "project")])
+    return queries, steps
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
@@ -35,7 +73,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-limit", type=float, default=None, help="planning time limit per task [s]")
     parser.add_argument("--examples", nargs="+", default=["whiteboard_smooth", "whiteboard_nonsmooth"])
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--per-run", action="store_true", help="print every run")
     args = parser.parse_args(argv)
+    queries, steps = install_counters()
     report = {}
     for name in args.examples:
         task, diagnostics = lint_file(str(EXAMPLES / f"{name}.yaml"))
@@ -45,13 +85,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: naive baseline: {'ok' if naive.ok else naive.failed.message}")
         report[name] = {"naive": naive.ok, "naive_message": naive.failed.message if naive.failed else ""}
         for method in args.methods:
-            times, cpu, vertices, failures = [], [], [], []
+            times, cpu, vertices, failures, n_queries, n_steps = [], [], [], [], [], []
+            queries.take(), steps.take()
             for seed in range(args.seeds):
                 started = time.process_time()
                 planned = plan(cell, plan_options(cell, seed, method=method, time_limit=args.time_limit))
                 cpu.append(time.process_time() - started)
                 times.append(planned.planning_time)
                 vertices.append(planned.vertices)
+                n_queries.append(queries.take())
+                n_steps.append(steps.take())
+                if args.per_run:
+                    print(
+                        f"    {method} seed {seed}: {'ok' if planned.ok else 'failed'}, {times[-1]:.2f} s, "
+                        f"{n_queries[-1]} collision queries, {n_steps[-1]} steps"
+                    )
                 if not planned.ok:
                     failures.append((seed, planned.failed.message))
             ok = args.seeds - len(failures)
@@ -59,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"  {method:<9} {ok}/{args.seeds} solved, planning time median {statistics.median(times):.2f} s, "
                 f"p90 {p90:.2f} s, max {max(times):.2f} s, CPU median {statistics.median(cpu):.2f} s, "
-                f"vertices median {statistics.median(vertices):.0f}"
+                f"vertices median {statistics.median(vertices):.0f}, collision queries median "
+                f"{statistics.median(n_queries):.0f}, steps median {statistics.median(n_steps):.0f}"
             )
             for seed, message in failures:
                 print(f"    seed {seed}: {message}")
@@ -71,6 +120,8 @@ def main(argv: list[str] | None = None) -> int:
                 "max_s": max(times),
                 "times_s": times,
                 "cpu_s": cpu,
+                "collision_queries": n_queries,
+                "steps": n_steps,
             }
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))

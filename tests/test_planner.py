@@ -432,14 +432,24 @@ def test_the_registry_holds_every_planner_and_refuses_an_unknown_method(smooth_c
 
 @pytest.fixture(scope="module")
 def endless_checks_cell(smooth_task):
-    """The smooth whiteboard with a clearance of 1e-300 m: each motion would need some 1e298 collision checks."""
-    return build_workcell(replace(smooth_task, scene=replace(smooth_task.scene, clearance=1e-300)))
+    """The smooth whiteboard with a ball 4 m away from the robot that jumps by 1 m in the first nanosecond: a motion
+    at the start may have it anywhere on the way, so its checks advance by about 4 m / (1e9 m/s x its duration)
+    at a time, some 1e5 checks for the first step alone."""
+    from tcmpc.task import model as tm
+
+    ball = tm.Obstacle(
+        name="ball",
+        sphere=tm.Sphere(0.05),
+        motion=(tm.Waypoint(0.0, (0.0, 0.0, 5.0)), tm.Waypoint(1e-9, (0.0, 0.0, 6.0))),
+    )
+    scene = replace(smooth_task.scene, obstacles=(*smooth_task.scene.obstacles, ball))
+    return build_workcell(replace(smooth_task, scene=scene))
 
 
 def test_the_deadline_stops_an_edge_inside_its_collision_checks(endless_checks_cell):
     problem, kin, _ = _start(endless_checks_cell)
     checker = SampleChecker(problem, Deadline.after(0.2))
-    assert checker.resolution < 1e-299  # the first step alone is beyond any number of checks
+    assert checker.max_obstacle_speed > 0.99e9  # the first step alone needs more checks than 0.2 s allow
     zero = np.zeros(endless_checks_cell.robot.nq)
     with pytest.raises(TimeLimitReached) as stopped:
         first_order_edge(problem, kin, checker, problem.q_start, 0.0, 0, 1, Steering(zero, zero))
@@ -495,3 +505,40 @@ def test_a_refinement_the_deadline_cuts_short_fails_rather_than_return_a_path_th
     cut = refine(problem, found, (Refinement.SHORTCUT, Refinement.RELAX), passed)
     assert cut.status is PlanStatus.TIMEOUT and "planner.time_limit" in cut.message
     assert refine(problem, found, (), passed) is found  # nothing to refine: the result itself
+
+
+@pytest.mark.parametrize("cell_name", ["smooth_cell", "nonsmooth_cell"])
+def test_no_pair_distance_changes_faster_than_its_motion_bound(cell_name, request):
+    cell = request.getfixturevalue(cell_name)
+    world, robot = cell.world, cell.robot
+    rng = np.random.default_rng(5)
+    data = robot.model.createData()
+    for segment in range(len(cell.task.task.path)):
+        profile = world.distance_profile(segment)
+        for q in rng.uniform(robot.limits.lower, robot.limits.upper, size=(20, robot.nq)):
+            dq = rng.normal(size=robot.nq) * 0.05
+            change = world.free_distances(q + dq, segment, 0.0, data) - world.free_distances(q, segment, 0.0, data)
+            # both configurations clear of each pair (a penetration depth is no distance)
+            clear = (world.free_distances(q, segment, 0.0, data) > -world.required[profile.indices]) & (
+                world.free_distances(q + dq, segment, 0.0, data) > -world.required[profile.indices]
+            )
+            bound = profile.motion @ np.abs(dq)
+            assert (np.abs(change[clear]) <= bound[clear] + 1e-9).all()
+            assert (bound[profile.motion.any(axis=1)] > 0).all()
+
+
+def test_a_checked_motion_keeps_every_pair_clear_between_its_checks(smooth_cell):
+    problem, _, checker = _start(smooth_cell)
+    world, robot = smooth_cell.world, smooth_cell.robot
+    rng = np.random.default_rng(6)
+    segment = int(problem.segment[0])
+    accepted = 0
+    for _ in range(20):
+        q_to = problem.q_start + rng.normal(size=robot.nq) * 0.3
+        if checker.collision(problem.q_start, q_to, 0.0, 0.0, segment, 0.0) is not None:
+            continue
+        accepted += 1
+        for a in np.linspace(0.0, 1.0, 201):
+            free = world.free_distances(problem.q_start + a * (q_to - problem.q_start), segment, 0.0)
+            assert free.min() >= -1e-12
+    assert accepted > 0

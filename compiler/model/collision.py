@@ -9,6 +9,11 @@ Two exceptions, both about the tool tip touching a contact surface by design:
 - every other body keeps the clearance from that obstacle as everywhere else.
 Bodies fixed to the base are not checked against static obstacles (nothing could change that); they are checked
 against moving ones. Self-collision pairs are listed by `self_collision_pairs`.
+
+Besides yes/no queries the world answers distance queries (`free_distances`: per active pair, how much further
+than required it is) and bounds how fast each pair's distance can change with the joints (`DistanceProfile.motion`,
+from the kinematic chain), so that a motion can be checked by conservative advancement: a configuration whose pairs
+are all some distance clear keeps them clear until the motion can have used that distance up.
 """
 
 from __future__ import annotations
@@ -67,6 +72,70 @@ def _shaft(robot: Robot) -> pin.GeometryObject | None:
     return pin.GeometryObject(SHAFT, tool.parentJoint, tool.parentFrame, placement, shape)
 
 
+def _bounding_radius(geometry: coal.CollisionGeometry) -> float:
+    """An upper bound of the distance from a shape's own origin to any of its points [m]."""
+    geometry.computeLocalAABB()
+    return float(np.linalg.norm(geometry.aabb_center)) + float(geometry.aabb_radius)
+
+
+def _ancestors(model: pin.Model, joint: int) -> list[int]:
+    """The joints from `joint` down to the root (the universe excluded), `joint` first."""
+    chain = []
+    while joint > 0:
+        chain.append(joint)
+        joint = model.parents[joint]
+    return chain
+
+
+def _revolute_only(model: pin.Model) -> bool:
+    return model.nq == model.nv and all(
+        model.joints[j].nq == 1 and model.joints[j].shortname().startswith("JointModelR")
+        for j in range(1, model.njoints)
+    )
+
+
+def body_motion_bounds(model: pin.Model, geometry: pin.GeometryModel, fallback_reach: float) -> np.ndarray:
+    """Per geometry object and joint: an upper bound of the distance from the joint's axis to any point of the
+    object [m], so that no point of object i moves more than rows[i] @ |dq| along a joint-space segment dq
+    (shape (n_objects, nq)). Objects fixed to the world get zeros; models with other than one-dof revolute joints
+    get `fallback_reach` for every joint that carries the object."""
+    rows = np.zeros((len(geometry.geometryObjects), model.nq))
+    exact = _revolute_only(model)
+    for i, obj in enumerate(geometry.geometryObjects):
+        chain = _ancestors(model, obj.parentJoint)
+        if not chain:
+            continue
+        own = float(np.linalg.norm(obj.placement.translation)) + _bounding_radius(obj.geometry)
+        # chain[0] is the object's joint; every joint further down adds the links between it and the object.
+        links = 0.0
+        for k, joint in enumerate(chain):
+            if k > 0:
+                links += float(np.linalg.norm(model.jointPlacements[chain[k - 1]].translation))
+            index = model.joints[joint].idx_q
+            rows[i, index : index + model.joints[joint].nq] = links + own if exact else fallback_reach
+    return rows
+
+
+def _fallback_reach(robot: Robot) -> float:
+    """An upper bound of the distance from any joint axis to any point of the robot's bodies [m]."""
+    model = robot.model
+    length = sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(2, model.njoints))
+    tip = float(np.linalg.norm(model.frames[robot.tip_frame].placement.translation))
+    return length + tip + 0.2
+
+
+@dataclass(frozen=True)
+class DistanceProfile:
+    """The pairs active on one segment, for distance queries: their indices in `CollisionWorld.pairs`, how fast each
+    one's distance can change per unit of joint motion [m/rad] (shape (n_active, nq): the distance changes by at
+    most motion @ |dq| along a segment dq) and which of them face a moving obstacle."""
+
+    indices: np.ndarray
+    motion: np.ndarray
+    moving: np.ndarray
+    labels: tuple[str, ...]
+
+
 @dataclass(frozen=True)
 class Pair:
     """A checked pair: indices in the world's geometry model, a label and the distance it must keep [m]."""
@@ -115,6 +184,11 @@ class CollisionWorld:
         self.geometry = gm
         self.model = robot.model
         self._profiles: dict[int, pin.GeometryData] = {}
+        self.slack = slack
+        self.required = np.array([p.margin - slack for p in pairs])
+        self._body_motion = body_motion_bounds(robot.model, gm, _fallback_reach(robot))
+        self._moving_indices = {idx for idx, _ in self.moving}
+        self._distance_profiles: dict[int, tuple[DistanceProfile, list]] = {}
         self._segments = task.task.path
         self._surface_obstacle = {name: s.obstacle for name, s in scene.surfaces.items()}
 
@@ -142,6 +216,57 @@ class CollisionWorld:
                     data.deactivateCollisionPair(k)
             self._profiles[segment] = data
         return self._profiles[segment]
+
+    def _pair_motion(self, pair: Pair) -> np.ndarray:
+        """Per joint, how fast the pair's distance can change [m/rad]: only the joints that move one body relative
+        to the other count (a joint that carries both moves them rigidly)."""
+        first, second = self.geometry.geometryObjects[pair.first], self.geometry.geometryObjects[pair.second]
+        model = self.model
+        chain_first, chain_second = (
+            set(_ancestors(model, first.parentJoint)),
+            set(_ancestors(model, second.parentJoint)),
+        )
+        rows = np.zeros(model.nq)
+        for body, own, other in ((pair.first, chain_first, chain_second), (pair.second, chain_second, chain_first)):
+            for joint in own - other:
+                index = model.joints[joint].idx_q
+                rows[index : index + model.joints[joint].nq] += self._body_motion[
+                    body, index : index + model.joints[joint].nq
+                ]
+        return rows
+
+    def distance_profile(self, segment: int) -> DistanceProfile:
+        """The active pairs of `segment` with their motion bounds."""
+        return self._distance_view(segment)[0]
+
+    def _distance_view(self, segment: int) -> tuple[DistanceProfile, list]:
+        if segment not in self._distance_profiles:
+            gd = self.geometry_data(segment)
+            indices = np.flatnonzero(np.array(gd.activeCollisionPairs))
+            profile = DistanceProfile(
+                indices,
+                np.array([self._pair_motion(self.pairs[k]) for k in indices]).reshape(len(indices), self.model.nq),
+                np.array([self.pairs[k].second in self._moving_indices for k in indices], dtype=bool),
+                tuple(self.pairs[k].label for k in indices),
+            )
+            # References into the data's result vector, which computeDistances updates in place (reading them
+            # through the vector each time costs several times more).
+            results = [gd.distanceResults[int(k)] for k in indices]
+            self._distance_profiles[segment] = (profile, results)
+        return self._distance_profiles[segment]
+
+    def free_distances(self, q: np.ndarray, segment: int, t: float = 0.0, data: pin.Data | None = None) -> np.ndarray:
+        """Per active pair of `segment` (in `distance_profile(segment)` order): its distance at q (active joints) and
+        time t [s] minus the distance it must keep [m]; negative when too close."""
+        data = data if data is not None else self.model.createData()
+        profile, results = self._distance_view(segment)
+        gd = self.geometry_data(segment)
+        pin.updateGeometryPlacements(self.model, data, self.geometry, gd, q)
+        for idx, obstacle in self.moving:
+            gd.oMg[idx] = obstacle.placement(t)
+        pin.computeDistances(self.geometry, gd)
+        distances = np.fromiter((r.min_distance for r in results), dtype=float, count=len(results))
+        return distances - self.required[profile.indices]
 
     def first_collision(self, q: np.ndarray, segment: int, t: float = 0.0, data: pin.Data | None = None) -> str | None:
         """The label of a pair closer than it may be at q (active joints) and time t [s], or None when free."""

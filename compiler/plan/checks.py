@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +25,17 @@ class Rejection:
     @property
     def key(self) -> tuple[str, str, int]:
         return (self.cause, self.subject, self.segment)
+
+
+@dataclass(frozen=True)
+class _Anchor:
+    """The end of the last motion checked: q [rad], t [s], segment, and each active pair's spare distance there
+    (how much further than required it is at least) [m]."""
+
+    q: np.ndarray
+    t: float
+    segment: int
+    spare: np.ndarray
 
 
 def robot_reach(robot: Robot) -> float:
@@ -53,6 +63,7 @@ class SampleChecker:
         self.resolution = problem.world.resolution
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
+        self._anchor: _Anchor | None = None
         times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
         self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
@@ -66,22 +77,49 @@ class SampleChecker:
     def collision(
         self, q_from: np.ndarray, q_to: np.ndarray, t_from: float, t_to: float, segment: int, s: float
     ) -> Rejection | None:
-        """Check the motion from q_from to q_to (linear in between) at times t_from..t_to; q_from is assumed free."""
-        displacement = self.reach * float(np.abs(q_to - q_from).sum())
-        if self.moving:
+        """Check the motion from q_from to q_to (linear in between) at times t_from..t_to; q_from is assumed free.
+
+        Conservative advancement: a distance query gives each pair's spare distance, and each pair's distance changes
+        by at most its motion bound times the joint step (plus the obstacle's speed times the time step), so the
+        next query waits until some pair can have used its spare distance up (plus the `slack` that every queried
+        configuration keeps). The spare distances at q_to carry over to a motion that starts there.
+        """
+        world = self.world
+        profile = world.distance_profile(segment)
+        anchor = self._anchor
+        if (
+            anchor is not None
+            and anchor.segment == segment
+            and (anchor.t == t_from or not self.moving)
+            and np.array_equal(anchor.q, q_from)
+        ):
+            spare = anchor.spare
+        else:
+            spare = np.maximum(world.free_distances(q_from, segment, t_from, self.data), 0.0)
+        rate = profile.motion @ np.abs(q_to - q_from)
+        if self.moving and min(t_to, self.motion_end) > max(t_from, self.motion_start):
             # Obstacles only move between their first and last waypoints.
-            moving = max(0.0, min(t_to, self.motion_end) - max(t_from, self.motion_start))
-            displacement += self.max_obstacle_speed * moving
-        n = max(1, int(math.ceil(displacement / self.resolution)))
-        for i in range(1, n + 1):
-            if i % CHECK_EVERY == 0:
+            rate = rate + profile.moving * (self.max_obstacle_speed * abs(t_to - t_from))
+        slack = world.slack
+        a, queries = 0.0, 0
+        while True:
+            left = spare - rate * (1.0 - a)
+            if (left >= 0.0).all():
+                self._anchor = _Anchor(q_to.copy(), t_to, segment, left)
+                return None
+            moving = rate > 0.0
+            a = min(1.0, a + float(np.min((spare[moving] + slack) / rate[moving])))
+            queries += 1
+            if queries % CHECK_EVERY == 0:
                 self.deadline.check()
-            a = i / n
-            q = q_from + a * (q_to - q_from)
-            hit = self.world.first_collision(q, segment, t_from + a * (t_to - t_from), self.data)
-            if hit is not None:
-                return Rejection("collision", hit, segment, s)
-        return None
+            free = world.free_distances(q_from + a * (q_to - q_from), segment, t_from + a * (t_to - t_from), self.data)
+            if (free < slack).any():
+                self._anchor = None
+                return Rejection("collision", profile.labels[int(np.argmin(free))], segment, s)
+            if a >= 1.0:
+                self._anchor = _Anchor(q_to.copy(), t_to, segment, free)
+                return None
+            spare = free
 
     def configuration(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
         """Check one configuration alone (joint limits and collision)."""
