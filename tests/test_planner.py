@@ -538,6 +538,7 @@ def test_a_checked_motion_keeps_every_pair_clear_between_its_checks(smooth_cell)
         if checker.collision(problem.q_start, q_to, 0.0, 0.0, segment, 0.0) is not None:
             continue
         accepted += 1
+        assert world.first_collision(q_to, segment, 0.0) is None  # its end keeps the margin of a single check
         for a in np.linspace(0.0, 1.0, 201):
             free = world.free_distances(problem.q_start + a * (q_to - problem.q_start), segment, 0.0)
             assert free.min() >= -1e-12

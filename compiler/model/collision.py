@@ -37,6 +37,10 @@ SHAFT = "tool shaft"
 #: configurations no point comes closer than the required distance.
 CHECK_RESOLUTION = 0.005
 
+#: How far coal's distance and collision queries may disagree about the same pair [m] (GJK's tolerance): a
+#: distance query clears a configuration only by this much more than a collision query would.
+DISTANCE_TOLERANCE = 1e-6
+
 
 def check_resolution(clearance: float) -> float:
     """The planner's check resolution for a scene's clearance [m]."""

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tcmpc.model.collision import DISTANCE_TOLERANCE
 from tcmpc.model.robot import Robot
 
 from .budget import CHECK_EVERY, NEVER, Deadline
@@ -82,7 +83,8 @@ class SampleChecker:
         Conservative advancement: a distance query gives each pair's spare distance, and each pair's distance changes
         by at most its motion bound times the joint step (plus the obstacle's speed times the time step), so the
         next query waits until some pair can have used its spare distance up (plus the `slack` that every queried
-        configuration keeps). The spare distances at q_to carry over to a motion that starts there.
+        configuration keeps). q_to itself keeps the slack too (it passes `configuration` as before, and the time
+        law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there.
         """
         world = self.world
         profile = world.distance_profile(segment)
@@ -100,11 +102,11 @@ class SampleChecker:
         if self.moving and min(t_to, self.motion_end) > max(t_from, self.motion_start):
             # Obstacles only move between their first and last waypoints.
             rate = rate + profile.moving * (self.max_obstacle_speed * abs(t_to - t_from))
-        slack = world.slack
+        slack = world.slack + DISTANCE_TOLERANCE
         a, queries = 0.0, 0
         while True:
             left = spare - rate * (1.0 - a)
-            if (left >= 0.0).all():
+            if (left >= slack).all():
                 self._anchor = _Anchor(q_to.copy(), t_to, segment, left)
                 return None
             moving = rate > 0.0
