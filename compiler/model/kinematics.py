@@ -78,6 +78,12 @@ class Kinematics:
         J = pin.computeFrameJacobian(self.model, self.data, q, self.tip, _LWA)[:3]
         return self.data.oMf[self.tip].translation.copy(), J
 
+    def tip_position(self, q: np.ndarray) -> np.ndarray:
+        """k(q): the tip position alone [m] (forward kinematics, no Jacobian)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        tip: np.ndarray = pin.updateFramePlacement(self.model, self.data, self.tip).translation.copy()
+        return tip
+
     @staticmethod
     def pseudoinverse(J: np.ndarray) -> tuple[np.ndarray, float]:
         """J^+ = J^T (J J^T)^-1 and the smallest singular value of J [m/rad]; J^+ is zero when J J^T is singular.

@@ -85,6 +85,11 @@ def project(kin: Kinematics, q_pred: np.ndarray, target: np.ndarray) -> Kinemati
         if error <= _RECHECK:
             # Keep J from the predicted point: the step is tiny and the next step re-evaluates anyway.
             return KinematicState(q, target.copy(), state.J, state.J_pinv, state.sigma_min)
+        # Most corrections land within _RECHECK: the tip alone (no Jacobian) tells, and a last correction with the
+        # Jacobian of the predicted point then leaves an error of order |J(q) - J(q_pred)| |e| / sigma (~1e-12 m).
+        e = target - kin.tip_position(q)
+        if float(np.linalg.norm(e)) <= _RECHECK:
+            return KinematicState(q + state.J_pinv @ e, target.copy(), state.J, state.J_pinv, state.sigma_min)
         state = evaluate(kin, q)
     return state
 
