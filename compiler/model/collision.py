@@ -19,6 +19,7 @@ are all some distance clear keeps them clear until the motion can have used that
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import coal
 import numpy as np
@@ -192,7 +193,7 @@ class CollisionWorld:
         self.required = np.array([p.margin - slack for p in pairs])
         self._body_motion = body_motion_bounds(robot.model, gm, _fallback_reach(robot))
         self._moving_indices = {idx for idx, _ in self.moving}
-        self._distance_profiles: dict[int, tuple[DistanceProfile, list]] = {}
+        self._distance_profiles: dict[int, tuple[DistanceProfile, list[Any]]] = {}
         self._segments = task.task.path
         self._surface_obstacle = {name: s.obstacle for name, s in scene.surfaces.items()}
 
@@ -243,7 +244,7 @@ class CollisionWorld:
         """The active pairs of `segment` with their motion bounds."""
         return self._distance_view(segment)[0]
 
-    def _distance_view(self, segment: int) -> tuple[DistanceProfile, list]:
+    def _distance_view(self, segment: int) -> tuple[DistanceProfile, list[Any]]:
         if segment not in self._distance_profiles:
             gd = self.geometry_data(segment)
             indices = np.flatnonzero(np.array(gd.activeCollisionPairs))
@@ -270,7 +271,8 @@ class CollisionWorld:
             gd.oMg[idx] = obstacle.placement(t)
         pin.computeDistances(self.geometry, gd)
         distances = np.fromiter((r.min_distance for r in results), dtype=float, count=len(results))
-        return distances - self.required[profile.indices]
+        free: np.ndarray = distances - self.required[profile.indices]
+        return free
 
     def first_collision(self, q: np.ndarray, segment: int, t: float = 0.0, data: pin.Data | None = None) -> str | None:
         """The label of a pair closer than it may be at q (active joints) and time t [s], or None when free."""

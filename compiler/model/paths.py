@@ -112,9 +112,6 @@ class SplinePath(PathSegment):
         knots = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         bc_start = (1, unit(start_tangent)) if start_tangent is not None else (2, np.zeros(3))
         bc_end = (1, unit(end_tangent)) if end_tangent is not None else (2, np.zeros(3))
-        # scipy.interpolate costs about a second to import; only tasks with a spline segment pay for it.
-        from scipy.interpolate import CubicSpline
-
         self.spline = CubicSpline(knots, points, bc_type=(bc_start, bc_end))
         self.d1 = self.spline.derivative(1)
         self.d2 = self.spline.derivative(2)
