@@ -77,12 +77,16 @@ def _exit_code(exc: TcmpcError, command: str) -> ExitCode:
     return {"lint": ExitCode.LINT, "verify": ExitCode.CERTIFICATE}.get(command, ExitCode.NO_PLAN)
 
 
-def _write_traceback(command: str, params: dict) -> Path | None:
-    """Write the current exception's traceback into the temp folder; its path, or None if it could not be written."""
+def _write_traceback(command: str, params: dict, told: str | None = None) -> Path | None:
+    """Write the current exception's traceback (or `told`, one a worker process sent) into the temp folder; its
+    path, or None if it could not be written."""
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    path = Path(tempfile.gettempdir()) / f"tcmpc-{command}-{stamp}-{os.getpid()}.txt"
+    path = (
+        Path(tempfile.gettempdir())
+        / f"tcmpc-{command}-{stamp}-{os.getpid()}{'' if told is None else f'-{time.perf_counter_ns()}'}.txt"
+    )
     given = ", ".join(f"{k}={v!r}" for k, v in params.items())
-    text = f"tcmpc {__version__}, command `tcmpc {command}` ({given})\n\n{traceback.format_exc()}"
+    text = f"tcmpc {__version__}, command `tcmpc {command}` ({given})\n\n{told or traceback.format_exc()}"
     try:
         path.write_text(text, encoding="utf-8")
     except OSError:
@@ -263,7 +267,7 @@ def cli() -> None:
         "tcmpc lint --explain --format json task.yaml",
     )
 )
-@click.argument("tasks", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("tasks", nargs=-1, required=True, metavar="TASK...", type=click.Path())
 @click.option(
     "--format",
     "fmt",
@@ -279,7 +283,12 @@ def cli() -> None:
     "could be built; in json an `explain` object per file).",
 )
 def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
-    """Check task files without planning: every diagnostic, with its file:line:col, code and a hint."""
+    """Check task files without planning: every diagnostic, with its file:line:col, code and a hint.
+
+    A folder stands for its task files: the .yaml and .yml files in it (not in its subfolders) with a top-level
+    `tcmpc:` key.
+    """
+    from tcmpc.batch import collect_tasks
     from tcmpc.lint import report
     from tcmpc.lint.driver import lint_context, lint_file
     from tcmpc.lint.explain import explanation, render
@@ -288,6 +297,8 @@ def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
     fmt = fmt or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "full")
     everything = []
     explained: dict[str, dict | None] = {}
+    if any(Path(t).is_dir() for t in tasks):
+        tasks = tuple(str(p) for p in collect_tasks(tasks))
     for path in tasks:
         task, diagnostics = lint_file(path)
         everything.extend(diagnostics)
@@ -367,7 +378,7 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
         "tcmpc build task.yaml -o plan/ --formats csv,c --rate 500 --seed 3",
     )
 )
-@click.argument("task", type=click.Path(dir_okay=False))
+@click.argument("tasks", nargs=-1, required=True, metavar="TASK...", type=click.Path())
 @click.option(
     "-o",
     "--output",
@@ -376,7 +387,8 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     metavar="DIR",
     type=click.Path(),
     help="The plan folder to write: a missing or empty folder, or a plan folder tcmpc wrote (replaced whole, "
-    "only once the new plan is complete). Anything else is refused unless --force.",
+    "only once the new plan is complete). Anything else is refused unless --force. With several tasks or a folder "
+    "of tasks: the folder that gets one plan folder DIR/<task name>/ per task.",
 )
 @click.option(
     "--force", is_flag=True, help="Replace the output folder whatever it holds (a file, a folder of other files)."
@@ -403,9 +415,17 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     is_flag=True,
     help="Record wall-clock planning times in plan.json (then two builds differ in that field).",
 )
+@click.option(
+    "-j",
+    "--jobs",
+    type=click.IntRange(min=1),
+    default=None,
+    metavar="N",
+    help="With several tasks: build N at a time, each in a process of its own (default: the machine's cores).",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
 def build(
-    task: str,
+    tasks: tuple[str, ...],
     out: str,
     force: bool,
     seed: int | None,
@@ -413,13 +433,27 @@ def build(
     formats: tuple[str, ...] | None,
     rate: float | None,
     record_times: bool,
+    jobs: int | None,
     quiet: bool,
 ) -> None:
     """Compile a task file into a plan folder: trajectory.csv, an FMU, a Modelica table, C arrays, plots, plan.json.
 
     Lint, plan, time law, certificate, export: the folder appears whole, and only for a trajectory that passed its
-    certificate; a failure or a Ctrl-C leaves the output folder as it was.
+    certificate; a failure or a Ctrl-C leaves the output folder as it was. Several task files, or folders of them,
+    are each built into DIR/<task name>/; a table of their results ends the output, and the exit code is the
+    worst task's.
     """
+    from tcmpc.batch import Options
+
+    options = Options(seed, time_limit, formats, rate, record_times, force)
+    if len(tasks) > 1 or Path(tasks[0]).is_dir():
+        _build_many(tasks, Path(out), options, jobs, quiet)
+        return
+    _build_one(tasks[0], out, options, quiet)
+
+
+def _build_one(task: str, out: str, options, quiet: bool) -> None:
+    """One task into the plan folder `out`, telling its stages as they end."""
     from tcmpc.build import CertificateFailed, LintFailed
     from tcmpc.build import build as run_build
 
@@ -429,12 +463,12 @@ def build(
         result = run_build(
             task,
             out,
-            seed=seed,
-            time_limit=time_limit,
-            formats=formats,
-            rate=rate,
-            record_times=record_times,
-            force=force,
+            seed=options.seed,
+            time_limit=options.time_limit,
+            formats=options.formats,
+            rate=options.rate,
+            record_times=options.record_times,
+            force=options.force,
             log=reporter.log,
             progress=reporter.progress,
         )
@@ -461,6 +495,49 @@ def build(
     finally:
         reporter.stop()
     reporter.log(f"wrote {result.folder}/: plan.json, {', '.join(result.files)}")
+
+
+def _batch_exit(status) -> ExitCode:
+    """The exit code of a batch's worst task status (tcmpc.batch.Status)."""
+    from tcmpc.batch import Status
+
+    return {
+        Status.OK: ExitCode.OK,
+        Status.CACHED: ExitCode.OK,
+        Status.LINT: ExitCode.LINT,
+        Status.USAGE: ExitCode.USAGE,
+        Status.NO_PLAN: ExitCode.NO_PLAN,
+        Status.CERTIFICATE: ExitCode.CERTIFICATE,
+        Status.INTERNAL: ExitCode.INTERNAL,
+        Status.INTERRUPTED: ExitCode.INTERRUPTED,
+    }[status]
+
+
+def _build_many(tasks: tuple[str, ...], out: Path, options, jobs: int | None, quiet: bool) -> None:
+    """Each task into out/<task name>/, `jobs` at a time; one line per task as it ends, then the summary table."""
+    from tcmpc import batch
+    from tcmpc.batch import Status
+
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: is a file; with several tasks -o names the folder their plan folders go into")
+    planned = batch.plan_jobs(batch.collect_tasks(tasks), out)
+    workers = batch.default_jobs() if jobs is None else jobs
+
+    def done(outcome) -> None:
+        if outcome.status is Status.INTERNAL:
+            path = _write_traceback("build", {"task": str(outcome.job.task)}, outcome.message)
+            where = f"; the traceback is in {path}" if path else ""
+            click.echo(f"tcmpc: {outcome.job.task}: internal error: {outcome.message.splitlines()[0]}{where}", err=True)
+        elif outcome.status not in (Status.OK, Status.CACHED):
+            click.echo(f"tcmpc: {outcome.job.task}: {outcome.status.value}: {outcome.message}", err=True)
+        elif not quiet:
+            click.echo(f"{outcome.job.name}: {outcome.status.value} -> {outcome.job.folder}/")
+
+    started = time.perf_counter()
+    outcomes = batch.run(planned, options, workers, done)
+    if not quiet:
+        click.echo(batch.summary(outcomes, time.perf_counter() - started))
+    click.get_current_context().exit(_batch_exit(batch.worst(outcomes)))
 
 
 # --- verify --------------------------------------------------------------------------------------------------------

@@ -43,6 +43,7 @@ LAYER_OF = {
     "tcmpc.backends": "backends",
     "tcmpc.simulate": "simulate",
     "tcmpc.build": "build",
+    "tcmpc.batch": "build",
     "tcmpc.manifest": "build",
     "tcmpc.cli": "cli",
     "tcmpc.__main__": "cli",

@@ -1,0 +1,342 @@
+"""`tcmpc build` of many tasks: each into its own plan folder `OUT/<task name>/`, sequentially or on a process pool.
+
+Each task's build is the single-task build of tcmpc.build (atomic, refusing what it refuses), run as a pure function
+of the task file and the options: a pool gives the same bytes as a sequential build. One failing task does not stop
+the others; the batch's status is the worst of its tasks' (`Status.severity`). A Ctrl-C stops the workers; a task
+whose folder was not complete leaves no folder behind (an older plan stays).
+
+This module imports the build pipeline only where a task is built: collecting and naming tasks (what `tcmpc lint`
+uses for folders) stays quick to import.
+"""
+
+from __future__ import annotations
+
+import enum
+import glob
+import multiprocessing
+import os
+import re
+import shutil
+import signal
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+from tcmpc.errors import TcmpcError, UsageError
+
+#: A task file in a folder: a .yaml or .yml file whose top level has the `tcmpc:` format key (other YAML files a
+#: folder of tasks may hold, CI or editor settings, are passed over). A file named on the command line is always taken.
+TASK_SUFFIXES = (".yaml", ".yml")
+_FORMAT_KEY = re.compile(r"^tcmpc\s*:", re.MULTILINE)
+
+
+def is_task_file(path: Path) -> bool:
+    """Whether `path` looks like a task file: a YAML file with a top-level `tcmpc:` key."""
+    if path.suffix not in TASK_SUFFIXES or not path.is_file():
+        return False
+    try:
+        return _FORMAT_KEY.search(path.read_text(encoding="utf-8", errors="replace")) is not None
+    except OSError:
+        return False
+
+
+def collect_tasks(arguments: Iterable[str | Path]) -> list[Path]:
+    """The task files named by command-line arguments: files as given, folders' task files (not recursive), sorted.
+
+    Raises:
+        UsageError: an argument does not exist, or a folder holds no task file (exit 2).
+    """
+    found: list[Path] = []
+    for argument in arguments:
+        path = Path(argument)
+        if path.is_dir():
+            inside = sorted(p for p in path.iterdir() if is_task_file(p))
+            if not inside:
+                raise UsageError(
+                    f"{path}: no task file in this folder (a task file is a .yaml file with a top-level `tcmpc:` key)"
+                )
+            found += inside
+        elif path.exists():
+            found.append(path)
+        else:
+            raise UsageError(f"{path}: no such file or folder")
+    unique: list[Path] = []
+    for path in found:  # a file named twice (itself and through its folder) is built once
+        if path.resolve() not in {p.resolve() for p in unique}:
+            unique.append(path)
+    return unique
+
+
+def task_name(path: Path) -> str:
+    """The name a task's plan folder gets: the task's `name`, else its file's stem (also for a file that does not
+    load: its build then fails with its lint errors)."""
+    from tcmpc.task.loader import load_task
+
+    task, _ = load_task(path)
+    return task.title if task is not None else path.stem
+
+
+# --- the batch's value types -------------------------------------------------------------------------------------
+
+
+class Status(enum.Enum):
+    """How one task's build ended."""
+
+    OK = "ok"
+    CACHED = "cached"
+    LINT = "lint errors"
+    USAGE = "refused"
+    NO_PLAN = "no plan"
+    CERTIFICATE = "certificate failed"
+    INTERRUPTED = "interrupted"
+    INTERNAL = "internal error"
+
+    @property
+    def severity(self) -> int:
+        """Rank for the batch exit status: the highest of its tasks wins (a cached plan ranks as a built one)."""
+        return _SEVERITY[self]
+
+
+#: From best to worst. A Ctrl-C is not a task's result but the batch's end: it ranks last so that it wins.
+_SEVERITY = {
+    Status.OK: 0,
+    Status.CACHED: 0,
+    Status.LINT: 1,
+    Status.USAGE: 2,
+    Status.NO_PLAN: 3,
+    Status.CERTIFICATE: 4,
+    Status.INTERNAL: 5,
+    Status.INTERRUPTED: 6,
+}
+
+
+@dataclass(frozen=True)
+class Options:
+    """The build options every task of a batch gets (None: the task's own setting)."""
+
+    seed: int | None = None
+    time_limit: float | None = None
+    formats: tuple[str, ...] | None = None
+    rate: float | None = None
+    record_times: bool = False
+    force: bool = False
+
+
+@dataclass(frozen=True)
+class Job:
+    """One task of a batch: its file, its name and the plan folder it is built into."""
+
+    task: Path
+    name: str
+    folder: Path
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How one task's build ended, with its figures when it produced a plan."""
+
+    job: Job
+    status: Status
+    message: str = ""
+    duration: float | None = None  # [s] of the trajectory
+    time_optimal: float | None = None  # [s]
+    stops: int | None = None  # rests the planner added inside subproblems
+    planning_time: float | None = None  # [s], wall clock
+
+
+def plan_jobs(tasks: Sequence[Path], out: Path) -> list[Job]:
+    """One job per task, into `out/<task name>/`.
+
+    Raises:
+        UsageError: two tasks have the same name (their folders would collide), naming both files (exit 2).
+    """
+    jobs: list[Job] = []
+    by_name: dict[str, Path] = {}
+    for path in tasks:
+        name = task_name(path)
+        if name in by_name:
+            raise UsageError(
+                f"{by_name[name]} and {path} are both named {name!r}: each task is built into {out}/<task name>/; "
+                "give one of them another `name:`"
+            )
+        if not name or name in (".", "..") or "/" in name or os.sep in name:
+            raise UsageError(f"{path}: the task name {name!r} cannot be a folder name; give it another `name:`")
+        by_name[name] = path
+        jobs.append(Job(path, name, out / name))
+    return jobs
+
+
+# --- one task ----------------------------------------------------------------------------------------------------
+
+
+def build_job(job: Job, options: Options) -> Outcome:
+    """Build one task into its folder and say how it ended (never raises but for a Ctrl-C)."""
+    from tcmpc.build import CertificateFailed, LintFailed, NoCertificate
+    from tcmpc.build import build as build_task
+
+    try:
+        result = build_task(
+            job.task,
+            job.folder,
+            seed=options.seed,
+            time_limit=options.time_limit,
+            formats=options.formats,
+            rate=options.rate,
+            record_times=options.record_times,
+            force=options.force,
+        )
+    except LintFailed as exc:
+        first = next((d for d in exc.diagnostics if d.severity == "error"), None)
+        return Outcome(job, Status.LINT, f"{exc}" + (f"; first: {first}" if first else ""))
+    except UsageError as exc:
+        return Outcome(job, Status.USAGE, str(exc))
+    except (CertificateFailed, NoCertificate) as exc:
+        return Outcome(job, Status.CERTIFICATE, str(exc))
+    except TcmpcError as exc:
+        return Outcome(job, Status.NO_PLAN, str(exc))
+    except Exception as exc:  # a bug in tcmpc: this task fails, the others go on
+        import traceback
+
+        return Outcome(job, Status.INTERNAL, f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
+    stops = sum(int(r.path.rest[1:-1].sum()) for r in result.plan.results if r.ok)
+    return Outcome(
+        job,
+        Status.OK,
+        duration=result.timed.duration,
+        time_optimal=result.timed.time_optimal_duration,
+        stops=stops,
+        planning_time=result.planning_time,
+    )
+
+
+def _worker_start() -> None:
+    """A pool worker leaves Ctrl-C to the main process, and turns the SIGTERM it is stopped with into the
+    KeyboardInterrupt a build cleans its staging folder up on."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _interrupt)
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+# --- many tasks --------------------------------------------------------------------------------------------------
+
+
+def default_jobs() -> int:
+    """The machine's cores."""
+    return os.cpu_count() or 1
+
+
+Done = Callable[[Outcome], None]
+
+
+def run(jobs: Sequence[Job], options: Options, workers: int, done: Done = lambda _: None) -> list[Outcome]:
+    """Build every job, `workers` at a time; the outcomes in the jobs' order. `done` is told each as it ends.
+
+    With one worker (or one job) the builds run in this process; else on a pool of processes started with
+    'spawn' (Pinocchio and CasADi hold threads and native state a fork would copy half-way).
+
+    Raises:
+        KeyboardInterrupt: after the workers were stopped and their unfinished folders removed.
+    """
+    if workers <= 1 or len(jobs) <= 1:
+        outcomes = []
+        for job in jobs:
+            outcomes.append(build_job(job, options))
+            done(outcomes[-1])
+        return outcomes
+    return _run_pool(jobs, options, workers, done)
+
+
+def _run_pool(jobs: Sequence[Job], options: Options, workers: int, done: Done) -> list[Outcome]:
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context, initializer=_worker_start)
+    futures: dict[Future, int] = {}
+    outcomes: dict[int, Outcome] = {}
+    try:
+        futures = {pool.submit(build_job, job, options): k for k, job in enumerate(jobs)}
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                k = futures[future]
+                outcomes[k] = _outcome(future, jobs[k])
+                done(outcomes[k])
+    except KeyboardInterrupt:
+        _stop(pool)
+        for job in jobs:
+            remove_staging(job.folder)
+        raise
+    pool.shutdown()
+    return [outcomes[k] for k in range(len(jobs))]
+
+
+def _outcome(future: Future, job: Job) -> Outcome:
+    try:
+        return future.result()
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # the worker died (killed, out of memory): this task failed, the others go on
+        return Outcome(job, Status.INTERNAL, f"its worker process ended: {type(exc).__name__}: {exc}")
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and stop the workers (SIGTERM: each removes its staging folder), then wait."""
+    processes = list(getattr(pool, "_processes", {}).values())  # the executor keeps no public list of them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    for process in processes:
+        process.join(timeout=30)
+        if process.is_alive():
+            process.kill()
+            process.join()
+
+
+def remove_staging(folder: Path) -> None:
+    """Remove staging folders a stopped build of `folder` may have left (`.NAME.tmp-PID` beside it)."""
+    parent = folder.parent
+    if not parent.is_dir():
+        return
+    for staging in parent.glob(f".{glob.escape(folder.name)}.tmp-*"):
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def worst(outcomes: Iterable[Outcome]) -> Status:
+    """The batch's status: its worst task's (OK for no task)."""
+    return max((o.status for o in outcomes), key=lambda s: s.severity, default=Status.OK)
+
+
+def summary(outcomes: Sequence[Outcome], wall: float | None = None) -> str:
+    """The table a batch ends with: one row per task (duration, T/T*, stops, planning time)."""
+    header = ("task", "status", "duration [s]", "T/T*", "stops", "planning [s]")
+    rows = [header]
+    for o in outcomes:
+        ratio = o.duration / o.time_optimal if o.duration is not None and o.time_optimal else None
+        rows.append(
+            (
+                o.job.name,
+                o.status.value,
+                _number(o.duration, ".3f"),
+                _number(ratio, ".3f"),
+                "" if o.stops is None else str(o.stops),
+                _number(o.planning_time, ".2f"),
+            )
+        )
+    widths = [max(len(r[c]) for r in rows) for c in range(len(header))]
+    lines = [
+        "  ".join(cell.ljust(w) if c < 2 else cell.rjust(w) for c, (cell, w) in enumerate(zip(r, widths))) for r in rows
+    ]
+    counts: dict[str, int] = {}
+    for o in outcomes:
+        counts[o.status.value] = counts.get(o.status.value, 0) + 1
+    tail = ", ".join(f"{n} {status}" for status, n in counts.items())
+    lines.append(f"{len(outcomes)} task(s): {tail}" + (f" in {wall:.1f} s" if wall is not None else ""))
+    return "\n".join(lines)
+
+
+def _number(value: float | None, spec: str) -> str:
+    return "" if value is None else format(value, spec)

@@ -1,0 +1,190 @@
+"""Builds of many tasks: folders and lists of task files, the process pool, the summary and the exit status."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tcmpc.batch import Job, Outcome, Status, collect_tasks, plan_jobs, summary, worst
+from tcmpc.cli import ExitCode, cli
+from tcmpc.errors import UsageError
+
+EXAMPLES = Path(__file__).parent.parent / "examples"
+CYCLIC = (EXAMPLES / "cyclic_circle.yaml").read_text()  # the quickest example to plan
+
+
+def variant(folder: Path, name: str, seed: int = 0, file: str | None = None) -> Path:
+    """The cyclic example under another name and planner seed, written to folder/<file or name>.yaml."""
+    text = CYCLIC.replace("name: cyclic-circle", f"name: {name}").replace("  seed: 0", f"  seed: {seed}")
+    path = folder / (file or f"{name}.yaml")
+    path.write_text(text)
+    return path
+
+
+def hashes(folder: Path) -> dict[str, str]:
+    """sha256 of every file under `folder`, by relative path."""
+    return {
+        p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+def run_cli(*args: str):
+    from click.testing import CliRunner
+
+    return CliRunner().invoke(cli, list(args))
+
+
+# --- collecting and naming tasks -----------------------------------------------------------------------------------
+
+
+def test_a_folder_stands_for_its_task_files_only(tmp_path):
+    variant(tmp_path, "b")
+    variant(tmp_path, "a")
+    (tmp_path / "ci.yaml").write_text("jobs: {}\n")  # YAML, but no `tcmpc:` key
+    (tmp_path / "notes.txt").write_text("tcmpc: 1\n")
+    (tmp_path / "sub").mkdir()
+    variant(tmp_path / "sub", "deeper")
+    assert [p.name for p in collect_tasks([tmp_path])] == ["a.yaml", "b.yaml"]
+
+
+def test_a_file_named_twice_is_collected_once_and_a_named_file_needs_no_key(tmp_path):
+    a = variant(tmp_path, "a")
+    other = tmp_path / "other.yaml"
+    other.write_text("name: x\n")
+    assert collect_tasks([a, tmp_path, other]) == [a, other]
+
+
+@pytest.mark.parametrize("make", ["missing", "empty"])
+def test_a_missing_path_or_a_folder_without_tasks_is_a_usage_error(tmp_path, make):
+    target = tmp_path / "tasks"
+    if make == "empty":
+        target.mkdir()
+    with pytest.raises(UsageError, match="no task file" if make == "empty" else "no such file"):
+        collect_tasks([target])
+
+
+def test_two_tasks_of_one_name_are_refused_naming_both_files_before_anything_is_built(tmp_path):
+    first = variant(tmp_path, "same", file="one.yaml")
+    second = variant(tmp_path, "same", file="two.yaml")
+    with pytest.raises(UsageError) as caught:
+        plan_jobs([first, second], tmp_path / "plans")
+    assert str(first) in str(caught.value) and str(second) in str(caught.value)
+    result = run_cli("build", str(first), str(second), "-o", str(tmp_path / "plans"))
+    assert result.exit_code == ExitCode.USAGE
+    assert not (tmp_path / "plans").exists()
+
+
+def test_each_task_goes_into_a_folder_of_its_name(tmp_path):
+    jobs = plan_jobs([variant(tmp_path, "alpha", file="x.yaml"), variant(tmp_path, "beta")], tmp_path / "plans")
+    assert [j.folder for j in jobs] == [tmp_path / "plans" / "alpha", tmp_path / "plans" / "beta"]
+
+
+# --- status and summary --------------------------------------------------------------------------------------------
+
+
+def test_the_batch_status_is_its_worst_task_status():
+    job = Job(Path("t.yaml"), "t", Path("p/t"))
+    ranked = [Status.OK, Status.LINT, Status.USAGE, Status.NO_PLAN, Status.CERTIFICATE, Status.INTERNAL]
+    for k, status in enumerate(ranked):
+        outcomes = [Outcome(job, s) for s in ranked[: k + 1]][::-1] + [Outcome(job, Status.CACHED)]
+        assert worst(outcomes) is status
+    assert worst([]) is Status.OK
+
+
+def test_the_summary_has_a_row_per_task_with_its_figures():
+    ok = Outcome(Job(Path("a.yaml"), "a", Path("p/a")), Status.OK, duration=2.0, time_optimal=1.6, stops=1)
+    failed = Outcome(Job(Path("b.yaml"), "b", Path("p/b")), Status.NO_PLAN, "no path")
+    lines = summary([ok, failed]).splitlines()
+    assert lines[0].split()[:2] == ["task", "status"]
+    assert lines[1].split()[:5] == ["a", "ok", "2.000", "1.250", "1"]
+    assert lines[2].split()[:3] == ["b", "no", "plan"]
+    assert "2 task(s)" in lines[-1]
+
+
+# --- lint of folders -----------------------------------------------------------------------------------------------
+
+
+def test_lint_takes_a_folder_and_checks_each_task_file_in_it(tmp_path):
+    variant(tmp_path, "good")
+    (tmp_path / "ci.yaml").write_text("jobs: [\n")  # not a task file: passed over, though it is not even YAML
+    result = run_cli("lint", "--format", "concise", str(tmp_path))
+    assert result.exit_code == ExitCode.OK, result.output
+    bad = Path(__file__).parent / "tasks" / "bad" / "TC003_version.yaml"
+    (tmp_path / "bad.yaml").write_text(bad.read_text())
+    result = run_cli("lint", "--format", "concise", str(tmp_path))
+    assert result.exit_code == ExitCode.LINT
+    assert "bad.yaml" in result.output and "TC003" in result.output
+
+
+# --- builds --------------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_a_pool_writes_the_same_bytes_as_a_sequential_build_and_as_single_builds(tmp_path):
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    variant(tasks, "c0", seed=0)
+    variant(tasks, "c1", seed=1)
+    sequential = run_cli("build", str(tasks), "-o", str(tmp_path / "seq"), "--jobs", "1", "--formats", "csv,c")
+    assert sequential.exit_code == ExitCode.OK, sequential.output
+    pooled = run_cli("build", str(tasks), "-o", str(tmp_path / "pool"), "--jobs", "2", "--formats", "csv,c")
+    assert pooled.exit_code == ExitCode.OK, pooled.output
+    for name in ("c0", "c1"):
+        single = run_cli("build", str(tasks / f"{name}.yaml"), "-o", str(tmp_path / name), "--formats", "csv,c")
+        assert single.exit_code == ExitCode.OK
+        assert hashes(tmp_path / "seq" / name) == hashes(tmp_path / "pool" / name) == hashes(tmp_path / name)
+    assert sorted(p.name for p in (tmp_path / "pool").iterdir()) == ["c0", "c1"]  # no staging folder left
+
+
+@pytest.mark.slow
+def test_one_failing_task_does_not_stop_the_others_and_sets_the_exit_code(tmp_path):
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    variant(tasks, "good")
+    bad = Path(__file__).parent / "tasks" / "bad" / "TC303_unreachable.yaml"
+    (tasks / "unreachable.yaml").write_text(bad.read_text())
+    plans = tmp_path / "plans"
+    plans.mkdir()
+    (plans / "README.txt").write_text("the user's own file\n")
+    result = run_cli("build", str(tasks), "-o", str(plans), "--jobs", "2", "--formats", "csv")
+    assert result.exit_code == ExitCode.LINT, result.output
+    assert (plans / "good" / "plan.json").is_file()
+    assert (plans / "README.txt").read_text() == "the user's own file\n"
+    rows = {line.split()[0]: line for line in result.output.splitlines()[-4:-1]}
+    assert "lint errors" in rows[[n for n in rows if n != "good" and n != "task"][0]]
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_the_workers_and_leaves_no_partial_folder(tmp_path):
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    variant(tasks, "c0", seed=0)
+    variant(tasks, "c1", seed=1)
+    plans = tmp_path / "plans"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    command = [sys.executable, "-m", "tcmpc", "build", str(tasks), "-o", str(plans), "--jobs", "2"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 120
+    while not any(plans.glob(".*.tmp-*")) and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)  # wait until a worker is writing a folder: the worst moment to be stopped
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    if process.returncode == ExitCode.OK:
+        pytest.skip("the build ended before it could be interrupted")
+    assert process.returncode == ExitCode.INTERRUPTED, err
+    left = sorted(p.name for p in plans.iterdir()) if plans.exists() else []
+    assert not [name for name in left if name.startswith(".")]
+    for name in left:  # a folder there is a whole plan: every file its plan.json lists
+        import json
+
+        listed = json.loads((plans / name / "plan.json").read_text())["files"]
+        assert all(hashes(plans / name).get(f) == entry["sha256"] for f, entry in listed.items())
