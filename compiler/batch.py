@@ -250,6 +250,47 @@ def run(jobs: Sequence[Job], options: Options, workers: int, done: Done = lambda
     return _run_pool(jobs, options, workers, done)
 
 
+def build_all(
+    jobs: Sequence[Job], options: Options, workers: int, out: Path, use_cache: bool = True, done: Done = lambda _: None
+) -> list[Outcome]:
+    """`run`, but for the tasks whose plan folders are up to date by `out`'s cache (tcmpc.cache): those are
+    told as cached and not built. The cache is brought up to date once every build has ended (`use_cache` False:
+    every task is built, and still recorded); after a Ctrl-C it is left as it was."""
+    from tcmpc import cache
+
+    entries = cache.read(out)
+    keys = {job.name: cache.build_key(job.task, options) for job in jobs}
+    outcomes: dict[str, Outcome] = {}
+    for job in jobs:
+        if use_cache and cache.is_fresh(entries, job.name, keys[job.name], job.folder):
+            outcomes[job.name] = _cached(job)
+            done(outcomes[job.name])
+    for outcome in run([job for job in jobs if job.name not in outcomes], options, workers, done):
+        outcomes[outcome.job.name] = outcome
+        if outcome.status is Status.OK:
+            cache.record(entries, outcome.job.name, keys[outcome.job.name], outcome.job.folder)
+        else:
+            entries.pop(outcome.job.name, None)
+    cache.write(out, entries)
+    return [outcomes[job.name] for job in jobs]
+
+
+def _cached(job: Job) -> Outcome:
+    """A cached task's outcome, with the figures its plan.json holds."""
+    import json
+
+    from tcmpc.manifest import FILE as MANIFEST
+
+    content = json.loads((job.folder / MANIFEST).read_text(encoding="utf-8"))
+    return Outcome(
+        job,
+        Status.CACHED,
+        duration=content.get("duration"),
+        time_optimal=content.get("time_optimal_duration"),
+        planning_time=content.get("planner", {}).get("planning_time"),
+    )
+
+
 def _run_pool(jobs: Sequence[Job], options: Options, workers: int, done: Done) -> list[Outcome]:
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context, initializer=_worker_start)

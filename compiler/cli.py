@@ -423,6 +423,11 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     metavar="N",
     help="With several tasks: build N at a time, each in a process of its own (default: the machine's cores).",
 )
+@click.option(
+    "--no-cache",
+    is_flag=True,
+    help="With several tasks: build every task, also those whose plan folder in DIR is up to date (DIR/.tcmpc-cache).",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
 def build(
     tasks: tuple[str, ...],
@@ -434,6 +439,7 @@ def build(
     rate: float | None,
     record_times: bool,
     jobs: int | None,
+    no_cache: bool,
     quiet: bool,
 ) -> None:
     """Compile a task file into a plan folder: trajectory.csv, an FMU, a Modelica table, C arrays, plots, plan.json.
@@ -447,7 +453,7 @@ def build(
 
     options = Options(seed, time_limit, formats, rate, record_times, force)
     if len(tasks) > 1 or Path(tasks[0]).is_dir():
-        _build_many(tasks, Path(out), options, jobs, quiet)
+        _build_many(tasks, Path(out), options, jobs, not no_cache, quiet)
         return
     _build_one(tasks[0], out, options, quiet)
 
@@ -513,8 +519,9 @@ def _batch_exit(status) -> ExitCode:
     }[status]
 
 
-def _build_many(tasks: tuple[str, ...], out: Path, options, jobs: int | None, quiet: bool) -> None:
-    """Each task into out/<task name>/, `jobs` at a time; one line per task as it ends, then the summary table."""
+def _build_many(tasks: tuple[str, ...], out: Path, options, jobs: int | None, use_cache: bool, quiet: bool) -> None:
+    """Each task into out/<task name>/, `jobs` at a time, but those up to date by the cache; one line per task as it
+    ends, then the summary table."""
     from tcmpc import batch
     from tcmpc.batch import Status
 
@@ -534,7 +541,7 @@ def _build_many(tasks: tuple[str, ...], out: Path, options, jobs: int | None, qu
             click.echo(f"{outcome.job.name}: {outcome.status.value} -> {outcome.job.folder}/")
 
     started = time.perf_counter()
-    outcomes = batch.run(planned, options, workers, done)
+    outcomes = batch.build_all(planned, options, workers, out, use_cache, done)
     if not quiet:
         click.echo(batch.summary(outcomes, time.perf_counter() - started))
     click.get_current_context().exit(_batch_exit(batch.worst(outcomes)))

@@ -188,3 +188,85 @@ def test_ctrl_c_stops_the_workers_and_leaves_no_partial_folder(tmp_path):
 
         listed = json.loads((plans / name / "plan.json").read_text())["files"]
         assert all(hashes(plans / name).get(f) == entry["sha256"] for f, entry in listed.items())
+
+
+# --- the cache -----------------------------------------------------------------------------------------------------
+
+
+def fake_plan(folder: Path) -> None:
+    """A folder shaped as a plan folder: plan.json listing a file with its sha256, and the task copy."""
+    import json
+
+    folder.mkdir(parents=True)
+    (folder / "trajectory.csv").write_text("t\n0\n")
+    (folder / "task.yaml").write_text(CYCLIC)
+    digest = hashlib.sha256((folder / "trajectory.csv").read_bytes()).hexdigest()
+    task_digest = hashlib.sha256((folder / "task.yaml").read_bytes()).hexdigest()
+    content = {"files": {"trajectory.csv": {"sha256": digest}}, "task": {"file": "task.yaml", "sha256": task_digest}}
+    (folder / "plan.json").write_text(json.dumps(content))
+
+
+def test_the_cache_key_changes_with_the_task_the_options_and_the_robot_file(tmp_path):
+    from tcmpc import cache
+    from tcmpc.batch import Options
+
+    task = variant(tmp_path, "c")
+    key = cache.build_key(task, Options())
+    assert key is not None and key == cache.build_key(task, Options(force=True))
+    assert key != cache.build_key(task, Options(seed=3))
+    assert key != cache.build_key(task, Options(formats=("csv",)))
+    task.write_text(task.read_text() + "\n")
+    assert key != cache.build_key(task, Options())
+    urdf = (Path(__file__).parent.parent / "compiler" / "model" / "robots" / "kuka_lwr4.urdf").read_text()
+    (tmp_path / "arm.urdf").write_text(urdf)
+    task.write_text(task.read_text().replace("model: kuka_lwr4", "urdf: arm.urdf"))
+    with_file = cache.build_key(task, Options())
+    (tmp_path / "arm.urdf").write_text(urdf + "<!-- changed -->\n")
+    assert with_file is not None and with_file != cache.build_key(task, Options())
+    (tmp_path / "arm.urdf").unlink()
+    assert cache.build_key(task, Options()) is None  # the build will say the file is missing
+
+
+def test_the_cache_never_serves_a_changed_or_deleted_folder(tmp_path):
+    from tcmpc import cache
+
+    out = tmp_path / "plans"
+    fake_plan(out / "c")
+    entries: dict = {}
+    cache.record(entries, "c", "k", out / "c")
+    cache.write(out, entries)
+    entries = cache.read(out)
+    assert cache.is_fresh(entries, "c", "k", out / "c")
+    assert not cache.is_fresh(entries, "c", "other key", out / "c")
+    assert not cache.is_fresh(entries, "d", "k", out / "d")
+    (out / "c" / "trajectory.csv").write_text("t\n1\n")
+    assert not cache.is_fresh(entries, "c", "k", out / "c")
+    (out / "c" / "trajectory.csv").unlink()
+    assert not cache.is_fresh(entries, "c", "k", out / "c")
+    (out / cache.FILE).write_text("{not json")
+    assert cache.read(out) == {}
+
+
+@pytest.mark.slow
+def test_a_second_build_rebuilds_only_the_tasks_that_changed(tmp_path):
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    variant(tasks, "c0", seed=0)
+    variant(tasks, "c1", seed=1)
+    plans = tmp_path / "plans"
+    args = ("build", str(tasks), "-o", str(plans), "--jobs", "2", "--formats", "csv")
+    first = run_cli(*args)
+    assert first.exit_code == ExitCode.OK, first.output
+    written = {name: (plans / name / "plan.json").stat().st_mtime_ns for name in ("c0", "c1")}
+    again = run_cli(*args)
+    assert again.exit_code == ExitCode.OK
+    assert "c0: cached" in again.output and "c1: cached" in again.output
+    assert {name: (plans / name / "plan.json").stat().st_mtime_ns for name in written} == written
+    (tasks / "c1.yaml").write_text((tasks / "c1.yaml").read_text() + "# touched\n")
+    third = run_cli(*args)
+    assert "c0: cached" in third.output and "c1: ok" in third.output
+    assert (plans / "c0" / "plan.json").stat().st_mtime_ns == written["c0"]
+    (plans / "c0" / "trajectory.csv").write_text("edited by hand\n")
+    fourth = run_cli(*args)
+    assert "c0: ok" in fourth.output and "c1: cached" in fourth.output
+    assert "c0: ok" in run_cli(*args, "--no-cache").output

@@ -44,6 +44,7 @@ LAYER_OF = {
     "tcmpc.simulate": "simulate",
     "tcmpc.build": "build",
     "tcmpc.batch": "build",
+    "tcmpc.cache": "build",
     "tcmpc.manifest": "build",
     "tcmpc.cli": "cli",
     "tcmpc.__main__": "cli",

@@ -1,0 +1,107 @@
+"""The build cache of a folder of plans: which plan folders are up to date, so a batch build need not rebuild them.
+
+`DIR/.tcmpc-cache` is a JSON object with one entry per task name: the sha256 of what the build depended on (the
+task file's bytes, the options, the robot's URDF, the tcmpc version) and the sha256 of the plan.json it wrote. A
+task is up to date when both still hold and every file plan.json lists still has its sha256: a plan folder that
+was changed or deleted since is never served.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from tcmpc import __version__
+from tcmpc.manifest import FILE as MANIFEST
+
+FILE = ".tcmpc-cache"
+#: The cache file's own format; a file of another is ignored (every task is built and the file rewritten).
+FORMAT = 1
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def build_key(task: Path, options: Any) -> str | None:
+    """sha256 of everything a task's build depends on, or None when it cannot be told (the build then runs and
+    says what is wrong). `options` is a dataclass of build options (`force` is left out: it changes what may be
+    replaced, not what is built)."""
+    from tcmpc.model.robot import resolve_urdf
+    from tcmpc.task.loader import load_task
+
+    try:
+        loaded, _ = load_task(task)
+        if loaded is None:
+            return None
+        _, urdf = resolve_urdf(loaded.robot, task.parent)
+        depends = {
+            "tcmpc": __version__,
+            "task": _sha256(task),
+            "urdf": _sha256(Path(urdf)),
+            "options": {k: v for k, v in asdict(options).items() if k != "force"},
+        }
+    except Exception:  # an unreadable file or robot: no key, so no cache; the build tells the user
+        return None
+    return hashlib.sha256(json.dumps(depends, sort_keys=True, default=list).encode()).hexdigest()
+
+
+def plan_fingerprint(folder: Path) -> str | None:
+    """sha256 of the folder's plan.json if every file it lists still has the sha256 it lists; else None."""
+    try:
+        content = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        files = content["files"]
+        for name, entry in files.items():
+            if _sha256(folder / name) != entry["sha256"]:
+                return None
+        if _sha256(folder / content["task"]["file"]) != content["task"]["sha256"]:
+            return None
+        return _sha256(folder / MANIFEST)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+
+
+def read(out: Path) -> dict[str, dict[str, str]]:
+    """The entries of `out/.tcmpc-cache` by task name (none if it is missing, unreadable or of another format)."""
+    try:
+        content = json.loads((out / FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(content, dict) or content.get("format") != FORMAT or not isinstance(content.get("tasks"), dict):
+        return {}
+    return content["tasks"]
+
+
+def is_fresh(entries: dict[str, dict[str, str]], name: str, key: str | None, folder: Path) -> bool:
+    """Whether task `name`'s plan folder is up to date: same key as its last successful build, folder unchanged."""
+    entry = entries.get(name)
+    if key is None or not isinstance(entry, dict) or entry.get("key") != key:
+        return False
+    return plan_fingerprint(folder) == entry.get("plan")
+
+
+def record(entries: dict[str, dict[str, str]], name: str, key: str | None, folder: Path) -> None:
+    """Note task `name`'s successful build (`key` as computed before it ran) in `entries`."""
+    fingerprint = plan_fingerprint(folder)
+    if key is None or fingerprint is None:
+        entries.pop(name, None)
+    else:
+        entries[name] = {"key": key, "plan": fingerprint}
+
+
+def write(out: Path, entries: dict[str, dict[str, str]]) -> None:
+    """Write `out/.tcmpc-cache` whole (a temporary file moved into place); a folder that cannot take it is left."""
+    temporary = out / f"{FILE}.tmp-{os.getpid()}"
+    text = json.dumps({"format": FORMAT, "tcmpc": __version__, "tasks": dict(sorted(entries.items()))}, indent=1)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        temporary.write_text(text + "\n", encoding="utf-8")
+        os.replace(temporary, out / FILE)
+    except OSError:
+        with contextlib.suppress(OSError):
+            temporary.unlink()
