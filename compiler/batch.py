@@ -230,6 +230,8 @@ def default_jobs() -> int:
 
 
 Done = Callable[[Outcome], None]
+#: Builds jobs somewhere, telling each outcome to `done` as it ends; the outcomes in the jobs' order.
+Runner = Callable[[Sequence[Job], Done], list[Outcome]]
 
 
 def run(jobs: Sequence[Job], options: Options, workers: int, done: Done = lambda _: None) -> list[Outcome]:
@@ -251,11 +253,18 @@ def run(jobs: Sequence[Job], options: Options, workers: int, done: Done = lambda
 
 
 def build_all(
-    jobs: Sequence[Job], options: Options, workers: int, out: Path, use_cache: bool = True, done: Done = lambda _: None
+    jobs: Sequence[Job],
+    options: Options,
+    workers: int,
+    out: Path,
+    use_cache: bool = True,
+    done: Done = lambda _: None,
+    runner: Runner | None = None,
 ) -> list[Outcome]:
-    """`run`, but for the tasks whose plan folders are up to date by `out`'s cache (tcmpc.cache): those are
-    told as cached and not built. The cache is brought up to date once every build has ended (`use_cache` False:
-    every task is built, and still recorded); after a Ctrl-C it is left as it was."""
+    """`run` (or `runner`, e.g. tcmpc.cluster's), but for the tasks whose plan folders are up to date by `out`'s
+    cache (tcmpc.cache): those are told as cached and not built. The cache is brought up to date once every build
+    has ended (`use_cache` False: every task is built, and still recorded); after a Ctrl-C
+    it is left as it was."""
     from tcmpc import cache
 
     entries = cache.read(out)
@@ -265,7 +274,12 @@ def build_all(
         if use_cache and cache.is_fresh(entries, job.name, keys[job.name], job.folder):
             outcomes[job.name] = _cached(job)
             done(outcomes[job.name])
-    for outcome in run([job for job in jobs if job.name not in outcomes], options, workers, done):
+    remaining = [job for job in jobs if job.name not in outcomes]
+    if runner is None:
+        built = run(remaining, options, workers, done)
+    else:
+        built = runner(remaining, done) if remaining else []
+    for outcome in built:
         outcomes[outcome.job.name] = outcome
         if outcome.status is Status.OK:
             cache.record(entries, outcome.job.name, keys[outcome.job.name], outcome.job.folder)

@@ -244,7 +244,7 @@ def _remove(path: Path) -> None:
             path.unlink()
 
 
-def _replace_folder(built: Path, target: Path) -> None:
+def replace_folder(built: Path, target: Path) -> None:
     """Move `built` to `target`; what was there (a plan, or anything with --force) is deleted once it is replaced."""
     with _signals_deferred():
         if not target.exists() and not target.is_symlink():
@@ -322,7 +322,7 @@ def _write_folder(
     try:
         task_text = Path(task_path).read_bytes()
         written = export(cell, plan, timed, trajectory, certificate, staging, formats, task_text, planning_time)
-        _replace_folder(staging, out)
+        replace_folder(staging, out)
     except OSError as exc:
         with _signals_deferred():
             _remove(staging)

@@ -424,6 +424,13 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     help="With several tasks: build N at a time, each in a process of its own (default: the machine's cores).",
 )
 @click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="With several tasks: build them on the Dask distributed cluster of this scheduler, e.g. tcp://host:8786 "
+    "(pip install 'tcmpc[dask]'); the plan folders are written here.",
+)
+@click.option(
     "--no-cache",
     is_flag=True,
     help="With several tasks: build every task, also those whose plan folder in DIR is up to date (DIR/.tcmpc-cache).",
@@ -439,6 +446,7 @@ def build(
     rate: float | None,
     record_times: bool,
     jobs: int | None,
+    scheduler: str | None,
     no_cache: bool,
     quiet: bool,
 ) -> None:
@@ -453,7 +461,7 @@ def build(
 
     options = Options(seed, time_limit, formats, rate, record_times, force)
     if len(tasks) > 1 or Path(tasks[0]).is_dir():
-        _build_many(tasks, Path(out), options, jobs, not no_cache, quiet)
+        _build_many(tasks, Path(out), options, jobs, not no_cache, quiet, scheduler)
         return
     _build_one(tasks[0], out, options, quiet)
 
@@ -519,7 +527,9 @@ def _batch_exit(status) -> ExitCode:
     }[status]
 
 
-def _build_many(tasks: tuple[str, ...], out: Path, options, jobs: int | None, use_cache: bool, quiet: bool) -> None:
+def _build_many(
+    tasks: tuple[str, ...], out: Path, options, jobs: int | None, use_cache: bool, quiet: bool, scheduler: str | None
+) -> None:
     """Each task into out/<task name>/, `jobs` at a time, but those up to date by the cache; one line per task as it
     ends, then the summary table."""
     from tcmpc import batch
@@ -541,7 +551,14 @@ def _build_many(tasks: tuple[str, ...], out: Path, options, jobs: int | None, us
             click.echo(f"{outcome.job.name}: {outcome.status.value} -> {outcome.job.folder}/")
 
     started = time.perf_counter()
-    outcomes = batch.build_all(planned, options, workers, out, use_cache, done)
+    runner = None
+    if scheduler is not None:
+        from tcmpc.cluster import run_on_cluster
+
+        def runner(jobs, done):
+            return run_on_cluster(scheduler, jobs, options, done)
+
+    outcomes = batch.build_all(planned, options, workers, out, use_cache, done, runner)
     if not quiet:
         click.echo(batch.summary(outcomes, time.perf_counter() - started))
     click.get_current_context().exit(_batch_exit(batch.worst(outcomes)))

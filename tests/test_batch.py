@@ -270,3 +270,53 @@ def test_a_second_build_rebuilds_only_the_tasks_that_changed(tmp_path):
     fourth = run_cli(*args)
     assert "c0: ok" in fourth.output and "c1: cached" in fourth.output
     assert "c0: ok" in run_cli(*args, "--no-cache").output
+
+
+# --- a Dask cluster ------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_writes_the_same_folders_as_a_local_build(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    for k in range(2):
+        variant(tasks, f"c{k}", seed=k)
+    urdf = (Path(__file__).parent.parent / "compiler" / "model" / "robots" / "kuka_lwr4.urdf").read_text()
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "arm.urdf").write_text(urdf)  # travels with its task, `..` and all
+    own_robot = variant(tasks, "c-urdf", seed=2)
+    own_robot.write_text(own_robot.read_text().replace("model: kuka_lwr4", "urdf: ../robots/arm.urdf"))
+    local = run_cli("build", str(tasks), "-o", str(tmp_path / "local"), "--jobs", "1", "--formats", "csv,c")
+    assert local.exit_code == ExitCode.OK, local.output
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
+        remote = run_cli(
+            "build",
+            str(tasks),
+            "-o",
+            str(tmp_path / "remote"),
+            "--scheduler",
+            lc.scheduler_address,
+            "--formats",
+            "csv,c",
+        )
+    assert remote.exit_code == ExitCode.OK, remote.output
+    for name in ("c0", "c1", "c-urdf"):
+        assert hashes(tmp_path / "remote" / name) == hashes(tmp_path / "local" / name)
+    assert "robot/arm.urdf" in hashes(tmp_path / "remote" / "c-urdf")
+    assert sorted(p.name for p in (tmp_path / "remote").iterdir()) == [".tcmpc-cache", "c-urdf", "c0", "c1"]
+
+
+def test_an_unreachable_scheduler_is_a_usage_error(tmp_path):
+    pytest.importorskip("distributed")
+    result = run_cli(
+        "build",
+        str(variant(tmp_path, "a")),
+        str(variant(tmp_path, "b")),
+        "-o",
+        str(tmp_path / "p"),
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+    )
+    assert result.exit_code == ExitCode.USAGE, result.output
+    assert "Dask scheduler" in result.output

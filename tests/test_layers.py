@@ -45,6 +45,7 @@ LAYER_OF = {
     "tcmpc.build": "build",
     "tcmpc.batch": "build",
     "tcmpc.cache": "build",
+    "tcmpc.cluster": "build",
     "tcmpc.manifest": "build",
     "tcmpc.cli": "cli",
     "tcmpc.__main__": "cli",
