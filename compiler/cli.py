@@ -81,10 +81,8 @@ def _write_traceback(command: str, params: dict, told: str | None = None) -> Pat
     """Write the current exception's traceback (or `told`, one a worker process sent) into the temp folder; its
     path, or None if it could not be written."""
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    path = (
-        Path(tempfile.gettempdir())
-        / f"tcmpc-{command}-{stamp}-{os.getpid()}{'' if told is None else f'-{time.perf_counter_ns()}'}.txt"
-    )
+    unique = "" if told is None else f"-{time.perf_counter_ns()}"  # a batch may write several in one second
+    path = Path(tempfile.gettempdir()) / f"tcmpc-{command}-{stamp}-{os.getpid()}{unique}.txt"
     given = ", ".join(f"{k}={v!r}" for k, v in params.items())
     text = f"tcmpc {__version__}, command `tcmpc {command}` ({given})\n\n{told or traceback.format_exc()}"
     try:

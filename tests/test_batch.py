@@ -320,3 +320,44 @@ def test_an_unreachable_scheduler_is_a_usage_error(tmp_path):
     )
     assert result.exit_code == ExitCode.USAGE, result.output
     assert "Dask scheduler" in result.output
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_build_fails_its_task_and_the_others_finish(tmp_path):
+    import threading
+
+    import dask
+
+    distributed = pytest.importorskip("distributed")
+    from tcmpc.batch import Options, plan_jobs
+    from tcmpc.cluster import run_on_cluster
+
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    jobs = plan_jobs([variant(tasks, f"c{k}", seed=k) for k in range(3)], tmp_path / "plans")
+    outcomes: list = []
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):  # no rerun elsewhere: the task fails
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
+            address = lc.scheduler_address
+            thread = threading.Thread(
+                target=lambda: outcomes.extend(run_on_cluster(address, jobs, Options(formats=("csv",)), lambda _: None))
+            )
+            thread.start()
+            with distributed.Client(address) as client:
+                deadline = time.monotonic() + 120
+                busy = None
+                while busy is None and time.monotonic() < deadline:
+                    busy = next((w for w, keys in client.processing().items() if keys), None)
+                    time.sleep(0.2)
+                assert busy is not None
+                time.sleep(1.0)  # the build is under way on that worker
+                nanny = next(n for n in lc.workers.values() if n.worker_address == busy)
+                nanny.process.process.kill()
+            thread.join(timeout=600)
+    assert not thread.is_alive()
+    failed = [o for o in outcomes if o.status is not Status.OK]
+    assert failed and len(failed) < len(jobs)
+    assert all("KilledWorker" in o.message for o in failed)
+    for o in outcomes:  # a finished task has its whole folder, a failed one none
+        assert (o.job.folder / "plan.json").is_file() == (o.status is Status.OK)
+    assert not list((tmp_path / "plans").glob(".*.tmp-*"))
