@@ -199,7 +199,7 @@ def build_job(job: Job, options: Options) -> Outcome:
         import traceback
 
         return Outcome(job, Status.INTERNAL, f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
-    stops = sum(int(r.path.rest[1:-1].sum()) for r in result.plan.results if r.ok)
+    stops = sum(int(r.path.rest[1:-1].sum()) for r in result.plan.results if r.path is not None)
     return Outcome(
         job,
         Status.OK,
