@@ -142,7 +142,7 @@ def test_a_pool_writes_the_same_bytes_as_a_sequential_build_and_as_single_builds
         single = run_cli("build", str(tasks / f"{name}.yaml"), "-o", str(tmp_path / name), "--formats", "csv,c")
         assert single.exit_code == ExitCode.OK
         assert hashes(tmp_path / "seq" / name) == hashes(tmp_path / "pool" / name) == hashes(tmp_path / name)
-    assert sorted(p.name for p in (tmp_path / "pool").iterdir()) == ["c0", "c1"]  # no staging folder left
+    assert sorted(p.name for p in (tmp_path / "pool").iterdir()) == [".tcmpc-cache", "c0", "c1"]  # no staging folder
 
 
 @pytest.mark.slow
