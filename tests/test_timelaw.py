@@ -141,6 +141,20 @@ def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed)
 
 
 @pytest.mark.slow
+def test_every_row_that_presses_a_force_is_labelled_with_a_contact_segment(nonsmooth_cell, nonsmooth_timed):
+    # The release at rest at the end of the contact segment belongs to that segment, not to the free one after it.
+    tr = join(nonsmooth_timed, nonsmooth_cell.robot)
+    path = nonsmooth_cell.task.task.path
+    pressing = np.flatnonzero(np.linalg.norm(tr.force, axis=1) > 0)
+    assert len(pressing) > 0
+    for k in pressing:
+        segment = int(tr.segment[k])
+        assert path[segment].contact is not None, (k, tr.t[k], segment)
+        offsets = nonsmooth_cell.path.offsets
+        assert offsets[segment] - 1e-9 <= tr.s[k] <= offsets[segment + 1] + 1e-9, (k, tr.s[k], segment)
+
+
+@pytest.mark.slow
 def test_approach_and_retract_moves(tmp_path):
     path = task_variant(
         EXAMPLES / "whiteboard_smooth.yaml",

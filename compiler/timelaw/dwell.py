@@ -54,7 +54,9 @@ def force_dwell(
     J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
     tau = gravity + force @ J
     segments = np.full(n + 1, segment)
-    if segment_before is not None:
+    if segment_before is not None and not np.any(force[0]):
+        # The first sample ends the motion before; once it carries force (a build-up that began before it) it is
+        # the pressing segment's.
         segments[0] = segment_before
     _, limit = segment_limits(cell.task, robot, segments)
     over = np.abs(tau) > limit

@@ -179,11 +179,13 @@ def _dwell_follows(cell: Workcell, sub: Subproblem, pieces: Pieces, k: int) -> b
 
 def _continue_rest(piece: TrajectoryPart, dwell: TrajectoryPart) -> TrajectoryPart:
     """The piece's last sample, at rest, already belongs to the dwell that began between it and the sample before
-    (same configuration): the piece with the dwell's force and holding torque there, so the joined samples agree."""
-    force, tau = piece.force.copy(), piece.tau.copy()
+    (same configuration): the piece with the dwell's force, holding torque and segment there, so the joined samples
+    agree."""
+    force, tau, segment = piece.force.copy(), piece.tau.copy(), piece.segment.copy()
     force[-1] = dwell.force[0]
     tau[-1] = dwell.tau[0]
-    return replace(piece, force=force, tau=tau)
+    segment[-1] = dwell.segment[0]
+    return replace(piece, force=force, tau=tau, segment=segment)
 
 
 def _followed_by(parts: list[TrajectoryPart], lag: float, dwell: TrajectoryPart) -> list[TrajectoryPart]:
@@ -259,9 +261,10 @@ def _force_change(
         return None
     label = f"force {np.linalg.norm(f_in):g} -> {np.linalg.norm(f_out):g} N at s = {sub.s_end:.4f} m"
     after = cell.subproblems[sub.index + 1]
-    return force_dwell(
-        cell, q_end, sub.s_end, after.first, f_in, f_out, period, label, segment_before=sub.last, lag=lag
-    )
+    # The rows belong to the segment whose contact presses the force: a release at the end of a contact segment is
+    # that segment's, not the free segment's that follows it.
+    pressing = after.first if np.any(f_out) else sub.last
+    return force_dwell(cell, q_end, sub.s_end, pressing, f_in, f_out, period, label, segment_before=sub.last, lag=lag)
 
 
 def _end(
