@@ -20,8 +20,9 @@ import shutil
 import signal
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 from tcmpc.errors import TcmpcError, UsageError
 
@@ -122,6 +123,10 @@ class Options:
     record_times: bool = False
     force: bool = False
 
+    def keywords(self) -> dict[str, Any]:
+        """The options as `tcmpc.build.build`'s keyword arguments (the fields are named as its parameters)."""
+        return asdict(self)
+
 
 @dataclass(frozen=True)
 class Job:
@@ -176,16 +181,7 @@ def build_job(job: Job, options: Options) -> Outcome:
     from tcmpc.build import build as build_task
 
     try:
-        result = build_task(
-            job.task,
-            job.folder,
-            seed=options.seed,
-            time_limit=options.time_limit,
-            formats=options.formats,
-            rate=options.rate,
-            record_times=options.record_times,
-            force=options.force,
-        )
+        result = build_task(job.task, job.folder, **options.keywords())
     except LintFailed as exc:
         first = next((d for d in exc.diagnostics if d.severity == "error"), None)
         return Outcome(job, Status.LINT, f"{exc}" + (f"; first: {first}" if first else ""))

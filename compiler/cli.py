@@ -472,18 +472,7 @@ def _build_one(task: str, out: str, options, quiet: bool) -> None:
     ctx = click.get_current_context()
     reporter = _Reporter(quiet)
     try:
-        result = run_build(
-            task,
-            out,
-            seed=options.seed,
-            time_limit=options.time_limit,
-            formats=options.formats,
-            rate=options.rate,
-            record_times=options.record_times,
-            force=options.force,
-            log=reporter.log,
-            progress=reporter.progress,
-        )
+        result = run_build(task, out, **options.keywords(), log=reporter.log, progress=reporter.progress)
     except LintFailed as exc:
         reporter.stop()
         _show_diagnostics(exc.diagnostics, exc.text)
