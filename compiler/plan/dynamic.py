@@ -363,7 +363,7 @@ class DynamicSearch:
         return Step(True, _dynamic_path(edges, problem.t_start))
 
     def solution(self, goals: Goals) -> tuple[PlannedPath, str]:
-        return goals.best(), f"exact solution (best of {len(goals.paths)})"
+        return goals.best_solution()
 
 
 def plan_dynamic(

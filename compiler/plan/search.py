@@ -70,6 +70,10 @@ class Goals:
 
         return min(self.paths, key=score)
 
+    def best_solution(self) -> tuple[PlannedPath, str]:
+        """The best path and the message that says how many it was chosen from."""
+        return self.best(), f"exact solution (best of {len(self.paths)})"
+
 
 class Frontier:
     """Why extensions from the furthest leaf reached fail: the cause that blocks the tree."""

@@ -102,7 +102,7 @@ class KinematicSearch:
         return Step(True, path_from_edges([v.edge for v in tree.branch(index)[1:]], problem.t_start))
 
     def solution(self, goals: Goals) -> tuple[PlannedPath, str]:
-        return goals.best(), f"exact solution (best of {len(goals.paths)})"
+        return goals.best_solution()
 
 
 def plan_kinematic(
