@@ -21,7 +21,7 @@ import numpy as np
 
 from .coefficients import PathDynamics
 from .reference import duration_of
-from .smoothing import SmoothLaw
+from .smoothing import SmoothLaw, solve_for_x
 
 _EPS = 1e-9
 #: Bounds beyond this count as none (inf limits) [in the limit's unit].
@@ -106,17 +106,7 @@ class _RatedSolver:
         ):
             opti.set_value(parameter, value)
         opti.set_initial(self.x, x0)
-        started = time.perf_counter()
-        try:
-            solution = opti.solve()
-            x = np.asarray(solution.value(self.x), dtype=float).ravel()
-            stats = solution.stats()
-        except RuntimeError:
-            stats = opti.stats()
-            x = np.asarray(opti.debug.value(self.x), dtype=float).ravel()
-        elapsed = time.perf_counter() - started
-        x = np.maximum(x, 0.0)
-        x[0] = x[-1] = 0.0
+        x, stats, elapsed, _ = solve_for_x(opti, self.x)
         build_time, self._fresh = (self.build_time if self._fresh else 0.0), False
         status = str(stats.get("return_status", "unknown"))
         return SmoothLaw(x, duration_of(dynamics.lam, x), status, int(stats.get("iter_count", -1)), elapsed, build_time)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -168,20 +169,8 @@ class _Solver:
             opti.set_value(hi, np.minimum(windows.hi, 1e9))
             opti.set_value(start, windows.start)
             opti.set_initial(delay, delay0)
-        started = time.perf_counter()
-        delay_value = 0.0
-        try:
-            solution = opti.solve()
-            x = np.asarray(solution.value(self.x), dtype=float).ravel()
-            stats = solution.stats()
-            if self.windows is not None:
-                delay_value = max(float(solution.value(self.windows[0])), 0.0)
-        except RuntimeError:
-            stats = opti.stats()
-            x = np.asarray(opti.debug.value(self.x), dtype=float).ravel()
-        elapsed = time.perf_counter() - started
-        x = np.maximum(x, 0.0)
-        x[0] = x[-1] = 0.0
+        delay = None if self.windows is None else self.windows[0]
+        x, stats, elapsed, delay_value = solve_for_x(opti, self.x, delay)
         build_time, self._fresh = (self.build_time if self._fresh else 0.0), False
         return SmoothLaw(
             x,
@@ -192,6 +181,28 @@ class _Solver:
             build_time,
             delay_value,
         )
+
+
+def solve_for_x(
+    opti: ca.Opti, x_var: ca.MX, delay: ca.MX | None = None
+) -> tuple[np.ndarray, dict[str, Any], float, float]:
+    """Solve `opti` for the law x = s-dot^2 on its grid: x (>= 0, at rest at both ends), IPOPT's stats, the solve
+    time [s] and, with `delay`, its value [s] (>= 0; 0 when IPOPT fails, which leaves x at its last iterate)."""
+    started = time.perf_counter()
+    delay_value = 0.0
+    try:
+        solution = opti.solve()
+        x = np.asarray(solution.value(x_var), dtype=float).ravel()
+        stats = solution.stats()
+        if delay is not None:
+            delay_value = max(float(solution.value(delay)), 0.0)
+    except RuntimeError:
+        stats = opti.stats()
+        x = np.asarray(opti.debug.value(x_var), dtype=float).ravel()
+    elapsed = time.perf_counter() - started
+    x = np.maximum(x, 0.0)
+    x[0] = x[-1] = 0.0
+    return x, stats, elapsed, delay_value
 
 
 @lru_cache(maxsize=16)
