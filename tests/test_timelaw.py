@@ -196,8 +196,10 @@ def test_round_off_does_not_split_a_path():
     assert pieces[0].length == pytest.approx(np.sqrt(6), rel=1e-6)
 
 
-#: The README's documented bounds on the examples' own plans: "the time law meets T <= 1.03 T* with a >= 5x smaller
-#: torque step on both examples".
+#: The time law's earlier must-show on the examples' own plans: T <= 1.03 T* with a >= 5x smaller torque step than
+#: toppra's. The step ratio holds by construction (the moving average is widened until the step is
+#: `piece.STEP_REDUCTION` = 5.2 times smaller), so it guards that mechanism, not a property of the law; the
+#: torque-rate limits that are to replace it are checked by tcmpc.verify.torque_rate.
 EXAMPLE_T_OVER_T_STAR, EXAMPLE_STEP_RATIO = 1.03, 5.0
 
 
