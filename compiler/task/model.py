@@ -52,6 +52,9 @@ _ANGLE: dict[str, Any] = {"minimum": -MAX_ANGLE, "maximum": MAX_ANGLE}
 MAX_JOINT_ACCELERATION = 1e5
 MAX_JOINT_JERK = 1e8
 MAX_TORQUE_RATE = 1e6
+#: Smallest and largest tool speed a task may give [m/s].
+MIN_TOOL_SPEED = 1e-4
+MAX_TOOL_SPEED = 10.0
 _DIRECTION: dict[str, Any] = {"minimum": -MAX_DIRECTION, "maximum": MAX_DIRECTION}
 _SIZE: dict[str, Any] = {"minimum": 0.0, "maximum": MAX_SIZE}
 _FORCE: dict[str, Any] = {"minimum": -MAX_FORCE, "maximum": MAX_FORCE}
@@ -332,6 +335,28 @@ class SegmentLimits:
 
 
 @dataclass(frozen=True)
+class SegmentSpeed:
+    """The speed of the tool tip along one segment: a bound, or a speed to hold."""
+
+    ONE_OF = (("max", "target"),)
+    max: float | None = spec(
+        "the tool tip never moves faster than this on the segment",
+        default=None,
+        unit="m/s",
+        minimum=MIN_TOOL_SPEED,
+        maximum=MAX_TOOL_SPEED,
+    )
+    target: float | None = spec(
+        "the tool tip moves at this speed along the segment (within 1 % over at least 90 % of its length), "
+        "accelerating to it and away from it inside the segment or the free segments next to it",
+        default=None,
+        unit="m/s",
+        minimum=MIN_TOOL_SPEED,
+        maximum=MAX_TOOL_SPEED,
+    )
+
+
+@dataclass(frozen=True)
 class Segment:
     """One piece of the path y_d(s), from the previous end point."""
 
@@ -344,6 +369,7 @@ class Segment:
     force: Force | None = spec("force pressed into the contact surface (only with `contact`)", default=None)
     stop: bool = spec("the robot comes to rest at the end of this segment", default=False)
     limits: SegmentLimits | None = spec("limits while this segment is executed", default=None)
+    speed: SegmentSpeed | None = spec("the tool tip's speed on this segment: a max or a target", default=None)
 
     @property
     def kind(self) -> str:

@@ -21,6 +21,7 @@ from tcmpc.model.split import Subproblem
 from tcmpc.task import model as tm
 
 from .geometric import JointPath
+from .speed import speed_xmax
 
 
 @dataclass(frozen=True)
@@ -29,9 +30,9 @@ class PathDynamics:
 
     A, B, C: shape (N+1, joints) [Nm, Nm, Nm]; tau_max: (N+1, joints) [Nm] (the torque limits, with the
     segment scales and the time law's margin applied); xmax: (N+1,) the largest lambda-dot^2 the velocity limits
-    allow [rad^2/s^2]; q_prime: (N+1, active joints). For the rate-limited law: q_second = q'' (N+1, active
-    joints), and the acceleration [rad/s^2], jerk [rad/s^3] (active joints) and torque-rate [Nm/s] (every joint)
-    limits at the grid points (inf where there are none; no margin).
+    and the segments' tool speed bounds (`speed`) allow [rad^2/s^2]; q_prime: (N+1, active joints). For the
+    rate-limited law: q_second = q'' (N+1, active joints), and the acceleration [rad/s^2], jerk [rad/s^3] (active
+    joints) and torque-rate [Nm/s] (every joint) limits at the grid points (inf where there are none; no margin).
     """
 
     lam: np.ndarray
@@ -100,6 +101,7 @@ def path_dynamics(
     with np.errstate(divide="ignore"):
         allowed = limits.time_law_velocity(velocity) / np.maximum(speed, 1e-12)
         xmax = np.min(np.where(speed > 1e-12, allowed**2, np.inf), axis=1)
+    xmax = np.minimum(xmax, speed_xmax(task, robot, path.offsets, s, q, q1))
     acceleration, jerk, torque_rate = limits.rates_along(segments)
     return PathDynamics(lam, A, B, C, limits.time_law_torque(torque), xmax, q1, q2, acceleration, jerk, torque_rate)
 

@@ -35,6 +35,7 @@ from .piece import (
 )
 from .reference import TimeLawInfeasible
 from .sampling import periods
+from .targets import check_target_profile, check_targets_held
 
 
 @dataclass(frozen=True)
@@ -130,13 +131,22 @@ def _clock(parts: list[TrajectoryPart], period: float) -> float:
 def _prepared_pieces(
     cell: Workcell, split: list[tuple[Subproblem, Pieces]], period: float
 ) -> dict[tuple[int, int], PreparedPiece]:
-    """toppra on every joint path of the task, by (subproblem index, piece index)."""
+    """toppra on every joint path of the task, by (subproblem index, piece index).
+
+    Raises:
+        SpeedTargetUnreachable: holding a segment's speed target exceeds a limit on one of the paths.
+    """
     prepared = {}
     for sub, pieces in split:
         for k, piece in enumerate(pieces):
             if not isinstance(piece, Dwell):
                 label = _piece_label(sub, k, len(pieces))
-                prepared[(sub.index, k)] = prepare_piece(cell, sub, piece, label, period)
+                ready = prepare_piece(cell, sub, piece, label, period)
+                lam = ready.lam
+                s = piece.s(lam)
+                segments = segments_of(cell.path, sub, s)
+                check_target_profile(cell.task, cell.robot, cell.limits, ready.dynamics, segments, s, piece.q(lam))
+                prepared[(sub.index, k)] = ready
     return prepared
 
 
@@ -337,4 +347,6 @@ def time_task(
             if change is not None:
                 parts, lag = _followed_by(parts, lag, change), 0.0
     parts = _end(cell, paths[-1].q[-1], period, parts, lag)
+    if not reference_only:
+        check_targets_held(task, cell.robot, cell.limits, tuple(parts))
     return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes))

@@ -23,6 +23,7 @@ from .rated import rate_limited_law
 from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
 from .sampling import node_times, periods, sample_at, sample_law
 from .smoothing import SmoothLaw, TimeWindows, smooth_law
+from .speed import speed_ratio
 from .windows import free_windows
 
 #: Grid sizes used (one solver each): the smallest whose spacing is at most GRID_SPACING [rad] is chosen.
@@ -140,14 +141,26 @@ def _violation(cell: Workcell, part: TrajectoryPart) -> str | None:
     if over_v.any():
         k, j = np.argwhere(over_v)[0]
         return f"velocity of {cell.robot.active_joints[j]} at s = {part.s[k]:.4f} m"
+    over_speed = np.flatnonzero(_speed_ratio(cell, part) > 1 + CHECK_SLACK)
+    if len(over_speed):
+        return f"tool speed bound of segment {part.segment[over_speed[0]] + 1} at s = {part.s[over_speed[0]]:.4f} m"
     return None
 
 
+def _speed_ratio(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
+    """Per sample, the tool tip's speed over its segment's bound (0 where none)."""
+    return speed_ratio(cell.task, cell.robot, part.q, part.qd, part.segment)
+
+
 def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
-    """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints."""
+    """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints, and the tool speed over its
+    bound."""
     velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
     active = cell.robot.active_index
-    return np.maximum(np.max(np.abs(part.tau) / torque, axis=1), np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
+    joints = np.maximum(
+        np.max(np.abs(part.tau) / torque, axis=1), np.max(np.abs(part.qd[:, active]) / velocity, axis=1)
+    )
+    return np.maximum(joints, _speed_ratio(cell, part))
 
 
 def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
