@@ -3,7 +3,10 @@
 - torques.png: each joint's feed-forward torque with its limit and the limit less the time law's reserve;
 - velocities.png: each active joint's velocity with its limit, in the task file's units (deg/s, m/s for a prismatic
   joint);
+- torque_rates.png: each joint's torque rate (the difference of consecutive exported torques over the period)
+  with its limit;
 - time_history.png: the path parameter s(t) with the segment junctions, and the path speed ds/dt;
+- tool_speed.png: the tool tip's speed |J(q) q-dot| with each segment's speed target (and its 1 % band) or max;
 - task_error.png: |k(q) - y_d(s)| in µm against the certificate's tolerance;
 - clearance.png: per obstacle, the distance of the robot's bodies to it over time against the clearance it needs;
 - tool_path.png: the tool tip's path seen from above, from the side and from the front, with the obstacles;
@@ -190,6 +193,61 @@ def _plot_joints(cell: Workcell, tr: Trajectory, path: Path, kind: str) -> None:
         ax.set_ylabel(_joint_label(cell, j, str(units[j])), fontsize=8.5)
         ax.tick_params(labelsize=8)
         ax.margins(x=0)
+    fig.save(path)
+
+
+def _plot_torque_rates(cell: Workcell, tr: Trajectory, path: Path) -> None:
+    """Every joint's torque rate between consecutive samples [Nm/s] against its limit (scaled on the segment)."""
+    robot = cell.robot
+    dt = np.diff(tr.t)
+    rates = np.diff(tr.tau, axis=0) / dt[:, None]
+    t_mid = 0.5 * (tr.t[1:] + tr.t[:-1])
+    _, _, limit = cell.limits.rates_along(np.clip(tr.segment, 0, None))
+    limit = np.minimum(limit[1:], limit[:-1])
+    fig = _Figure(len(robot.joint_names), f"{cell.task.title}: joint torque rates and their limits", height=1.3)
+    rests, contacts = rest_spans(tr), contact_spans(tr, cell)
+    for j, ax in enumerate(fig.axes):
+        fig.shade(ax, rests, contacts)
+        (line,) = ax.plot(t_mid, rates[:, j], lw=1.0, color="tab:blue")
+        fig.name("torque rate (tau_[k+1] - tau_[k]) / period", line)
+        if np.isfinite(limit[:, j]).all():
+            for sign in (1, -1):
+                (bound,) = ax.plot(t_mid, sign * limit[:, j], **_LIMIT)
+            fig.name("torque-rate limit (scaled where a segment sets limits)", bound)
+        ax.set_ylabel(_joint_label(cell, j, "Nm/s"), fontsize=8.5)
+        ax.tick_params(labelsize=8)
+        ax.margins(x=0)
+    fig.save(path)
+
+
+def _plot_tool_speed(cell: Workcell, tr: Trajectory, path: Path) -> None:
+    """The tool tip's speed [m/s] with each segment's target (and the band it is held in) or max, drawn over the
+    samples on that segment."""
+    from tcmpc.timelaw.speed import HOLD_BAND, tip_speeds
+
+    speed = tip_speeds(cell.robot, tr.q, tr.qd)
+    fig = _Figure(1, f"{cell.task.title}: tool tip speed", height=2.8)
+    ax = fig.axes[0]
+    fig.shade(ax, rest_spans(tr), contact_spans(tr, cell))
+    (line,) = ax.plot(tr.t, speed, lw=1.1, color="tab:blue")
+    fig.name("|J(q) q-dot|, tool tip speed from the joints", line)
+    for k, segment in enumerate(cell.task.task.path):
+        rows = np.flatnonzero(tr.segment == k)
+        if segment.speed is None or len(rows) < 2:
+            continue
+        t = tr.t[rows[[0, -1]]]
+        if segment.speed.target is not None:
+            target = segment.speed.target
+            (mark,) = ax.plot(t, [target, target], color="tab:green", lw=1.0, ls="--")
+            fig.name("speed target of the segment", mark)
+            band = ax.fill_between(t, target * (1 - HOLD_BAND), target * (1 + HOLD_BAND), color="tab:green", alpha=0.25)
+            fig.name(f"within {100 * HOLD_BAND:g} % of the target", band)
+        elif segment.speed.max is not None:
+            (mark,) = ax.plot(t, [segment.speed.max] * 2, **_LIMIT)
+            fig.name("speed max of the segment", mark)
+    ax.set_ylabel("tool speed [m/s]")
+    ax.set_ylim(bottom=0)
+    ax.margins(x=0)
     fig.save(path)
 
 
@@ -436,7 +494,9 @@ def write_plots(trajectory: Trajectory, folder: Path, cell: Workcell) -> list[st
     plots = [
         ("torques", lambda p: _plot_joints(cell, tr, p, "torques")),
         ("velocities", lambda p: _plot_joints(cell, tr, p, "velocities")),
+        ("torque_rates", lambda p: _plot_torque_rates(cell, tr, p)),
         ("time_history", lambda p: _plot_time_history(cell, tr, p)),
+        ("tool_speed", lambda p: _plot_tool_speed(cell, tr, p)),
         ("task_error", lambda p: _plot_task_error(cell, tr, p)),
     ]
     if cell.scene.obstacles:

@@ -13,6 +13,7 @@ from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
 from tcmpc.plan.result import describe_rejections
 from tcmpc.timelaw.law import TimedTask
+from tcmpc.timelaw.speed import HELD_FRACTION, HOLD_BAND, held_targets, tip_speeds
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate
 from tcmpc.verify.plan_file import FILE, FORMAT, TASK_COPY, expand_runs, read_manifest, sha256
@@ -29,6 +30,24 @@ def _runs(values: np.ndarray) -> list[list[int]]:
             out.append([int(start), int(k - 1), int(values[start])])
             start = k
     return out
+
+
+def _tool_speed(cell: Workcell, tr: Trajectory) -> dict:
+    """The segments' speed bounds and targets [m/s], the fastest the tip went on each (from the exported q, q-dot)
+    and the fraction of each target's segment over which it was held within the band."""
+    held = {h.segment: h.fraction for h in held_targets(cell.task, cell.robot, tr.s, tr.segment, tr.q, tr.qd)}
+    speed = tip_speeds(cell.robot, tr.q, tr.qd)
+    segments = []
+    for k, seg in enumerate(cell.task.task.path):
+        if seg.speed is None:
+            continue
+        rows = tr.segment == k
+        entry: dict = {"segment": k + 1, "max": seg.speed.max, "target": seg.speed.target}
+        entry["fastest"] = float(speed[rows].max()) if rows.any() else None
+        if seg.speed.target is not None:
+            entry["held_fraction"] = held.get(k)
+        segments.append(entry)
+    return {"band": HOLD_BAND, "held_fraction_required": HELD_FRACTION, "segments": segments}
 
 
 def manifest(
@@ -93,6 +112,7 @@ def manifest(
             "frozen": {name: float(robot.frozen_q[robot.joint_names.index(name)]) for name in task.robot.frozen},
         },
         "limits": limits_record(task, robot),
+        "tool_speed": _tool_speed(cell, tr),
         "rate": tr.rate,
         "period": tr.period,
         "samples": len(tr),

@@ -46,6 +46,7 @@ task:
     - line: {to: [0.70, 0.20, 0.50]}
       contact: board
       force: {normal: 10}                # built up at rest at the start, released at rest at the end
+      speed: {target: 0.1}               # a writing speed [m/s], reached and left on the board (it starts and ends at rest)
       stop: true
     - line: {to: [0.45, 0.45, 0.50]}    # leaves the board at 45 deg
 

@@ -46,6 +46,7 @@ task:
     - line: {to: [0.70, 0.20, 0.50]}
       contact: board
       force: {normal: 10, ramp: 0.05}
+      speed: {target: 0.1}               # a writing speed [m/s]; the free arcs run as fast as the limits allow
     - arc: {to: [0.45, 0.45, 0.50], center: [0.45, 0.20, 0.50]}
 
 planner:

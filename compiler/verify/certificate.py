@@ -33,6 +33,7 @@ from .result import CertificateUnsupported, CheckResult, Failure
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
+from .tool_speed import check_tool_speed
 from .torque import check_torque
 from .torque_consistency import check_torque_consistency
 from .torque_rate import check_torque_rate
@@ -65,6 +66,7 @@ CHECKS: tuple[Check, ...] = (
     check_torque_rate,
     check_torque_consistency,
     check_task_error,
+    check_tool_speed,
     check_clearance,
     check_rest,
     check_transition_force,
