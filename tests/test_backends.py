@@ -160,7 +160,17 @@ def test_c_arrays_compile_for_a_cortex_m4(plan, tmp_path):
     assert done.returncode == 0, done.stderr
 
 
-PLOTS = ("torques", "velocities", "torque_rates", "time_history", "tool_speed", "task_error", "clearance", "tool_path", "force")
+PLOTS = (
+    "torques",
+    "velocities",
+    "torque_rates",
+    "time_history",
+    "tool_speed",
+    "task_error",
+    "clearance",
+    "tool_path",
+    "force",
+)
 
 
 @pytest.mark.slow

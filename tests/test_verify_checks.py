@@ -21,6 +21,7 @@ from tcmpc.verify.frozen_joints import check_frozen_joints
 from tcmpc.verify.joint_limits import check_joint_limits
 from tcmpc.verify.rest import check_rest
 from tcmpc.verify.task_error import check_task_error
+from tcmpc.verify.tool_speed import check_tool_speed
 from tcmpc.verify.torque import check_torque
 from tcmpc.verify.torque_consistency import check_torque_consistency
 from tcmpc.verify.transition_force import check_transition_force
@@ -242,3 +243,22 @@ def test_rest_at_a_stop(built_nonsmooth):
 
     failure = only_failure(check_rest(check_context(cell, tampered(tr, qd=moving))), "rest at a stop")
     assert failure.s == stop
+
+
+def test_tool_speed(smooth):
+    cell, tr = smooth
+    target = cell.task.task.path[1].speed.target
+    result = check_tool_speed(check_context(cell, tr))
+    assert_passes(result)
+    on_board = np.flatnonzero(tr.segment == 1)
+    k = int(on_board[len(on_board) // 2])
+    faster = check_tool_speed(check_context(cell, tampered(tr, qd=lambda a: a.__setitem__(k, 1.5 * a[k]))))
+    failure = only_failure(faster, "tool speed target of segment 2")
+    assert failure.time == tr.t[k] and failure.s == tr.s[k] and failure.value > target * 1.01
+
+    def slower(a):
+        a[on_board] *= 0.95
+
+    short = check_tool_speed(check_context(cell, tampered(tr, qd=slower)))
+    failure = only_failure(short, f"speed target {target:g} m/s of segment 2 held within 1 %")
+    assert failure.value > 0.1 and tr.segment[np.searchsorted(tr.t, failure.time)] == 1

@@ -54,6 +54,8 @@ def explanation(context: LintContext) -> dict[str, Any]:
                 "contact": segment.contact,
                 "force_max": peak,
                 "stop": bool(segment.stop),
+                "speed_max": None if segment.speed is None else segment.speed.max,
+                "speed_target": None if segment.speed is None else segment.speed.target,
             }
         )
     out["segments"] = segments
@@ -113,9 +115,11 @@ def render(facts: dict[str, Any]) -> str:
         contact = f"contact {seg['contact']}" if seg["contact"] else "free"
         force = f", force up to {seg['force_max']:g} N" if seg["force_max"] else ""
         stop = ", stop at end" if seg["stop"] else ""
+        speed = f", speed target {seg['speed_target']:g} m/s" if seg.get("speed_target") is not None else ""
+        speed += f", speed max {seg['speed_max']:g} m/s" if seg.get("speed_max") is not None else ""
         out.append(
             f"  {seg['index']}. {seg['kind']:<6} s {seg['s_start']:.4f} .. {seg['s_end']:.4f} m "
-            f"({seg['length']:.4f} m), {contact}{force}{stop}"
+            f"({seg['length']:.4f} m), {contact}{force}{speed}{stop}"
         )
     out.append("transition points:")
     if facts["transitions"] is None:

@@ -74,14 +74,13 @@ def target_fractions(ctx: CheckContext, speed: np.ndarray) -> dict[int, float]:
 
 
 def _short_of_target(ctx: CheckContext, speed: np.ndarray, segment: int, target: float, fraction: float) -> Failure:
-    """The failure of a target held over too little of its segment: the fraction of its length not held, placed at
-    the sample on the segment farthest from the target."""
+    """The failure of a target held over too little of its segment: the fraction of its length not held (against
+    1 - TARGET_FRACTION), placed at the sample on the segment farthest from the target."""
     tr = ctx.trajectory
     rows = np.flatnonzero(tr.segment == segment)
     k = int(rows[np.argmax(np.abs(speed[rows] - target))])
     return Failure(
-        f"speed target {target:g} m/s of segment {segment + 1} held within {100 * TARGET_BAND:g} % (farthest from it: "
-        f"{speed[k]:.4g} m/s)",
+        f"speed target {target:g} m/s of segment {segment + 1} held within {100 * TARGET_BAND:g} %",
         tr.t[k],
         tr.s[k],
         "fraction of the segment not held",

@@ -9,6 +9,7 @@ from __future__ import annotations
 from . import (
     bad_geometry,
     corner_needs_stop,
+    curvature_jump,
     degenerate_segment,
     duplicate_name,
     force_jump,
@@ -50,6 +51,7 @@ _MODULES = [
     force_jump,
     transition_force,
     transition_tangent,
+    curvature_jump,
 ]
 
 RULES = [m.check for m in _MODULES]
