@@ -32,6 +32,7 @@ from tcmpc.task.model import OUTPUT_FORMATS, Task
 from tcmpc.timelaw.law import TimedTask, time_task
 from tcmpc.timelaw.piece import MAX_FILTER_WIDTH
 from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.timelaw.speed import held_targets
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
 from tcmpc.verify.folder import verify_folder
@@ -407,6 +408,11 @@ def build(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
+    for held in held_targets(cell.task, cell.robot, trajectory.s, trajectory.segment, trajectory.q, trajectory.qd):
+        log(
+            f"speed target {held.target:g} m/s held within 1 % over {100 * held.fraction:.1f} % of segment "
+            f"{held.segment + 1}"
+        )
     written = _write_folder(
         cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )

@@ -6,9 +6,9 @@ slowing down until the step fits into one output period. The rule solves the inv
 (seeded from q_init) and reports the fastest crossing whose torque step over one period (1 / output.rate) stays
 within the torque-rate limits the task sets (`robot.limits.joints.<J>.torque_rate`: the limits the certificate
 checks; a built-in model's own figures are assumptions, see docs/task-format.md), when a speed bound on the two
-segments (`speed.max` or `speed.target`) does not already keep the crossing slower. It is a warning: the plan is still built (the time law does not slow
-down there by itself; the tool crosses at the speed the task's bounds allow). Fix it with a `speed: {max: V}` on
-the segments around the junction, a spline between them, or a stop.
+segments (`speed.max` or `speed.target`) does not already keep the crossing slower. It is a warning: the plan is
+still built (the time law does not slow down there by itself; the tool crosses at the speed the task's bounds
+allow). Fix it with a `speed: {max: V}` on the segments around the junction, a spline between them, or a stop.
 
 Warns (with `robot.limits.joints: {A2: {torque_rate: 1000}}`: a quarter circle of 0.25 m radius meeting a line,
 crossed as fast as the limits allow):
