@@ -328,3 +328,25 @@ def test_a_shape_given_as_a_number_names_the_expected_form(shape, form):
 def test_an_unconvertible_version_gets_its_own_diagnostic_only():
     d = only("tcmpc: !!int 0x\nrobot: {model: kuka_lwr4}\n")
     assert (d.code, d.line, d.column) == ("TC002", 1, 8) and "is not an integer" in d.message
+
+
+@pytest.mark.parametrize(
+    ("speed", "says"),
+    [
+        ("{target: 0}", "out of range"),
+        ("{max: -0.1}", "out of range"),
+        ("{max: 11}", "out of range"),
+        ("{max: 0.5, target: 0.1}", "only one of"),
+        ("{}", "one of"),
+    ],
+)
+def test_a_segment_speed_is_one_positive_max_or_target(speed, says):
+    text = MINIMAL.replace("- line: {to: [0.6, 0, 0.5]}", f"- {{line: {{to: [0.6, 0, 0.5]}}, speed: {speed}}}")
+    _, diagnostics = parse_task(text, "m.yaml")
+    assert [d.code for d in diagnostics] == ["TC002"] and says in diagnostics[0].message
+
+
+def test_a_segment_speed_loads_in_metres_per_second():
+    text = MINIMAL.replace("- line: {to: [0.6, 0, 0.5]}", "- {line: {to: [0.6, 0, 0.5]}, speed: {target: 0.1}}")
+    task, diagnostics = parse_task(text, "m.yaml")
+    assert diagnostics == [] and task.task.path[0].speed.target == 0.1 and task.task.path[0].speed.max is None
