@@ -16,6 +16,10 @@ from .coefficients import PathDynamics
 from .reference import TimeLawInfeasible
 from .speed import HELD_FRACTION, HOLD_BAND, binding_limit, held_targets, speed_limits, tip_speeds
 
+#: Below this tip speed per unit of lambda-dot [m/rad] a joint path moves in the null space: the tip stands still
+#: (lambda is the joint-space arc length, |q'| = 1), and no target applies there.
+SELF_MOTION_GAIN = 1e-6
+
 
 class SpeedTargetUnreachable(TimeLawInfeasible):
     """A segment's speed target cannot be held within the limits: where [m] and which limit stops it."""
@@ -47,13 +51,16 @@ def check_target_profile(
         if len(on) < 2:
             continue
         gain = tip_speeds(robot, robot.q_full(q[on]), robot.v_full(dynamics.q_prime[on]))
-        x = (target / np.maximum(gain, 1e-12)) ** 2
+        if np.all(gain <= SELF_MOTION_GAIN):
+            continue  # a motion in the null space: the tip stands still, there is no speed to hold
+        x = (target / np.maximum(gain, SELF_MOTION_GAIN)) ** 2
         u = 0.5 * np.gradient(x, dynamics.lam[on])
         tau = dynamics.A[on] * u[:, None] + dynamics.B[on] * x[:, None] + dynamics.C[on]
         torque_ratio = np.abs(tau) / dynamics.tau_max[on]
         velocity, _ = limits.along(segments[on])
         velocity_ratio = np.abs(dynamics.q_prime[on]) * np.sqrt(x)[:, None] / limits.time_law_velocity(velocity)
-        over = np.flatnonzero(np.maximum(torque_ratio.max(axis=1), velocity_ratio.max(axis=1)) > 1.0)
+        worst = np.maximum(torque_ratio.max(axis=1), velocity_ratio.max(axis=1))
+        over = np.flatnonzero((worst > 1.0) & (gain > SELF_MOTION_GAIN))
         if len(over):
             i = int(over[0])
             name, _ = binding_limit(velocity_ratio[i], torque_ratio[i], robot.joint_names, robot.active_index)
