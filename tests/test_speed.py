@@ -109,3 +109,35 @@ def test_a_target_too_fast_to_reach_and_leave_on_a_short_segment_is_reported(tmp
         time_task(cell, plan)
     assert info.value.segment == 1
     assert f"held within {100 * HOLD_BAND:g} % over" in str(info.value)
+
+
+def test_a_motion_in_the_null_space_has_no_speed_to_hold_and_a_tip_motion_does(lwr, smooth_task):
+    # Holding the target needs more torque than the limits give (C above tau_max) at every point: only a joint path
+    # that moves the tip is held to it; a self-motion (q' in the null space of the tip's Jacobian) is not.
+    import pinocchio as pin
+
+    from tcmpc.model.limits import path_limits
+    from tcmpc.timelaw.coefficients import PathDynamics
+    from tcmpc.timelaw.targets import check_target_profile
+
+    n = 5
+    q = np.tile(lwr.to_model_units((-17.57, -12.77, -16.05, 83.3, -5.78, -62.14)), (n, 1))
+    model, data = lwr.full_model, lwr.full_model.createData()
+    J = pin.computeFrameJacobian(model, data, lwr.q_full(q[0]), lwr.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+    _, _, vt = np.linalg.svd(J[:, lwr.active_index])
+    lam = np.linspace(0.0, 0.01, n)
+    nv = model.nv
+    segments = np.ones(n, dtype=int)
+    s = np.full(n, 0.5)
+    limits = path_limits(smooth_task, lwr)
+
+    def dynamics(direction: np.ndarray) -> PathDynamics:
+        zero = np.zeros((n, nv))
+        return PathDynamics(
+            lam, zero, zero, np.full((n, nv), 2.0), np.ones((n, nv)), np.full(n, np.inf), np.tile(direction, (n, 1))
+        )
+
+    check_target_profile(smooth_task, lwr, limits, dynamics(vt[-1]), segments, s, q)  # the null space: nothing
+    with pytest.raises(SpeedTargetUnreachable) as info:
+        check_target_profile(smooth_task, lwr, limits, dynamics(vt[0]), segments, s, q)
+    assert info.value.segment == 1 and info.value.limit.endswith("torque")
