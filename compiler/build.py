@@ -27,6 +27,7 @@ from tcmpc.model.workcell import NoStartConfiguration, Workcell, build_workcell
 from tcmpc.options import RATE, SEED, TIME_LIMIT, check_option
 from tcmpc.plan.driver import TaskPlan, plan_task
 from tcmpc.plan.registry import default_method
+from tcmpc.summary import summary_lines
 from tcmpc.task.diagnostics import Diagnostic, has_errors
 from tcmpc.task.model import OUTPUT_FORMATS, Task
 from tcmpc.timelaw.law import TimedTask, time_task
@@ -407,6 +408,8 @@ def build(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
+    for line in summary_lines(timed, certificate, cell.scene.clearance):
+        log(line)
     written = _write_folder(
         cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )

@@ -328,12 +328,56 @@ _NEXT_STAGE = {
 }
 
 
-class _Reporter:
-    """What a build tells its user: plain lines, and on a terminal a live status line under them."""
+#: Least time between two progress lines on a stream that is not a terminal [s] (a subproblem's first always shows).
+PROGRESS_INTERVAL = 1.0
 
-    def __init__(self, quiet: bool) -> None:
+
+def _progress_text(leaf: int, leaves: int, vertices: int, elapsed: float, subproblem: int, subproblems: int) -> str:
+    return (
+        f"planning subproblem {subproblem + 1}/{subproblems}: leaf {leaf + 1}/{leaves} reached, "
+        f"{vertices} vertices, {elapsed:.1f} s"
+    )
+
+
+class _ProgressLines:
+    """The planner's progress as plain lines on stderr, one a PROGRESS_INTERVAL at most (`--progress` without a
+    terminal). It only writes: the plan does not depend on it."""
+
+    def __init__(self) -> None:
+        self.shown_at = -float("inf")
+        self.subproblem = -1
+
+    def __call__(self, leaf: int, leaves: int, vertices: int, elapsed: float, subproblem: int, subproblems: int):
+        now = time.monotonic()
+        if subproblem == self.subproblem and now - self.shown_at < PROGRESS_INTERVAL:
+            return
+        self.shown_at, self.subproblem = now, subproblem
+        click.echo(_progress_text(leaf, leaves, vertices, elapsed, subproblem, subproblems), err=True)
+
+
+def _show_progress(flag: bool | None) -> bool:
+    """--progress / --no-progress, else progress only when stderr is a terminal."""
+    return sys.stderr.isatty() if flag is None else flag
+
+
+def _progress_option():
+    return click.option(
+        "--progress/--no-progress",
+        default=None,
+        help="Show the planner's progress on stderr (leaf reached of total, vertices, elapsed) (default: only when "
+        "stderr is a terminal).",
+    )
+
+
+class _Reporter:
+    """What a build tells its user: plain lines, and on a terminal a live status line under them; the planner's
+    progress in that status line, or as lines of their own (`show_progress` without a terminal)."""
+
+    def __init__(self, quiet: bool, show_progress: bool = False) -> None:
         self.quiet = quiet
         self.status = None
+        self.show_progress = show_progress
+        self.lines = _ProgressLines() if show_progress and not sys.stderr.isatty() else None
         if not quiet and sys.stderr.isatty():
             from rich.console import Console
 
@@ -355,11 +399,12 @@ class _Reporter:
     def progress(
         self, leaf: int, leaves: int, vertices: int, elapsed: float, subproblem: int, subproblems: int
     ) -> None:
-        if self.status is not None:
-            self.status.update(
-                f"planning subproblem {subproblem + 1}/{subproblems}: leaf {leaf + 1}/{leaves}, "
-                f"{vertices} vertices, {elapsed:.1f} s"
-            )
+        if not self.show_progress:
+            return
+        if self.lines is not None:
+            self.lines(leaf, leaves, vertices, elapsed, subproblem, subproblems)
+        elif self.status is not None:
+            self.status.update(_progress_text(leaf, leaves, vertices, elapsed, subproblem, subproblems))
 
     def stop(self) -> None:
         if self.status is not None:
@@ -434,6 +479,7 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     help="With several tasks: build every task, also those whose plan folder in DIR is up to date (DIR/.tcmpc-cache).",
 )
 @click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
+@_progress_option()
 def build(
     tasks: tuple[str, ...],
     out: str,
@@ -447,6 +493,7 @@ def build(
     scheduler: str | None,
     no_cache: bool,
     quiet: bool,
+    progress: bool | None,
 ) -> None:
     """Compile a task file into a plan folder: trajectory.csv, an FMU, a Modelica table, C arrays, plots, plan.json.
 
@@ -461,16 +508,16 @@ def build(
     if len(tasks) > 1 or Path(tasks[0]).is_dir():
         _build_many(tasks, Path(out), options, jobs, not no_cache, quiet, scheduler)
         return
-    _build_one(tasks[0], out, options, quiet)
+    _build_one(tasks[0], out, options, quiet, _show_progress(progress) and not quiet)
 
 
-def _build_one(task: str, out: str, options, quiet: bool) -> None:
-    """One task into the plan folder `out`, telling its stages as they end."""
+def _build_one(task: str, out: str, options, quiet: bool, show_progress: bool) -> None:
+    """One task into the plan folder `out`, telling its stages as they end (and the planner's progress)."""
     from tcmpc.build import CertificateFailed, LintFailed
     from tcmpc.build import build as run_build
 
     ctx = click.get_current_context()
-    reporter = _Reporter(quiet)
+    reporter = _Reporter(quiet, show_progress)
     try:
         result = run_build(task, out, **options.keywords(), log=reporter.log, progress=reporter.progress)
     except LintFailed as exc:
@@ -612,7 +659,8 @@ def _linted_task(path: str, ignore: frozenset[str] = frozenset()):
     "obstacles, kinematic otherwise and for cyclic tasks).",
 )
 @_time_limit_option()
-def plan(task: str, seed: int | None, method: str | None, time_limit: float | None) -> None:
+@_progress_option()
+def plan(task: str, seed: int | None, method: str | None, time_limit: float | None, progress: bool | None) -> None:
     """Run the planner alone and report what it found: per subproblem its tree, rejections and stops.
 
     A cyclic task must bring the joints back to their start: a plan that misses it by more than the certificate's
@@ -625,7 +673,8 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
 
     loaded = _linted_task(task)
     cell = build_workcell(loaded)
-    result = plan_task(cell, seed, method=method, time_limit=time_limit)
+    shown = _ProgressLines() if _show_progress(progress) else None
+    result = plan_task(cell, seed, method=method, time_limit=time_limit, progress=shown)
     for sub, r in zip(cell.subproblems, result.results):
         click.echo(
             f"subproblem {sub.index + 1} (s {sub.s_start:.4f} .. {sub.s_end:.4f} m): {r.status.value}, "

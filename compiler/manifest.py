@@ -12,6 +12,7 @@ from tcmpc.model.limits import limits_record
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
 from tcmpc.plan.result import describe_rejections
+from tcmpc.summary import stops_record
 from tcmpc.timelaw.law import TimedTask
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate
@@ -112,6 +113,7 @@ def manifest(
             "force_rate": task.time_law.force_rate,
             "notes": list(timed.notes),
         },
+        "stops": stops_record(timed),
         "subproblems": subproblems,
         "certificate": certificate.as_dict(),
         "columns": [{"name": c.name, "unit": c.unit, "description": c.description} for c in columns],

@@ -47,6 +47,7 @@ LAYER_OF = {
     "tcmpc.cache": "build",
     "tcmpc.cluster": "build",
     "tcmpc.manifest": "build",
+    "tcmpc.summary": "build",
     "tcmpc.cli": "cli",
     "tcmpc.__main__": "cli",
 }

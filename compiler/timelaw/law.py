@@ -35,6 +35,7 @@ from .piece import (
 )
 from .reference import TimeLawInfeasible
 from .sampling import periods
+from .stops import Stop, StopReason, before_piece, between_pieces, inside
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,8 @@ class TimedTask:
     rate: float
     subproblems: tuple[SubproblemTiming, ...]
     notes: tuple[str, ...] = field(default=())
+    #: The rests inside the trajectory (not at its first or last sample), each with why it is there.
+    stops: tuple[Stop, ...] = field(default=())
 
     @property
     def period(self) -> float:
@@ -116,6 +119,7 @@ class _TimedSubproblem:
     timing: SubproblemTiming
     notes: tuple[str, ...]
     lag: float
+    stops: tuple[Stop, ...] = ()
 
 
 def _piece_label(sub: Subproblem, k: int, pieces: int) -> str:
@@ -125,6 +129,23 @@ def _piece_label(sub: Subproblem, k: int, pieces: int) -> str:
 def _clock(parts: list[TrajectoryPart], period: float) -> float:
     """When the last of the parts ends [s]."""
     return sum((len(p.t) - 1) * period for p in parts)
+
+
+def _rest_began(parts: list[TrajectoryPart], period: float) -> float:
+    """When the robot came to the rest the parts end in [s]: the end of the last part that moves."""
+    moving = [k for k, p in enumerate(parts) if not p.rest.all()]
+    return _clock(parts[: moving[-1] + 1], period) if moving else 0.0
+
+
+def _stop_reason(sub: Subproblem, pieces: Pieces, k: int, waits: bool) -> StopReason:
+    """Why the robot rests before piece k of `sub` (`waits`: the time law waits there for moving obstacles)."""
+    if waits:
+        return StopReason.WAIT
+    before, dwell = before_piece(pieces, k)
+    if before is None:
+        return StopReason.TASK_START if sub.index == 0 else StopReason.STOP
+    assert isinstance(pieces[k], JointPath)
+    return between_pieces(before, pieces[k], dwell)
 
 
 def _prepared_pieces(
@@ -227,6 +248,7 @@ def _time_subproblem(
     period = law.period
     timings: list[PieceTiming] = []
     notes: list[str] = []
+    stops: list[Stop] = []
     for k, piece in enumerate(pieces):
         if isinstance(piece, Dwell):
             if not cell.scene.moving:  # with moving obstacles the next piece's wait replaces the planner's
@@ -237,6 +259,10 @@ def _time_subproblem(
         label = _piece_label(sub, k, len(pieces))
         request = PieceRequest(sub, piece, label, ready, target.width(ready), _clock(parts, period), dwell_after)
         part, timing, delay = time_piece(cell, request, law)
+        s0 = float(piece.s(np.array([0.0]))[0])
+        segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
+        reason = _stop_reason(sub, pieces, k, delay >= period / 2)
+        stops.append(Stop(_rest_began(parts, period), s0, segment, reason))
         if delay >= period / 2:
             parts = [*parts, _wait_before(cell, sub, piece, delay, period)]
             notes.append(f"{label}: waits {delay:.3f} s at rest for the moving obstacles")
@@ -249,7 +275,7 @@ def _time_subproblem(
             notes.append(f"{label}: the smoothed law failed ({timing.status}); toppra's time-optimal law is used")
     duration, time_optimal = sum(p.duration for p in timings), sum(p.time_optimal for p in timings)
     subproblem = SubproblemTiming(sub.index, sub.s_start, sub.s_end, duration, time_optimal, tuple(timings))
-    return _TimedSubproblem(parts, subproblem, tuple(notes), lag)
+    return _TimedSubproblem(parts, subproblem, tuple(notes), lag, tuple(stops))
 
 
 def _force_change(
@@ -268,9 +294,10 @@ def _force_change(
 
 
 def _end(
-    cell: Workcell, q_end: np.ndarray, period: float, parts: list[TrajectoryPart], lag: float
+    cell: Workcell, q_end: np.ndarray, period: float, parts: list[TrajectoryPart], lag: float, stops: list[Stop]
 ) -> list[TrajectoryPart]:
-    """The parts followed by the force release at the task's end and the retract move [rad, s]."""
+    """The parts followed by the force release at the task's end and the retract move [rad, s] (the rest before a
+    retract is appended to `stops`)."""
     task, last = cell.task, cell.subproblems[-1]
     end_force, _ = _forces_at_end(cell, last)
     if np.any(end_force):
@@ -279,6 +306,7 @@ def _end(
         parts = _followed_by(parts, lag, release)
     if task.task.retract is not None:
         q_home = cell.robot.to_model_units(task.task.retract.q)
+        stops.append(Stop(_rest_began(parts, period), last.s_end, last.last, StopReason.TASK_END))
         retract = joint_move(cell, q_end, q_home, task.task.retract, period, "retract", s=last.s_end, segment=last.last)
         parts = [*parts, retract]
     return parts
@@ -326,15 +354,18 @@ def time_task(
     parts = _start(cell, paths[0].q[0], period)
     timings: list[SubproblemTiming] = []
     notes: list[str] = []
+    stops: list[Stop] = []
     lag = 0.0
     for (sub, pieces), path in zip(split, paths):
         subproblem = _time_subproblem(cell, sub, pieces, prepared, target, law, parts, lag)
         parts, lag = subproblem.parts, subproblem.lag
         timings.append(subproblem.timing)
         notes += subproblem.notes
+        stops += subproblem.stops
         if sub is not cell.subproblems[-1]:
             change = _force_change(cell, sub, path.q[-1], period, lag)
             if change is not None:
                 parts, lag = _followed_by(parts, lag, change), 0.0
-    parts = _end(cell, paths[-1].q[-1], period, parts, lag)
-    return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes))
+    parts = _end(cell, paths[-1].q[-1], period, parts, lag, stops)
+    duration = _clock(parts, period)
+    return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes), inside(stops, duration, period))

@@ -29,12 +29,15 @@ from .frozen_joints import check_frozen_joints
 from .jerk import check_jerk
 from .joint_limits import check_joint_limits
 from .rest import check_rest
+from .rests import Rest, rests_inside
 from .result import CertificateUnsupported, CheckResult, Failure
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
+from .tool_tilt import tool_tilt
 from .torque import check_torque
 from .torque_consistency import check_torque_consistency
+from .torque_rate import NAME as TORQUE_RATE
 from .torque_rate import check_torque_rate
 from .transition_force import check_transition_force
 from .velocity import check_velocity
@@ -102,6 +105,14 @@ class Certificate:
     closure: float | None = None
     checks: tuple[str, ...] = field(default=())
     results: tuple[CheckResult, ...] = field(default=(), compare=False)
+    #: Per obstacle, the smallest margin above the clearance required [m] and the robot body nearest it.
+    clearance_by_obstacle: dict[str, Extreme] = field(default_factory=dict)
+    #: The largest |torque rate| / limit over the joints the task limits it on (None where it limits none).
+    torque_rate_ratio_max: Extreme | None = None
+    #: The tool's largest tilt from its contact surface's inward normal on contact segments [rad] (None: no contact).
+    tool_tilt_max: Extreme | None = None
+    #: The rests inside the trajectory (between its first and last samples), from the joint velocities.
+    rests: tuple[Rest, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -120,6 +131,12 @@ class Certificate:
         }
         if self.closure is not None:
             out["closure"] = self.closure
+        out["clearance_by_obstacle"] = {k: v.as_dict() for k, v in self.clearance_by_obstacle.items()}
+        out["torque_rate_ratio_max"] = (
+            None if self.torque_rate_ratio_max is None else self.torque_rate_ratio_max.as_dict()
+        )
+        out["tool_tilt_max"] = None if self.tool_tilt_max is None else self.tool_tilt_max.as_dict()
+        out["rests"] = [r.as_dict() for r in self.rests]
         return out
 
 
@@ -135,6 +152,19 @@ def _per_joint(ctx: CheckContext, ratio: np.ndarray) -> dict[str, Extreme]:
         k = int(np.argmax(ratio[:, j]))
         out[name] = Extreme(float(ratio[k, j]), float(tr.t[k]), float(tr.s[k]))
     return out
+
+
+def _largest(result: CheckResult | None) -> Extreme | None:
+    return None if result is None else Extreme(result.worst, result.where.time, result.where.s, result.where.subject)
+
+
+def _largest_tilt(ctx: CheckContext) -> Extreme | None:
+    tilt = tool_tilt(ctx.robot, ctx.scene, ctx.task, ctx.trajectory)
+    if np.all(np.isnan(tilt)):
+        return None
+    k = int(np.nanargmax(tilt))
+    tr = ctx.trajectory
+    return Extreme(float(tilt[k]), float(tr.t[k]), float(tr.s[k]), ctx.task.task.path[int(tr.segment[k])].contact or "")
 
 
 def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
@@ -153,6 +183,10 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
         closure.worst if closure is not None else None,
         tuple(r.name for r in results),
         results,
+        {name: Extreme(value, where.time, where.s, where.subject) for name, value, where in clearance.by_subject},
+        _largest(by_check.get(TORQUE_RATE)),
+        _largest_tilt(ctx),
+        rests_inside(trajectory),
     )
 
 

@@ -107,8 +107,11 @@ class Clearance:
     def _place(obj, M: pin.SE3) -> None:
         obj.setTransform(fcl.Transform(M.rotation, M.translation))
 
-    def worst(self, q: np.ndarray, t: float, segment: int) -> tuple[float, str]:
-        """The smallest margin (distance minus the distance required) at q and time t [m], and its pair."""
+    def worst(
+        self, q: np.ndarray, t: float, segment: int, per_obstacle: dict[str, tuple[float, str]] | None = None
+    ) -> tuple[float, str]:
+        """The smallest margin (distance minus the distance required) at q and time t [m], and its pair; with
+        `per_obstacle`, each obstacle's smallest margin and body so far are updated in it as well."""
         pin.forwardKinematics(self.model, self.data, q)
         for joint, placement, obj in self.bodies:
             self._place(obj, self.data.oMi[joint] * placement)
@@ -133,6 +136,8 @@ class Clearance:
                     )
                 if d - required < best:
                     best, where = d - required, label
+                if per_obstacle is not None and d - required < per_obstacle.get(obstacle.name, (math.inf, ""))[0]:
+                    per_obstacle[obstacle.name] = (d - required, label.split(" / ")[0])
         for i, j in self.self_pairs:
             d = self._distance(self.bodies[i][2], self.bodies[j][2])
             if d < best:
@@ -161,6 +166,8 @@ def check_clearance(ctx: CheckContext) -> CheckResult:
     max_speed = max((o.max_speed(o.bounding_radius()) for o in scene.obstacles), default=0.0)
     step = min(scene.clearance, 0.01) if scene.clearance > 0 else 0.005
     failures = []
+    per_obstacle: dict[str, tuple[float, str]] = {}
+    nearest: dict[str, Where] = {}
     for k in range(n):
         subdivide = 1
         if k + 1 < n:
@@ -177,9 +184,14 @@ def check_clearance(ctx: CheckContext) -> CheckResult:
             a = i / subdivide
             q = q_active[k] if i == 0 else q_active[k] + a * (q_active[k + 1] - q_active[k])
             t = tr.t[k] + a * tr.period
-            margin, pair = clearance.worst(q, float(t), int(tr.segment[k]))
+            before = dict(per_obstacle)
+            margin, pair = clearance.worst(q, float(t), int(tr.segment[k]), per_obstacle)
             if margin < best:
                 best, where = margin, Where(float(t), float(tr.s[k]), pair)
+            for name, (value, body) in per_obstacle.items():
+                if before.get(name) != (value, body):
+                    nearest[name] = Where(float(t), float(tr.s[k]), body)
     if exceeds(-best, DISTANCE_TOLERANCE):
         failures.insert(0, Failure("clearance", where.time, where.s, where.subject, -best, 0.0, " m short"))
-    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures), Bound.AT_LEAST)
+    by_obstacle = tuple((name, per_obstacle[name][0] + 0.0, nearest[name]) for name in sorted(per_obstacle))
+    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures), Bound.AT_LEAST, by_obstacle)

@@ -51,8 +51,8 @@ class Bound(Enum):
 @dataclass(frozen=True)
 class CheckResult:
     """The outcome of one check: `name` as listed in plan.json's checks, the worst value found over the whole
-    trajectory and where, the limit it is held to (in `unit`; `bound` says on which side), and the failures (none
-    when it passed)."""
+    trajectory and where, the limit it is held to (in `unit`; `bound` says on which side), the failures (none
+    when it passed) and, for some checks, the worst value per subject."""
 
     name: str
     worst: float
@@ -61,6 +61,8 @@ class CheckResult:
     unit: str
     failures: tuple[Failure, ...] = ()
     bound: Bound = Bound.AT_MOST
+    #: The worst value per subject where a check reports them (the clearance: per obstacle, with its nearest body).
+    by_subject: tuple[tuple[str, float, Where], ...] = ()
 
     @property
     def passed(self) -> bool:
