@@ -267,10 +267,13 @@ def replace_folder(built: Path, target: Path) -> None:
 # --- the stages --------------------------------------------------------------------------------------------------
 
 
-def _linted(task_path: str | Path) -> Task:
+def _linted(task_path: str | Path, log: Log) -> Task:
+    """The task of a file without lint errors; its warnings are logged."""
     task, diagnostics = lint_file(str(task_path))
     if task is None or has_errors(diagnostics):
         raise LintFailed(diagnostics, task.source.text if task is not None else _read_text(Path(task_path)))
+    for d in diagnostics:
+        log(str(d))
     return task
 
 
@@ -370,7 +373,7 @@ def build(
     check_option("--time-limit", time_limit, TIME_LIMIT)
     check_option("--rate", rate, RATE)
     check_target(out, force)
-    task = _linted(task_path)
+    task = _linted(task_path, log)
     formats = _chosen_formats(formats, task)
     check_rate(rate or task.output.rate, "--rate" if rate else "output.rate")
     _check_writable(out)

@@ -639,6 +639,7 @@ def _linted_task(path: str, ignore: frozenset[str] = frozenset()):
         _show_diagnostics(errors or diagnostics, loaded.source.text if loaded else _read(path))
         click.echo(f"tcmpc: {len(errors or diagnostics)} lint error(s) in {path}", err=True)
         click.get_current_context().exit(ExitCode.LINT)
+    _show_diagnostics([d for d in diagnostics if d.severity != "error"], loaded.source.text)
     return loaded
 
 

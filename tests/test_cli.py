@@ -172,23 +172,24 @@ def test_ik_refuses_an_s_off_the_path():
 # --- no traceback: tcmpc's own errors, Ctrl-C, internal errors -------------------------------------------------------
 
 
-def base_in_box(tmp_path):
-    """The minimal task without q_init, its robot base inside a crate: no start configuration exists."""
+def shoulder_in_box(tmp_path):
+    """The minimal task without q_init, its robot's shoulder inside a crate (the base just below it, which is
+    lint's TC207): no start configuration exists."""
     return task_variant(
         TASKS / "good_minimal.yaml",
         tmp_path,
         {
             "  q_init: [-17.57, -12.77, -16.05, 83.3, -5.78, -62.14]\n": "",
-            "  obstacles:\n": "  obstacles:\n    - {name: crate, box: [0.5, 0.5, 0.5], pose: {xyz: [0, 0, 0.2]}}\n",
+            "  obstacles:\n": "  obstacles:\n    - {name: crate, box: [0.5, 0.5, 0.5], pose: {xyz: [0, 0, 0.45]}}\n",
         },
-        "base_in_box.yaml",
+        "shoulder_in_box.yaml",
     )
 
 
 @pytest.mark.parametrize("command", ["plan", "ik"])
-def test_a_base_inside_an_obstacle_exits_3_without_a_traceback(tmp_path, command):
+def test_a_shoulder_inside_an_obstacle_exits_3_without_a_traceback(tmp_path, command):
     done = subprocess.run(
-        [sys.executable, "-m", "tcmpc", command, str(base_in_box(tmp_path))],
+        [sys.executable, "-m", "tcmpc", command, str(shoulder_in_box(tmp_path))],
         capture_output=True,
         text=True,
         env={**os.environ, "PYTHONWARNINGS": "ignore"},

@@ -31,7 +31,7 @@ def test_bad_task_fires_its_code_at_the_node_at_fault(path):
     assert {(d.code, d.line, d.column) for d in diagnostics} == expected(path)
     assert path.stem.split("_")[0] in {d.code for d in diagnostics}
     for d in diagnostics:
-        assert d.message and d.severity == "error"
+        assert d.message and d.severity == CODES[d.code].severity
 
 
 def test_every_code_has_a_bad_task():

@@ -35,6 +35,18 @@ _ALL = [
     Code(
         "TC204", "unknown-obstacle", "a surface names an obstacle that does not exist, or a segment an unknown surface"
     ),
+    Code(
+        "TC205",
+        "rest-point-swept",
+        "a moving obstacle passes within the clearance of a point where the robot rests, in a time window",
+        "warning",
+    ),
+    Code(
+        "TC206",
+        "rest-point-blocked",
+        "a moving obstacle covers the task's start at t = 0, or its end or a stop when its motion ends",
+    ),
+    Code("TC207", "base-in-obstacle", "the robot's base is inside an obstacle"),
     Code("TC301", "degenerate-segment", "zero-length segment, arc whose end is not on its circle, ambiguous arc"),
     Code("TC302", "corner-needs-stop", "tangent discontinuity at a junction that has no stop"),
     Code("TC303", "unreachable", "a path point the robot cannot reach"),

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from . import (
     bad_geometry,
+    base_in_obstacle,
     corner_needs_stop,
     degenerate_segment,
     duplicate_name,
@@ -21,6 +22,8 @@ from . import (
     pulling_force,
     q_init_limits,
     q_init_mismatch,
+    rest_point_blocked,
+    rest_point_swept,
     transition_force,
     transition_tangent,
     unknown_joint,
@@ -44,6 +47,9 @@ _MODULES = [
     unreachable,
     off_surface,
     path_in_obstacle,
+    rest_point_swept,
+    rest_point_blocked,
+    base_in_obstacle,
     open_cycle,
     force_without_contact,
     pulling_force,
