@@ -48,3 +48,8 @@ def covering_windows(obstacle: SceneObstacle, point: np.ndarray, distance: float
         windows.append((float(times[first]), math.inf if k == len(times) - 1 else float(times[k])))
         k += 1
     return tuple(windows)
+
+
+def window_text(first: float, last: float) -> str:
+    """A window of covering_windows in words."""
+    return f"from t = {first:.2f} s on" if math.isinf(last) else f"from t = {first:.2f} to {last:.2f} s"

@@ -20,6 +20,7 @@ from .budget import Budget, Deadline
 from .problem import Problem, build_problem
 from .refine import refine, refine_across
 from .registry import METHODS, PlanRequest, cannot_close_cycle, default_method, planner, subproblem_planner
+from .rest_blocked import rest_blocked_note
 from .result import PlanResult
 from .search import Progress
 
@@ -119,6 +120,9 @@ def plan(cell: Workcell, options: PlanOptions) -> TaskPlan:
                 _subproblem_progress(options.progress, sub.index, count),
             )
             result = refine(problem, chosen.search(request, rng), chosen.refinements, deadline)
+        note = rest_blocked_note(cell, sub, result)
+        if note is not None:
+            result = replace(result, message=f"{result.message}; {note}")
         results.append(result)
         problems.append(problem)
         if not result.ok:

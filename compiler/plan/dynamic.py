@@ -28,6 +28,7 @@ from .checks import Rejection, SampleChecker
 from .edges import Edge, MotionKind, SecondOrderEdge
 from .motion import loop_closure, self_motion_edge, wait_edge
 from .problem import Problem
+from .rest_blocked import CANNOT_BRAKE
 from .result import PlannedPath, PlanResult
 from .search import GROWN, REJECTED, Frontier, Goals, Progress, Step, choose_leaf, grow, joint_weights
 from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
@@ -337,7 +338,7 @@ class DynamicSearch:
         g = int(problem.leaf_index[leaf])
         sddot = choose_sddot(problem, vertex, rng)
         if sddot is None or (sddot == 0.0 and vertex.sdot == 0.0):
-            rejection = Rejection("cannot brake", "", int(problem.segment[g]), float(problem.leaves[leaf]))
+            rejection = Rejection(CANNOT_BRAKE, "", int(problem.segment[g]), float(problem.leaves[leaf]))
             return self._reject(leaf, rejection.key, rejection)
         q_prime, continues = self._start_velocity(vertex, g, sddot)
         start = DynamicState(vertex.q, q_prime, float(problem.leaves[leaf]), vertex.sdot, vertex.t)

@@ -16,9 +16,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from tcmpc.lint.context import Finding, LintContext
-from tcmpc.model.sweeps import covering_windows, motion_ordered
-
-from .rest_point_swept import window_text
+from tcmpc.model.sweeps import covering_windows, motion_ordered, window_text
 
 CODE = "TC207"
 

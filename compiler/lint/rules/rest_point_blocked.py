@@ -19,8 +19,9 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 from tcmpc.lint.context import Finding, LintContext
+from tcmpc.model.sweeps import window_text
 
-from .rest_point_swept import blocked, obstacle_node, swept, window_text
+from .rest_point_swept import blocked, obstacle_node, swept
 
 CODE = "TC206"
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tcmpc.lint.context import Finding, LintContext
-from tcmpc.model.sweeps import covering_windows, motion_ordered
+from tcmpc.model.sweeps import covering_windows, motion_ordered, window_text
 from tcmpc.task.sourcemap import NodePath
 
 CODE = "TC205"
@@ -52,10 +52,6 @@ def rest_points(context: LintContext) -> list[RestPoint]:
             points.append(RestPoint(f"the stop at the end of segment {i + 1}", path.segments[i].end))
     points.append(RestPoint("the task's end", path.segments[-1].end, last=True))
     return points
-
-
-def window_text(first: float, last: float) -> str:
-    return f"from t = {first:.2f} s on" if math.isinf(last) else f"from t = {first:.2f} to {last:.2f} s"
 
 
 def blocked(rest: RestPoint, first: float, last: float) -> bool:
