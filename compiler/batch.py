@@ -146,7 +146,7 @@ class Outcome:
     message: str = ""
     duration: float | None = None  # [s] of the trajectory
     time_optimal: float | None = None  # [s]
-    stops: int | None = None  # rests the planner added inside subproblems
+    stops: int | None = None  # rests inside the trajectory the task does not ask for (plan.json's stops.added)
     planning_time: float | None = None  # [s], wall clock
 
 
@@ -195,7 +195,7 @@ def build_job(job: Job, options: Options) -> Outcome:
         import traceback
 
         return Outcome(job, Status.INTERNAL, f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
-    stops = sum(int(r.path.rest[1:-1].sum()) for r in result.plan.results if r.path is not None)
+    stops = sum(not stop.asked for stop in result.timed.stops)
     return Outcome(
         job,
         Status.OK,

@@ -68,7 +68,7 @@ def summary_lines(timed: TimedTask, certificate: Certificate, clearance: float) 
     lines.append(
         f"  largest ratio to the limit: torque {_largest(certificate.torque_ratio_max)}, velocity "
         f"{_largest(certificate.velocity_ratio_max)}, torque rate "
-        + ("(no limit set)" if rate is None else f"{rate.value:.2f} ({_at(rate)})")
+        + ("not limited" if rate is None else f"{rate.value:.2f} ({_at(rate)})")
     )
     tilt = certificate.tool_tilt_max
     if tilt is not None:

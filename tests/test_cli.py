@@ -117,6 +117,18 @@ def test_plan_reports_each_subproblem_and_its_stops():
     assert lines[-1].startswith("dynamic planner, seed 0: plan found")
 
 
+@pytest.mark.slow
+def test_plan_shows_its_progress_on_stderr_with_the_option_and_nothing_without_a_terminal():
+    # a time limit far above the search's: the test must not depend on the machine's load
+    shown = run("plan", str(EXAMPLES / "whiteboard_smooth.yaml"), "--progress", "--time-limit", "900")
+    assert shown.exit_code == 0, shown.output
+    progress = [line for line in shown.stderr.splitlines() if line.startswith("planning subproblem 1/1: leaf ")]
+    assert progress and all("vertices" in line and line.endswith(" s") for line in progress)
+    assert "planning subproblem" not in shown.stdout
+    quiet = run("plan", str(EXAMPLES / "whiteboard_smooth.yaml"), "--time-limit", "900")  # stderr: no terminal
+    assert quiet.exit_code == 0 and "planning subproblem" not in quiet.stderr + quiet.stdout
+
+
 # --- options: the task format's ranges, exit 2 naming the option ----------------------------------------------------
 
 SMOOTH = EXAMPLES / "whiteboard_smooth.yaml"

@@ -21,10 +21,10 @@ CANNOT_BRAKE = "cannot brake"
 
 def rest_blocked_note(cell: Workcell, sub: Subproblem, result: PlanResult) -> str | None:
     """What a failed search on `sub` means where the robot must come to rest at its end: its braking rejections
-    (when among the top causes) and the moving obstacles over that point; None when neither applies."""
+    (when they are the most frequent cause) and the moving obstacles over that point; None when neither applies."""
     if result.ok:
         return None
-    braking = any(cause == CANNOT_BRAKE for (cause, _, _), _ in result.top_rejections(3))
+    braking = any(cause == CANNOT_BRAKE for (cause, _, _), _ in result.top_rejections(1))
     point = cell.path(sub.s_end)
     over = [
         f"{obstacle.name!r} {window_text(*window)}"

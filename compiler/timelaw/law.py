@@ -144,8 +144,9 @@ def _stop_reason(sub: Subproblem, pieces: Pieces, k: int, waits: bool) -> StopRe
     before, dwell = before_piece(pieces, k)
     if before is None:
         return StopReason.TASK_START if sub.index == 0 else StopReason.STOP
-    assert isinstance(pieces[k], JointPath)
-    return between_pieces(before, pieces[k], dwell)
+    after = pieces[k]
+    assert isinstance(after, JointPath), "a rest is recorded before a joint path"
+    return between_pieces(before, after, dwell)
 
 
 def _prepared_pieces(
