@@ -295,10 +295,9 @@ def _force_change(
 
 
 def _end(
-    cell: Workcell, q_end: np.ndarray, period: float, parts: list[TrajectoryPart], lag: float, stops: list[Stop]
+    cell: Workcell, q_end: np.ndarray, period: float, parts: list[TrajectoryPart], lag: float
 ) -> list[TrajectoryPart]:
-    """The parts followed by the force release at the task's end and the retract move [rad, s] (the rest before a
-    retract is appended to `stops`)."""
+    """The parts followed by the force release at the task's end and the retract move [rad, s]."""
     task, last = cell.task, cell.subproblems[-1]
     end_force, _ = _forces_at_end(cell, last)
     if np.any(end_force):
@@ -307,7 +306,6 @@ def _end(
         parts = _followed_by(parts, lag, release)
     if task.task.retract is not None:
         q_home = cell.robot.to_model_units(task.task.retract.q)
-        stops.append(Stop(_rest_began(parts, period), last.s_end, last.last, StopReason.TASK_END))
         retract = joint_move(cell, q_end, q_home, task.task.retract, period, "retract", s=last.s_end, segment=last.last)
         parts = [*parts, retract]
     return parts
@@ -367,6 +365,9 @@ def time_task(
             change = _force_change(cell, sub, path.q[-1], period, lag)
             if change is not None:
                 parts, lag = _followed_by(parts, lag, change), 0.0
-    parts = _end(cell, paths[-1].q[-1], period, parts, lag, stops)
+    parts = _end(cell, paths[-1].q[-1], period, parts, lag)
+    if task.task.retract is not None:  # the task's end is a rest inside the trajectory, before the retract move
+        last = cell.subproblems[-1]
+        stops.append(Stop(_rest_began(parts[:-1], period), last.s_end, last.last, StopReason.TASK_END))
     duration = _clock(parts, period)
     return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes), inside(stops, duration, period))
