@@ -15,6 +15,8 @@ from tcmpc.timelaw.geometric import split_pieces
 from tcmpc.timelaw.law import time_task
 from tcmpc.timelaw.piece import STEP_REDUCTION, LawOptions, PieceRequest, time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.timelaw.stops import StopReason
+from tcmpc.verify.rests import rests_inside
 
 
 @pytest.fixture(scope="module")
@@ -169,8 +171,13 @@ def test_approach_and_retract_moves(tmp_path):
     assert not diagnostics, diagnostics
     cell = build_workcell(task)
     plan = plan_task(cell, 0, method="kinematic")
-    tr = join(time_task(cell, plan), cell.robot)
+    timed = time_task(cell, plan)
+    tr = join(timed, cell.robot)
     assert tr.phases[0] == "approach" and tr.phases[-1] == "retract"
+    # the task's start and end are rests inside the trajectory now, the task's own; the certificate counts them too
+    assert timed.stops[0].reason is StopReason.TASK_START and timed.stops[-1].reason is StopReason.TASK_END
+    assert timed.stops[0].asked and timed.stops[-1].asked
+    assert len(timed.stops) == len(rests_inside(tr))
     home = cell.robot.q_full(cell.robot.to_model_units([-40, -10, 0, 90, 0, -60]))
     away = cell.robot.q_full(cell.robot.to_model_units([40, -10, 0, 90, 0, -60]))
     np.testing.assert_allclose(tr.q[0], home, atol=1e-12)
