@@ -15,7 +15,7 @@ from tcmpc.timelaw.geometric import split_pieces
 from tcmpc.timelaw.law import time_task
 from tcmpc.timelaw.piece import STEP_REDUCTION, LawOptions, PieceRequest, time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
-from tcmpc.timelaw.stops import StopReason
+from tcmpc.timelaw.stops import StopReason, between_pieces
 from tcmpc.verify.rests import rests_inside
 
 
@@ -388,3 +388,34 @@ def test_the_rate_limited_law_holds_every_limit_at_every_sample_rest_ends_includ
     assert np.all(tr.qd[0] == 0) and np.all(tr.qd[-1] == 0)
     # Never faster than toppra's law under the velocity and torque limits alone.
     assert all(p.time_optimal < p.duration for sp in timed.subproblems for p in sp.pieces)
+
+
+def _two_pieces(s_second: np.ndarray, q_second: np.ndarray):
+    """Two joint paths meeting at a rest: s forward 0 .. 0.1 m with q along one direction, then the given samples."""
+    from tcmpc.plan.result import PlannedPath
+
+    q_first = np.linspace(0.0, 0.5, 20)[:, None] * np.array([[1.0, 0, 0, 0, 0, 0]])
+    s_first = np.linspace(0.0, 0.1, 20)
+    q = np.concatenate([q_first, q_first[-1] + q_second])
+    s = np.concatenate([s_first, s_second])
+    rest = np.zeros(len(q), dtype=bool)
+    rest[[0, 19, -1]] = True
+    pieces = split_pieces(PlannedPath(s, q, np.linspace(0.0, 1.0, len(q)), rest))
+    assert len(pieces) == 2
+    return pieces
+
+
+@pytest.mark.parametrize(
+    "s_second, reason",
+    [
+        (np.full(20, 0.1), StopReason.SELF_MOTION),  # s stands still while the joints move
+        (np.linspace(0.1, 0.05, 20), StopReason.REVERSAL),
+        (np.linspace(0.1, 0.2, 20), StopReason.CORNER),
+    ],
+)
+def test_a_rest_between_two_pieces_is_added_with_the_reason_the_pieces_give(s_second, reason):
+    q_second = np.linspace(0.0, 0.5, 20)[:, None] * np.array([[0, 1.0, 0, 0, 0, 0]])
+    first, second = _two_pieces(s_second, q_second)
+    found = between_pieces(first, second, dwell_between=False)
+    assert found is reason and not found.asked
+    assert between_pieces(first, second, dwell_between=True) is StopReason.PLANNER_DWELL
