@@ -44,3 +44,9 @@ def test_nothing_is_added_to_a_success_or_where_no_obstacle_nor_braking_is_at_fa
     assert rest_blocked_note(smooth_cell, sub, failed(Counter({("collision", "lamp", 0): 3}))) is None
     ok = PlanResult(PlanStatus.EXACT, "dynamic", 0, None, 1, 1, 11, 10, 1.0)
     assert rest_blocked_note(smooth_cell, sub, ok) is None
+
+
+def test_a_single_braking_rejection_cut_short_by_the_time_limit_is_not_explained(smooth_cell):
+    sub = smooth_cell.subproblems[-1]
+    assert rest_blocked_note(smooth_cell, sub, failed(Counter({(CANNOT_BRAKE, "", 2): 1}))) is None
+    assert rest_blocked_note(smooth_cell, sub, failed(Counter({(CANNOT_BRAKE, "", 2): 50}))) is not None

@@ -17,14 +17,17 @@ from .result import PlanResult
 
 #: The rejection of an extension that cannot come to rest at the subproblem's end (plan.dynamic).
 CANNOT_BRAKE = "cannot brake"
+#: Braking rejections this frequent are the search's pattern, not one branch's that the time limit cut short.
+REPEATED = 10
 
 
 def rest_blocked_note(cell: Workcell, sub: Subproblem, result: PlanResult) -> str | None:
     """What a failed search on `sub` means where the robot must come to rest at its end: its braking rejections
-    (when they are the most frequent cause) and the moving obstacles over that point; None when neither applies."""
+    (when they are the most frequent cause, REPEATED times at least) and the moving obstacles over that point;
+    None when neither applies."""
     if result.ok:
         return None
-    braking = any(cause == CANNOT_BRAKE for (cause, _, _), _ in result.top_rejections(1))
+    braking = any(cause == CANNOT_BRAKE and count >= REPEATED for (cause, _, _), count in result.top_rejections(1))
     point = cell.path(sub.s_end)
     over = [
         f"{obstacle.name!r} {window_text(*window)}"
