@@ -129,6 +129,20 @@ def test_plan_shows_its_progress_on_stderr_with_the_option_and_nothing_without_a
     assert quiet.exit_code == 0 and "planning subproblem" not in quiet.stderr + quiet.stdout
 
 
+def test_the_build_reporter_writes_progress_lines_to_stderr_only_when_asked_without_a_terminal(capsys):
+    from tcmpc.cli import _Reporter
+
+    _Reporter(quiet=False).progress(3, 11, 66, 4.0, 0, 2)  # stderr is not a terminal here: nothing
+    assert capsys.readouterr().err == ""
+    shown = _Reporter(quiet=False, show_progress=True)
+    shown.progress(3, 11, 66, 4.0, 0, 2)
+    shown.progress(0, 11, 0, 0.0, 1, 2)  # a subproblem's first report always shows
+    assert capsys.readouterr().err.splitlines() == [
+        "planning subproblem 1/2: leaf 4/11 reached, 66 vertices, 4.0 s",
+        "planning subproblem 2/2: leaf 1/11 reached, 0 vertices, 0.0 s",
+    ]
+
+
 # --- options: the task format's ranges, exit 2 naming the option ----------------------------------------------------
 
 SMOOTH = EXAMPLES / "whiteboard_smooth.yaml"
