@@ -27,6 +27,7 @@ from tcmpc.model.workcell import NoStartConfiguration, Workcell, build_workcell
 from tcmpc.options import RATE, SEED, TIME_LIMIT, check_option
 from tcmpc.plan.driver import TaskPlan, plan_task
 from tcmpc.plan.registry import default_method
+from tcmpc.summary import summary_lines
 from tcmpc.task.diagnostics import Diagnostic, has_errors
 from tcmpc.task.model import OUTPUT_FORMATS, Task
 from tcmpc.timelaw.law import TimedTask, time_task
@@ -266,10 +267,13 @@ def replace_folder(built: Path, target: Path) -> None:
 # --- the stages --------------------------------------------------------------------------------------------------
 
 
-def _linted(task_path: str | Path) -> Task:
+def _linted(task_path: str | Path, log: Log) -> Task:
+    """The task of a file without lint errors; its warnings are logged."""
     task, diagnostics = lint_file(str(task_path))
     if task is None or has_errors(diagnostics):
         raise LintFailed(diagnostics, task.source.text if task is not None else _read_text(Path(task_path)))
+    for d in diagnostics:
+        log(str(d))
     return task
 
 
@@ -369,7 +373,7 @@ def build(
     check_option("--time-limit", time_limit, TIME_LIMIT)
     check_option("--rate", rate, RATE)
     check_target(out, force)
-    task = _linted(task_path)
+    task = _linted(task_path, log)
     formats = _chosen_formats(formats, task)
     check_rate(rate or task.output.rate, "--rate" if rate else "output.rate")
     _check_writable(out)
@@ -407,6 +411,8 @@ def build(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
+    for line in summary_lines(timed, certificate, cell.scene.clearance):
+        log(line)
     written = _write_folder(
         cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )
