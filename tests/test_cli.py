@@ -117,6 +117,32 @@ def test_plan_reports_each_subproblem_and_its_stops():
     assert lines[-1].startswith("dynamic planner, seed 0: plan found")
 
 
+@pytest.mark.slow
+def test_plan_shows_its_progress_on_stderr_with_the_option_and_nothing_without_a_terminal():
+    # a time limit far above the search's: the test must not depend on the machine's load
+    shown = run("plan", str(EXAMPLES / "whiteboard_smooth.yaml"), "--progress", "--time-limit", "900")
+    assert shown.exit_code == 0, shown.output
+    progress = [line for line in shown.stderr.splitlines() if line.startswith("planning subproblem 1/1: leaf ")]
+    assert progress and all("vertices" in line and line.endswith(" s") for line in progress)
+    assert "planning subproblem" not in shown.stdout
+    quiet = run("plan", str(EXAMPLES / "whiteboard_smooth.yaml"), "--time-limit", "900")  # stderr: no terminal
+    assert quiet.exit_code == 0 and "planning subproblem" not in quiet.stderr + quiet.stdout
+
+
+def test_the_build_reporter_writes_progress_lines_to_stderr_only_when_asked_without_a_terminal(capsys):
+    from tcmpc.cli import _Reporter
+
+    _Reporter(quiet=False).progress(3, 11, 66, 4.0, 0, 2)  # stderr is not a terminal here: nothing
+    assert capsys.readouterr().err == ""
+    shown = _Reporter(quiet=False, show_progress=True)
+    shown.progress(3, 11, 66, 4.0, 0, 2)
+    shown.progress(0, 11, 0, 0.0, 1, 2)  # a subproblem's first report always shows
+    assert capsys.readouterr().err.splitlines() == [
+        "planning subproblem 1/2: leaf 4/11 reached, 66 vertices, 4.0 s",
+        "planning subproblem 2/2: leaf 1/11 reached, 0 vertices, 0.0 s",
+    ]
+
+
 # --- options: the task format's ranges, exit 2 naming the option ----------------------------------------------------
 
 SMOOTH = EXAMPLES / "whiteboard_smooth.yaml"
@@ -172,23 +198,24 @@ def test_ik_refuses_an_s_off_the_path():
 # --- no traceback: tcmpc's own errors, Ctrl-C, internal errors -------------------------------------------------------
 
 
-def base_in_box(tmp_path):
-    """The minimal task without q_init, its robot base inside a crate: no start configuration exists."""
+def shoulder_in_box(tmp_path):
+    """The minimal task without q_init, its robot's shoulder inside a crate (the base just below it, which is
+    lint's TC207): no start configuration exists."""
     return task_variant(
         TASKS / "good_minimal.yaml",
         tmp_path,
         {
             "  q_init: [-17.57, -12.77, -16.05, 83.3, -5.78, -62.14]\n": "",
-            "  obstacles:\n": "  obstacles:\n    - {name: crate, box: [0.5, 0.5, 0.5], pose: {xyz: [0, 0, 0.2]}}\n",
+            "  obstacles:\n": "  obstacles:\n    - {name: crate, box: [0.5, 0.5, 0.5], pose: {xyz: [0, 0, 0.45]}}\n",
         },
-        "base_in_box.yaml",
+        "shoulder_in_box.yaml",
     )
 
 
 @pytest.mark.parametrize("command", ["plan", "ik"])
-def test_a_base_inside_an_obstacle_exits_3_without_a_traceback(tmp_path, command):
+def test_a_shoulder_inside_an_obstacle_exits_3_without_a_traceback(tmp_path, command):
     done = subprocess.run(
-        [sys.executable, "-m", "tcmpc", command, str(base_in_box(tmp_path))],
+        [sys.executable, "-m", "tcmpc", command, str(shoulder_in_box(tmp_path))],
         capture_output=True,
         text=True,
         env={**os.environ, "PYTHONWARNINGS": "ignore"},

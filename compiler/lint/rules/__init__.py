@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from . import (
     bad_geometry,
+    base_in_obstacle,
     corner_needs_stop,
     curvature_jump,
     degenerate_segment,
@@ -22,6 +23,8 @@ from . import (
     pulling_force,
     q_init_limits,
     q_init_mismatch,
+    rest_point_blocked,
+    rest_point_swept,
     transition_force,
     transition_tangent,
     unknown_joint,
@@ -45,6 +48,9 @@ _MODULES = [
     unreachable,
     off_surface,
     path_in_obstacle,
+    rest_point_swept,
+    rest_point_blocked,
+    base_in_obstacle,
     open_cycle,
     force_without_contact,
     pulling_force,
