@@ -36,6 +36,7 @@ from .piece import (
 from .reference import TimeLawInfeasible
 from .sampling import periods
 from .stops import Stop, StopReason, before_piece, between_pieces, inside
+from .targets import check_target_profile, check_targets_held
 
 
 @dataclass(frozen=True)
@@ -152,13 +153,22 @@ def _stop_reason(sub: Subproblem, pieces: Pieces, k: int, waits: bool) -> StopRe
 def _prepared_pieces(
     cell: Workcell, split: list[tuple[Subproblem, Pieces]], period: float
 ) -> dict[tuple[int, int], PreparedPiece]:
-    """toppra on every joint path of the task, by (subproblem index, piece index)."""
+    """toppra on every joint path of the task, by (subproblem index, piece index).
+
+    Raises:
+        SpeedTargetUnreachable: holding a segment's speed target exceeds a limit on one of the paths.
+    """
     prepared = {}
     for sub, pieces in split:
         for k, piece in enumerate(pieces):
             if not isinstance(piece, Dwell):
                 label = _piece_label(sub, k, len(pieces))
-                prepared[(sub.index, k)] = prepare_piece(cell, sub, piece, label, period)
+                ready = prepare_piece(cell, sub, piece, label, period)
+                lam = ready.lam
+                s = piece.s(lam)
+                segments = segments_of(cell.path, sub, s)
+                check_target_profile(cell.task, cell.robot, cell.limits, ready.dynamics, segments, s, piece.q(lam))
+                prepared[(sub.index, k)] = ready
     return prepared
 
 
@@ -369,5 +379,7 @@ def time_task(
     if task.task.retract is not None:  # the task's end is a rest inside the trajectory, before the retract move
         last = cell.subproblems[-1]
         stops.append(Stop(_rest_began(parts[:-1], period), last.s_end, last.last, StopReason.TASK_END))
+    if not reference_only:
+        check_targets_held(task, cell.robot, cell.limits, tuple(parts))
     duration = _clock(parts, period)
     return TimedTask(tuple(parts), rate, tuple(timings), tuple(notes), inside(stops, duration, period))

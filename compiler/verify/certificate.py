@@ -34,6 +34,7 @@ from .result import CertificateUnsupported, CheckResult, Failure
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
+from .tool_speed import check_tool_speed
 from .tool_tilt import tool_tilt
 from .torque import check_torque
 from .torque_consistency import check_torque_consistency
@@ -68,6 +69,7 @@ CHECKS: tuple[Check, ...] = (
     check_torque_rate,
     check_torque_consistency,
     check_task_error,
+    check_tool_speed,
     check_clearance,
     check_rest,
     check_transition_force,

@@ -10,6 +10,7 @@ from . import (
     bad_geometry,
     base_in_obstacle,
     corner_needs_stop,
+    curvature_jump,
     degenerate_segment,
     duplicate_name,
     force_jump,
@@ -56,6 +57,7 @@ _MODULES = [
     force_jump,
     transition_force,
     transition_tangent,
+    curvature_jump,
 ]
 
 RULES = [m.check for m in _MODULES]
