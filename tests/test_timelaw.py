@@ -324,7 +324,7 @@ def test_the_path_limits_carry_the_rate_limits_the_task_gives_and_the_margins(sm
 
     from tcmpc.constants import DEG
     from tcmpc.model.limits import GRID_VELOCITY_RESERVE, limits_record, path_limits
-    from tcmpc.model.robot import BUILTIN_RATE_LIMITS, load_robot
+    from tcmpc.model.robot import BUILTINS, load_robot
     from tcmpc.task import model as tm
 
     joints = {"A2": tm.JointLimit(acceleration=100.0, jerk=2000.0, torque_rate=300.0)}
@@ -339,7 +339,7 @@ def test_the_path_limits_carry_the_rate_limits_the_task_gives_and_the_margins(sm
     robot = load_robot(task.robot, EXAMPLES)
     a2 = robot.joint_names.index("A2")
     path = path_limits(task, robot)
-    acceleration, jerk, torque_rate = BUILTIN_RATE_LIMITS["kuka_lwr4"]
+    acceleration, jerk, torque_rate = BUILTINS["kuka_lwr4"].rate_limits
     on_first, on_second = path.on_segment(0), path.on_segment(1)
     # A given value replaces the model's, unscaled by the robot-wide scale; a segment's scale applies to both.
     assert on_second.acceleration[a2] == pytest.approx(100.0 * DEG)

@@ -14,7 +14,8 @@ import stat
 import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
-from importlib import resources
+from enum import Enum
+from importlib import metadata, resources
 from pathlib import Path
 
 import coal
@@ -26,26 +27,66 @@ from tcmpc.errors import RobotModelError, UnknownJointError
 from tcmpc.task import model as tm
 
 from .geometry import se3
+from .meshes import convex_hulls, disabled_collisions, search_path
 
-BUILTIN_MODELS = {"kuka_lwr4": "kuka_lwr4.urdf"}
-#: Frame the tool is mounted on when the task does not say, for built-in models.
-BUILTIN_FLANGE = {"kuka_lwr4": "flange"}
 TIP_FRAME = "tool_tip"
 TOOL_BODY = "tool"
+#: The install command that brings the models of the example-robot-data package.
+ROBOTS_EXTRA = "pip install 'tcmpc[robots]'"
+
+#: Franka's published limits of its 7-joint arm, joint for joint (A1..A7): acceleration [rad/s^2], jerk [rad/s^3]
+#: and torque rate [Nm/s] (Franka Control Interface documentation, "Robot and interface specifications", and
+#: libfranka's include/franka/rate_limiting.h: kMaxJointAcceleration, kMaxJointJerk, kMaxTorqueRate).
+FRANKA_RATE_LIMITS = (
+    (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+    (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
+    (1000.0,) * 7,
+)
 
 
-#: The built-in models' acceleration [rad/s^2], jerk [rad/s^3] and torque-rate [Nm/s] limits, per joint in model
-#: order. KUKA publishes no such figures for the LWR-IV; these are those Franka Emika publishes for its 7-joint,
-#: 1 kHz torque-controlled arm of the same class (libfranka rate_limiting.h: acceleration 15, 7.5, 10, 12.5, 15, 20,
-#: 20 rad/s^2, jerk 7500, 3750, 5000, 6250, 7500, 10000, 10000 rad/s^3, torque rate 1000 Nm/s), joint for joint
-#: (A1, A2, E1, A3, A4, A5, A6): an assumption, to be replaced by the figures of the actual controller.
-BUILTIN_RATE_LIMITS: dict[str, tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]] = {
-    "kuka_lwr4": (
-        (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
-        (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
-        (1000.0,) * 7,
-    )
+class ModelSource(Enum):
+    """Where a built-in model's files come from."""
+
+    TCMPC = "tcmpc"  # shipped inside tcmpc (tcmpc.model.robots)
+    EXAMPLE_ROBOT_DATA = "example-robot-data"  # the example-robot-data package: the `robots` extra
+
+
+@dataclass(frozen=True)
+class BuiltinModel:
+    """A model `robot.model` names: its URDF and SRDF (paths inside its source), the frame the tool is mounted on
+    by default, the joints it holds fixed (a gripper's fingers, at 0) and its acceleration [rad/s^2], jerk
+    [rad/s^3] and torque-rate [Nm/s] limits per joint (None: the manufacturer publishes none)."""
+
+    urdf: str
+    flange: str
+    source: ModelSource = ModelSource.TCMPC
+    srdf: str | None = None
+    locked: tuple[str, ...] = ()
+    rate_limits: tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]] | None = None
+
+
+#: The built-in models. KUKA publishes no acceleration, jerk or torque-rate figures for the LWR-IV: it gets
+#: Franka's, of an arm of the same class (7 joints, 1 kHz torque control), joint for joint (A1, A2, E1, A3, A4, A5,
+#: A6): an assumption, to be replaced by the figures of the actual controller. Universal Robots publishes none for
+#: the UR5 (its controller limits the tool's acceleration, not the joints'): give them in robot.limits.
+BUILTINS: dict[str, BuiltinModel] = {
+    "kuka_lwr4": BuiltinModel("kuka_lwr4.urdf", "flange", rate_limits=FRANKA_RATE_LIMITS),
+    "franka_panda": BuiltinModel(
+        "example-robot-data/robots/panda_description/urdf/panda.urdf",
+        "panda_link8",
+        ModelSource.EXAMPLE_ROBOT_DATA,
+        "example-robot-data/robots/panda_description/srdf/panda.srdf",
+        ("panda_finger_joint1", "panda_finger_joint2"),
+        FRANKA_RATE_LIMITS,
+    ),
+    "ur5": BuiltinModel(
+        "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf",
+        "tool0",
+        ModelSource.EXAMPLE_ROBOT_DATA,
+        "example-robot-data/robots/ur_description/srdf/ur5.srdf",
+    ),
 }
+BUILTIN_MODELS = tuple(BUILTINS)
 
 
 @dataclass(frozen=True)
@@ -87,6 +128,8 @@ class Robot:
     limits: JointLimits
     full_limits: JointLimits
     tool_geometry: tuple[str, ...]
+    #: Link pairs never checked against each other (an SRDF's disable_collisions), each a sorted pair of names.
+    disabled_collisions: frozenset[tuple[str, str]] = frozenset()
 
     @property
     def nq(self) -> int:
@@ -151,28 +194,83 @@ def _captured_stderr() -> Iterator[dict[str, str]]:
             captured["text"] = sink.read().decode("utf-8", "replace")
 
 
+@dataclass(frozen=True)
+class ModelFiles:
+    """The files of a task's robot: its name, URDF, SRDF (None: no self-collision pair is disabled by name), the
+    folders mesh files are looked up in, and the joints the model holds fixed at 0."""
+
+    name: str
+    urdf: Path
+    srdf: Path | None
+    package_dirs: tuple[str, ...]
+    locked: tuple[str, ...] = ()
+
+
+def example_robot_data() -> Path:
+    """The folder that holds the example-robot-data package's `example-robot-data/robots/` tree.
+
+    Raises:
+        RobotModelError: the package is not installed (TC101, naming the install command).
+    """
+    try:
+        share = Path(str(metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")))
+    except metadata.PackageNotFoundError:
+        share = None
+    if share is None or not (share / "example-robot-data" / "robots").is_dir():
+        raise RobotModelError(
+            f"this built-in model comes from the example-robot-data package, which is not installed: {ROBOTS_EXTRA}",
+            field="model",
+        )
+    return share
+
+
+def resolve_model(spec: tm.Robot, task_dir: Path) -> ModelFiles:
+    """The files of a task's `robot:`.
+
+    Raises:
+        RobotModelError: unknown built-in model, its package missing, or a missing URDF or SRDF file (TC101).
+    """
+    srdf = _task_file(spec.srdf, task_dir, "SRDF", "srdf") if spec.srdf is not None else None
+    if spec.model is not None:
+        if spec.model not in BUILTINS:
+            raise RobotModelError(
+                f"unknown built-in model {spec.model!r} (built-in: {', '.join(BUILTIN_MODELS)})", field="model"
+            )
+        builtin = BUILTINS[spec.model]
+        if builtin.source is ModelSource.TCMPC:
+            root = Path(str(resources.files("tcmpc.model.robots")))
+        else:
+            root = example_robot_data()
+        if srdf is None and builtin.srdf is not None:
+            srdf = root / builtin.srdf
+        urdf = root / builtin.urdf
+        dirs = search_path(spec.package_path, task_dir, urdf, (root,))
+        return ModelFiles(spec.model, urdf, srdf, dirs, builtin.locked)
+    if spec.urdf is None:
+        raise RobotModelError("the robot names neither a built-in `model` nor a `urdf` file", field="model")
+    path = _task_file(spec.urdf, task_dir, "URDF", "urdf")
+    return ModelFiles(path.stem, path, srdf, search_path(spec.package_path, task_dir, path))
+
+
 def resolve_urdf(spec: tm.Robot, task_dir: Path) -> tuple[str, Path]:
     """The model's name and URDF path for a task's `robot:`.
 
     Raises:
         RobotModelError: unknown built-in model or missing URDF file (TC101).
     """
-    if spec.model is not None:
-        if spec.model not in BUILTIN_MODELS:
-            raise RobotModelError(
-                f"unknown built-in model {spec.model!r} (built-in: {', '.join(BUILTIN_MODELS)})", field="model"
-            )
-        builtin = resources.files("tcmpc.model.robots") / BUILTIN_MODELS[spec.model]
-        return spec.model, Path(str(builtin))
-    if spec.urdf is None:
-        raise RobotModelError("the robot names neither a built-in `model` nor a `urdf` file", field="model")
-    path = (task_dir / spec.urdf) if not os.path.isabs(spec.urdf) else Path(spec.urdf)
-    _check_urdf_file(spec.urdf, path)
-    return path.stem, path
+    files = resolve_model(spec, task_dir)
+    return files.name, files.urdf
 
 
-def _check_urdf_file(written: str, path: Path) -> None:
-    """A URDF path must name an existing, readable regular file of at most MAX_URDF_BYTES, checked before reading.
+def _task_file(written: str, task_dir: Path, kind: str, field: str) -> Path:
+    path = (task_dir / written) if not os.path.isabs(written) else Path(written)
+    _check_urdf_file(written, path, kind, field)
+    return path
+
+
+def _check_urdf_file(written: str, path: Path, kind: str = "URDF", field: str = "urdf") -> None:
+    """A URDF (or SRDF) path must name an existing, readable regular file of at most MAX_URDF_BYTES, checked before
+    reading.
 
     Raises:
         RobotModelError: it does not (TC101).
@@ -182,29 +280,44 @@ def _check_urdf_file(written: str, path: Path) -> None:
         status = os.stat(path)
     except FileNotFoundError:
         where = f" (looked for {path})" if len(str(path)) <= 200 else ""
-        raise RobotModelError(f"URDF file {shown!r} not found{where}", field="urdf") from None
+        raise RobotModelError(f"{kind} file {shown!r} not found{where}", field=field) from None
     except (OSError, ValueError) as exc:  # a name too long, a NUL character, a directory not searchable
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise RobotModelError(f"URDF file {shown!r} cannot be looked up: {reason}", field="urdf") from None
+        raise RobotModelError(f"{kind} file {shown!r} cannot be looked up: {reason}", field=field) from None
     if not stat.S_ISREG(status.st_mode):
-        raise RobotModelError(f"URDF path {shown!r} is not a regular file", field="urdf")
+        raise RobotModelError(f"{kind} path {shown!r} is not a regular file", field=field)
     if status.st_size > MAX_URDF_BYTES:
         raise RobotModelError(
-            f"URDF file {shown!r} is too large ({status.st_size / 1e6:.1f} MB; at most {MAX_URDF_BYTES // 2**20} MiB)",
-            field="urdf",
+            f"{kind} file {shown!r} is too large ({status.st_size / 1e6:.1f} MB; "
+            f"at most {MAX_URDF_BYTES // 2**20} MiB)",
+            field=field,
         )
     if not os.access(path, os.R_OK):
-        raise RobotModelError(f"URDF file {shown!r} is not readable (permission denied)", field="urdf")
+        raise RobotModelError(f"{kind} file {shown!r} is not readable (permission denied)", field=field)
 
 
-def _parse_urdf(path: Path) -> tuple[pin.Model, pin.GeometryModel]:
+def _parse_urdf(
+    path: Path, package_dirs: tuple[str, ...] = (), locked: tuple[str, ...] = ()
+) -> tuple[pin.Model, pin.GeometryModel]:
+    """The model and collision geometry of a URDF (meshes looked up in `package_dirs`; the joints `locked` fixed
+    at 0 and left out of the model)."""
+    dirs = list(package_dirs) or [str(path.parent)]
     try:
         with _captured_stderr() as err:
             model = pin.buildModelFromUrdf(str(path))
-            geometry = pin.buildGeomFromUrdf(model, str(path), pin.COLLISION, package_dirs=[str(path.parent)])
+            geometry = pin.buildGeomFromUrdf(model, str(path), pin.COLLISION, package_dirs=dirs)
     except (ValueError, RuntimeError, OSError) as exc:
         detail = " ".join((err["text"] or str(exc)).split())
+        if "could not be found" in detail:
+            raise RobotModelError(
+                f"URDF {path.name}: {detail} (looked in {', '.join(dirs)}); give the folder that holds the mesh's "
+                "package in robot.package_path or ROS_PACKAGE_PATH",
+                field="urdf",
+            ) from None
         raise RobotModelError(f"URDF {path.name} is unreadable: {detail}", field="urdf") from None
+    if locked:
+        ids = [model.getJointId(name) for name in locked]
+        model, geometry = pin.buildReducedModel(model, geometry, ids, pin.neutral(model))
     for j in range(1, model.njoints):
         joint = model.joints[j]
         if joint.nq != 1 or joint.nv != 1:
@@ -271,8 +384,8 @@ def _tool_shape(shape: tm.ToolShape, tip: np.ndarray) -> tuple[coal.CollisionGeo
 
 
 def _default_flange(name: str, model: pin.Model) -> str:
-    if name in BUILTIN_FLANGE:
-        return BUILTIN_FLANGE[name]
+    if name in BUILTINS:
+        return BUILTINS[name].flange
     deepest = max(range(1, model.njoints), key=lambda j: (model.parents[j] >= 0, j))
     bodies = [f for f in model.frames if f.parentJoint == deepest and f.type == pin.FrameType.BODY]
     return str(bodies[-1].name if bodies else model.names[deepest])
@@ -280,8 +393,9 @@ def _default_flange(name: str, model: pin.Model) -> str:
 
 def _rate_limits(name: str, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The model's acceleration, jerk and torque-rate limits (inf for a model that gives none)."""
-    if name in BUILTIN_RATE_LIMITS:
-        acceleration, jerk, torque_rate = BUILTIN_RATE_LIMITS[name]
+    limits = BUILTINS[name].rate_limits if name in BUILTINS else None
+    if limits is not None:
+        acceleration, jerk, torque_rate = limits
         return np.array(acceleration), np.array(jerk), np.array(torque_rate)
     return np.full(nv, np.inf), np.full(nv, np.inf), np.full(nv, np.inf)
 
@@ -337,12 +451,14 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
         RobotModelError: unknown model, unreadable URDF, unknown tool frame (TC101).
         UnknownJointError: a joint named in `frozen` or `limits` is not in the model (TC102).
     """
-    name, path = resolve_urdf(spec, Path(task_dir))
-    full, geometry = _parse_urdf(path)
+    files = resolve_model(spec, Path(task_dir))
+    name, path = files.name, files.urdf
+    full, geometry = _parse_urdf(path, files.package_dirs, files.locked)
+    disabled = disabled_collisions(files.srdf) if files.srdf is not None else frozenset()
     names = [full.names[j] for j in range(1, full.njoints)]
     # JointModelRX/RY/RZ/RevoluteUnaligned are revolute, JointModelPX/.../PrismaticUnaligned prismatic.
     revolute = np.array([full.joints[j].shortname().startswith("JointModelR") for j in range(1, full.njoints)])
-    geometry = _merge_capsules(geometry)
+    geometry = convex_hulls(_merge_capsules(geometry))
 
     base = se3(spec.base)
     for j in range(1, full.njoints):
@@ -433,6 +549,7 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
         limits=limits,
         full_limits=full_limits,
         tool_geometry=tuple(tool_geometry),
+        disabled_collisions=disabled,
     )
 
 
@@ -454,7 +571,7 @@ def self_collision_pairs(robot: Robot) -> list[tuple[int, int]]:
 
     Every pair except objects on the same joint or on joints directly connected (parent and child), and pairs that
     already overlap in the model's zero configuration (neighbours in the chain that the robot's design keeps apart,
-    like the LWR-IV's flange and forearm around the wrist).
+    like the LWR-IV's flange and forearm around the wrist), and pairs of links the SRDF disables.
     """
     model, geometry = robot.model, robot.geometry
     objects = geometry.geometryObjects
@@ -467,6 +584,9 @@ def self_collision_pairs(robot: Robot) -> list[tuple[int, int]]:
         for j in range(i + 1, len(objects)):
             a, b = objects[i].parentJoint, objects[j].parentJoint
             if a == b or parents[a] == b or parents[b] == a:
+                continue
+            links = sorted((model.frames[objects[i].parentFrame].name, model.frames[objects[j].parentFrame].name))
+            if (links[0], links[1]) in robot.disabled_collisions:
                 continue
             request, result = coal.CollisionRequest(), coal.CollisionResult()
             if coal.collide(objects[i].geometry, placements[i], objects[j].geometry, placements[j], request, result):
@@ -481,6 +601,6 @@ def model_joint_names(spec: tm.Robot, task_dir: Path | str = ".") -> list[str]:
     Raises:
         RobotModelError: unknown model or unreadable URDF (TC101).
     """
-    _, path = resolve_urdf(spec, Path(task_dir))
-    model, _ = _parse_urdf(path)
+    files = resolve_model(spec, Path(task_dir))
+    model, _ = _parse_urdf(files.urdf, files.package_dirs, files.locked)
     return [model.names[j] for j in range(1, model.njoints)]

@@ -164,8 +164,19 @@ class Robot:
     """Which robot, where it stands, its tool, its frozen joints and where it starts."""
 
     ONE_OF = (("model", "urdf"),)
-    model: str | None = spec("a built-in model: kuka_lwr4", default=None)
+    model: str | None = spec("a built-in model: kuka_lwr4, franka_panda, ur5", default=None)
     urdf: str | None = spec("a URDF file, relative to the task file", default=None)
+    srdf: str | None = spec(
+        "an SRDF file whose disable_collisions pairs are not checked, relative to the task file; default: the "
+        "built-in model's own, none for a URDF",
+        default=None,
+    )
+    package_path: tuple[str, ...] = spec(
+        "folders where package://NAME/... mesh files are looked up as FOLDER/NAME/..., relative to the task file; "
+        "searched before ROS_PACKAGE_PATH and the URDF's folder",
+        default=(),
+        max_items=32,
+    )
     base: Pose = spec("robot base in the world frame", default=Pose())
     tool: Tool = spec("the tool and its tip", default=Tool())
     frozen: Mapping[str, float] = spec("joints held fixed, by name", default=_EMPTY, unit="deg", **_ANGLE)

@@ -21,6 +21,7 @@ from tcmpc.model.scene import Scene, SceneObstacle
 from tcmpc.task import model as tm
 
 from .context import CheckContext
+from .meshes import mesh_shape
 from .result import Bound, CertificateUnsupported, CheckResult, Failure, Where
 from .tolerances import DISTANCE_TOLERANCE
 from .worst import exceeds
@@ -53,7 +54,7 @@ def _robot_shape(geometry):
     if name == "Box":
         return _fcl_shape("box", half_extents=geometry.halfSide)
     raise CertificateUnsupported(
-        f"the certificate checks collision bodies that are boxes, spheres, cylinders or "
+        f"the certificate checks collision bodies that are meshes, boxes, spheres, cylinders or "
         f"capsules; this robot has a {name}: describe its collision geometry with those"
     )
 
@@ -72,7 +73,13 @@ class Clearance:
         self.data = robot.model.createData()
         objects = robot.geometry.geometryObjects
         self.labels = body_labels(robot)
-        self.bodies = [(o.parentJoint, o.placement, fcl.CollisionObject(_robot_shape(o.geometry))) for o in objects]
+        meshes = [mesh_shape(o) for o in objects]
+        #: Triangles of the robot's collision meshes, read from their files (0 for a robot of primitives).
+        self.triangles = sum(m[1] for m in meshes if m is not None)
+        self.bodies = [
+            (o.parentJoint, o.placement, fcl.CollisionObject(m[0] if m is not None else _robot_shape(o.geometry)))
+            for o, m in zip(objects, meshes)
+        ]
         self.tool = self.labels.index(TOOL_BODY) if TOOL_BODY in self.labels else None
         self.shaft = None
         if self.tool is not None:

@@ -2,8 +2,8 @@
 
 Read from the task file here (`robot.limits.joints.<J>.acceleration`, `.jerk`, `.torque_rate`, times the scale of
 the sample's path segment), not taken from the robot model or the time law: a limit is checked on a joint only
-where the task gives it for that joint. The built-in models' figures for these limits are assumptions, not a
-manufacturer's (see tcmpc.model.robot.BUILTIN_RATE_LIMITS), and the time law does not yet hold them at every
+where the task gives it for that joint. The built-in models' figures for these limits (tcmpc.model.robot.BUILTINS)
+are the manufacturer's for the Panda, assumptions for the LWR-IV, and the time law does not yet hold them at every
 sample, so they are not checked unless the task states them.
 
 The rates are measured from the exported columns: the acceleration is the exported q-ddot itself, the jerk and
