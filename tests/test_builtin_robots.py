@@ -9,6 +9,7 @@ from importlib import metadata
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import EXAMPLES
 
 from tcmpc.lint.driver import lint_text
 from tcmpc.model import robot as robot_module
@@ -144,3 +145,22 @@ def test_a_built_in_model_whose_package_is_missing_is_tc101_naming_the_install_c
     assert diagnostics[0].line == 2
     # The LWR-IV ships with tcmpc and needs no package.
     assert load_robot(Robot(model="kuka_lwr4")).nq == 7
+
+
+@requires_robots
+def test_the_certificate_checks_the_panda_s_link_meshes_as_triangles():
+    import fcl
+
+    from tcmpc.model.scene import build_scene
+    from tcmpc.task.loader import load_task
+    from tcmpc.verify.clearance import Clearance
+
+    task, _ = load_task(EXAMPLES / "panda_wipe.yaml")
+    robot = load_robot(task.robot, EXAMPLES)
+    clearance = Clearance(robot, build_scene(task.scene), task)
+    labels = body_labels(robot)
+    meshes = {
+        labels[k] for k, (_, _, body) in enumerate(clearance.bodies) if body.getObjectType() == fcl.OBJECT_TYPE.OT_BVH
+    }
+    assert meshes == {f"panda_link{k}" for k in range(8)} | {"panda_hand"}
+    assert clearance.triangles > 1000

@@ -306,12 +306,18 @@ def test_ik_output_pasted_as_q_init_lints_clean(example, tmp_path):
     result = run("ik", str(example))
     assert result.exit_code == 0, result.output
     comment, line = result.output.splitlines()
-    assert comment.startswith("# A1 A2 E1 A3 A4 A5 [deg]") and line.startswith("q_init: [")
+    from tcmpc.model.robot import load_robot
+    from tcmpc.task.loader import load_task
+
+    task, _ = load_task(example)
+    joints = " ".join(load_robot(task.robot, EXAMPLES).active_joints)
+    assert comment.startswith(f"# {joints} [deg]") and line.startswith("q_init: [")
     text = example.read_text()
     if "  q_init:" in text:
         text = "\n".join(f"  {line}" if row.startswith("  q_init:") else row for row in text.splitlines()) + "\n"
     else:
-        text = text.replace("  frozen: {A6: 0}\n", f"  frozen: {{A6: 0}}\n  {line}\n", 1)
+        text = text.replace("\nrobot:\n", f"\nrobot:\n  {line}\n", 1)
+    assert f"  {line}\n" in text
     pasted = tmp_path / example.name
     pasted.write_text(text)
     linted = run("lint", "--format", "concise", str(pasted))

@@ -27,6 +27,7 @@ from .context import tip_positions
 from .exports_check import C_HEADER, C_SOURCE, EXPORT_CHECKS
 from .gate import FolderRejected, Gate, GateFailure
 from .manifest_check import Declared, read_declared
+from .meshes import mesh_triangles
 from .plan_file import FILE, TASK_COPY, expand_runs, read_manifest, sha256
 from .result import CertificateUnsupported
 from .table_check import CSV, read_table
@@ -295,7 +296,8 @@ def first_difference(recorded: object, recomputed: object, key: str = "certifica
 def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
     """Check an exported plan folder, then re-run its certificate from the task copy and the table.
 
-    Returns the certificate and notes (none at present: every finding is a failure).
+    Returns the certificate and notes (every finding is a failure; a note says how many mesh triangles the
+    clearance check read, for a robot with collision meshes).
 
     Raises:
         UsageError: the folder is not a plan folder (no plan.json).
@@ -329,4 +331,8 @@ def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
         key = first_difference(declared.certificate, certificate.as_dict())
         if key is not None:
             _fail(FILE, Gate.FIGURES, key, "differs from the recomputed certificate")
-    return certificate, []
+    triangles = mesh_triangles(cell.robot.geometry.geometryObjects)
+    notes = (
+        [f"the clearance check read the robot's collision meshes itself: {triangles} triangles"] if triangles else []
+    )
+    return certificate, notes

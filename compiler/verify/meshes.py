@@ -45,3 +45,8 @@ def mesh_shape(obj: Any) -> tuple[Any, int] | None:
     model.addSubModel(vertices, faces)
     model.endModel()
     return model, len(faces)
+
+
+def mesh_triangles(geometry_objects: Any) -> int:
+    """How many triangles the certificate reads from the mesh files of these Pinocchio geometry objects."""
+    return sum(shape[1] for shape in map(mesh_shape, geometry_objects) if shape is not None)
