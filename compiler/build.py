@@ -105,11 +105,7 @@ def export(
 
     written: list[str] = []
     (folder / TASK_COPY).write_bytes(task_text)
-    if cell.task.robot.urdf is not None:
-        robot_dir = folder / "robot"
-        robot_dir.mkdir()
-        shutil.copyfile(cell.robot.urdf, robot_dir / Path(cell.robot.urdf).name)
-        written.append(f"robot/{Path(cell.robot.urdf).name}")
+    written += _copy_robot(cell, folder / "robot")
     if "csv" in formats:
         written += write_csv(tr, folder)
     if "modelica" in formats:
@@ -127,6 +123,33 @@ def export(
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
     content = manifest(cell, plan, timed, tr, certificate, columns(tr), files, sha256_text(task_text), planning_time)
     write_manifest(folder, content)
+    return written
+
+
+def _copy_robot(cell: Workcell, robot_dir: Path) -> list[str]:
+    """The task's own robot files in robot/: its URDF (with its collision meshes in robot/meshes/, the URDF's
+    copy naming them there) and its SRDF, so that the folder verifies wherever it is moved. Built-in models' files
+    are not copied."""
+    from tcmpc.model.meshes import self_contained_urdf
+
+    written: list[str] = []
+    robot = cell.task.robot
+    if robot.urdf is None and robot.srdf is None:
+        return written
+    robot_dir.mkdir()
+    if robot.urdf is not None:
+        urdf = Path(cell.robot.urdf)
+        text, meshes = self_contained_urdf(urdf, cell.robot.package_dirs)
+        (robot_dir / urdf.name).write_bytes(text)
+        written.append(f"robot/{urdf.name}")
+        if meshes:
+            (robot_dir / "meshes").mkdir()
+        for name, source in meshes.items():
+            shutil.copyfile(source, robot_dir / name)
+            written.append(f"robot/{name}")
+    if robot.srdf is not None and cell.robot.srdf is not None:
+        shutil.copyfile(cell.robot.srdf, robot_dir / Path(robot.srdf).name)
+        written.append(f"robot/{Path(robot.srdf).name}")
     return written
 
 

@@ -32,18 +32,22 @@ def build_key(task: Path, options: Any) -> str | None:
     """sha256 of everything a task's build depends on, or None when it cannot be told (the build then runs and
     says what is wrong). `options` is a dataclass of build options (`force` is left out: it changes what may be
     replaced, not what is built)."""
-    from tcmpc.model.robot import resolve_urdf
+    from tcmpc.model.meshes import self_contained_urdf
+    from tcmpc.model.robot import resolve_model
     from tcmpc.task.loader import load_task
 
     try:
         loaded, _ = load_task(task)
         if loaded is None:
             return None
-        _, urdf = resolve_urdf(loaded.robot, task.parent)
+        files = resolve_model(loaded.robot, task.parent)
+        _, meshes = self_contained_urdf(files.urdf, files.package_dirs)
         depends = {
             "tcmpc": __version__,
             "task": _sha256(task),
-            "urdf": _sha256(Path(urdf)),
+            "urdf": _sha256(files.urdf),
+            "srdf": _sha256(files.srdf) if files.srdf is not None else None,
+            "meshes": {name: _sha256(path) for name, path in meshes.items()},
             "options": {k: v for k, v in asdict(options).items() if k != "force"},
         }
     except Exception:  # an unreadable file or robot: no key, so no cache; the build tells the user

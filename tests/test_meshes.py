@@ -184,3 +184,83 @@ def test_an_unreadable_srdf_is_a_model_error(tmp_path, arm_task):
     assert caught.value.field == "srdf"
     with pytest.raises(RobotModelError, match="SRDF file 'missing.srdf' not found"):
         load_robot(tm.Robot(urdf=arm_task.robot.urdf, srdf="missing.srdf"), tmp_path)
+
+
+def test_a_self_contained_copy_of_a_urdf_finds_its_meshes_beside_it(arm_task, tmp_path):
+    from tcmpc.model.meshes import self_contained_urdf
+
+    robot = load_robot(arm_task.robot, tmp_path)
+    text, meshes = self_contained_urdf(Path(robot.urdf), robot.package_dirs)
+    assert sorted(meshes) == ["meshes/0-link.stl", "meshes/1-link.obj", "meshes/2-link.dae"]
+    copy = tmp_path / "copy"
+    (copy / "meshes").mkdir(parents=True)
+    (copy / "arm.urdf").write_bytes(text)
+    for name, source in meshes.items():
+        (copy / name).write_bytes(source.read_bytes())
+    moved = load_robot(tm.Robot(urdf=str(copy / "arm.urdf")), tmp_path)
+    assert [o.meshPath for o in moved.geometry.geometryObjects] == [str(copy / name) for name in sorted(meshes)]
+    for a, b in zip(robot.geometry.geometryObjects, moved.geometry.geometryObjects):
+        assert a.geometry.num_points == b.geometry.num_points
+        np.testing.assert_array_equal(a.placement.homogeneous, b.placement.homogeneous)
+
+
+@pytest.mark.slow
+def test_a_plan_of_a_urdf_with_a_mesh_and_an_srdf_builds_and_its_folder_verifies(tmp_path):
+    """The whiteboard task on a copy of the LWR-IV whose wrist disc is a mesh, with an SRDF: the plan folder
+    carries the URDF, the mesh and the SRDF, and verifies from them alone."""
+    from conftest import EXAMPLES, task_variant
+
+    from tcmpc.build import build
+    from tcmpc.model.robot import BUILTINS
+    from tcmpc.verify.folder import verify_folder
+
+    package = tmp_path / "packages" / "lwr_meshes"
+    (package / "meshes").mkdir(parents=True)
+    disc_mesh = trimesh.creation.cylinder(radius=0.04, height=0.05, sections=32)
+    disc_mesh.export(package / "meshes" / "disc.stl")
+    builtin = Path(load_robot(tm.Robot(model="kuka_lwr4")).urdf).read_text()
+    disc = '<cylinder radius="0.04" length="0.05"/>'
+    assert BUILTINS["kuka_lwr4"].urdf and builtin.count(disc) == 1
+    (tmp_path / "lwr.urdf").write_text(builtin.replace(disc, '<mesh filename="package://lwr_meshes/meshes/disc.stl"/>'))
+    (tmp_path / "lwr.srdf").write_text(
+        '<robot name="lwr"><disable_collisions link1="base_link" link2="link_2" reason="Never"/></robot>'
+    )
+    task = task_variant(
+        EXAMPLES / "whiteboard_smooth.yaml",
+        tmp_path,
+        {
+            "  model: kuka_lwr4\n": "  urdf: lwr.urdf\n  srdf: lwr.srdf\n  package_path: [packages]\n",
+            "  tool:\n": "  tool:\n    frame: flange\n",
+        },
+    )
+    out = tmp_path / "plan"
+    build(task, out)
+    manifest = (out / "plan.json").read_text()
+    for name in ("robot/lwr.urdf", "robot/meshes/0-disc.stl", "robot/lwr.srdf"):
+        assert (out / name).is_file() and f'"{name}"' in manifest
+    moved = tmp_path / "moved"
+    (out).rename(moved)
+    (tmp_path / "packages").rename(tmp_path / "gone")
+    certificate, notes = verify_folder(moved)
+    assert certificate.passed
+    triangles = len(disc_mesh.faces)
+    assert notes == [f"the clearance check read the robot's collision meshes itself: {triangles} triangles"]
+
+
+def test_the_build_cache_key_changes_with_a_mesh_file_and_the_srdf(tmp_path):
+    from tcmpc import cache
+    from tcmpc.batch import Options
+
+    mesh_arm(tmp_path / "packages")
+    (tmp_path / "arm.srdf").write_text('<robot name="arm"/>')
+    robot = "{urdf: packages/mypkg/urdf/arm.urdf, package_path: [packages], srdf: arm.srdf}"
+    task = tmp_path / "task.yaml"
+    task.write_text(f"tcmpc: 1\nrobot: {robot}\ntask:\n  start: [0, 0, 1]\n  path:\n    - line: {{to: [0, 0.1, 1]}}\n")
+    key = cache.build_key(task, Options())
+    assert key is not None
+    obj = tmp_path / "packages" / "mypkg" / "meshes" / "link.obj"
+    obj.write_text(obj.read_text() + "\n")
+    changed = cache.build_key(task, Options())
+    assert changed not in (None, key)
+    (tmp_path / "arm.srdf").write_text('<robot name="arm"> </robot>')
+    assert cache.build_key(task, Options()) not in (None, key, changed)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import coal
@@ -79,3 +79,46 @@ def disabled_collisions(path: Path) -> frozenset[tuple[str, str]]:
             raise RobotModelError(f"SRDF {path.name}: a disable_collisions element lacks link1 or link2", field="srdf")
         pairs.add((min(a, b), max(a, b)))
     return frozenset(pairs)
+
+
+def resolve_mesh(filename: str, package_dirs: Sequence[str]) -> Path | None:
+    """The file a URDF's mesh file name names, looked up as Pinocchio does (`package://NAME/REST` as
+    FOLDER/NAME/REST, a relative name as FOLDER/NAME, in each folder in turn); None when there is none."""
+    if filename.startswith("file://"):
+        filename = filename[len("file://") :]
+    if filename.startswith("package://"):
+        filename = filename[len("package://") :]
+    elif os.path.isabs(filename):
+        return Path(filename) if os.path.isfile(filename) else None
+    for folder in package_dirs:
+        candidate = Path(folder) / filename
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def self_contained_urdf(urdf: Path, package_dirs: Sequence[str]) -> tuple[bytes, dict[str, Path]]:
+    """A URDF that finds its collision meshes beside it: the text with each collision mesh's file name replaced by
+    `meshes/<k>-<file name>`, and those names' source files (the plan folder's copy of a user's robot). A URDF
+    without collision meshes is returned as it is.
+
+    Raises:
+        RobotModelError: a collision mesh is not found (TC101).
+    """
+    data = urdf.read_bytes()
+    root = ET.fromstring(data)
+    copies: dict[str, Path] = {}
+    by_source: dict[Path, str] = {}
+    for collision in root.iter("collision"):
+        for mesh in collision.iter("mesh"):
+            written = mesh.get("filename", "")
+            source = resolve_mesh(written, package_dirs)
+            if source is None:
+                raise RobotModelError(f"URDF {urdf.name}: mesh {written} is not found", field="urdf")
+            if source not in by_source:
+                by_source[source] = f"meshes/{len(by_source)}-{source.name}"
+                copies[by_source[source]] = source
+            mesh.set("filename", by_source[source])
+    if not copies:
+        return data, {}
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True), copies

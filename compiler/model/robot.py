@@ -130,6 +130,9 @@ class Robot:
     tool_geometry: tuple[str, ...]
     #: Link pairs never checked against each other (an SRDF's disable_collisions), each a sorted pair of names.
     disabled_collisions: frozenset[tuple[str, str]] = frozenset()
+    #: The SRDF read, if any, and the folders mesh files were looked up in.
+    srdf: str | None = None
+    package_dirs: tuple[str, ...] = ()
 
     @property
     def nq(self) -> int:
@@ -550,6 +553,8 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
         full_limits=full_limits,
         tool_geometry=tuple(tool_geometry),
         disabled_collisions=disabled,
+        srdf=str(files.srdf) if files.srdf is not None else None,
+        package_dirs=files.package_dirs,
     )
 
 

@@ -120,7 +120,7 @@ def check_described(cell: Workcell, content: dict) -> list[GateFailure]:
 
 
 def load_cell(folder: Path, declared: Declared) -> Workcell:
-    """The workcell of the task copy (its URDF, if any, from the folder's robot/)."""
+    """The workcell of the task copy (its URDF with its meshes and its SRDF, if any, from the folder's robot/)."""
     try:
         text = (folder / TASK_COPY).read_text()
     except (OSError, UnicodeDecodeError) as exc:
@@ -132,8 +132,12 @@ def load_cell(folder: Path, declared: Declared) -> Workcell:
     if task is None:
         first = diagnostics[0] if diagnostics else "no task"
         _fail(TASK_COPY, Gate.TASK_LOADS, "task", f"does not load ({first})")
-    if task.robot.urdf is not None:
-        task = replace(task, robot=replace(task.robot, urdf=str(folder / "robot" / Path(task.robot.urdf).name)))
+    robot = task.robot
+    if robot.urdf is not None:  # the build copied it, with its meshes beside it
+        robot = replace(robot, urdf=str(folder / "robot" / Path(robot.urdf).name), package_path=())
+    if robot.srdf is not None:
+        robot = replace(robot, srdf=str(folder / "robot" / Path(robot.srdf).name))
+    task = replace(task, robot=robot)
     try:
         cell = build_workcell(task)
     except (TcmpcError, *_ESCAPES) as exc:
