@@ -264,3 +264,17 @@ def test_the_build_cache_key_changes_with_a_mesh_file_and_the_srdf(tmp_path):
     assert changed not in (None, key)
     (tmp_path / "arm.srdf").write_text('<robot name="arm"> </robot>')
     assert cache.build_key(task, Options()) not in (None, key, changed)
+
+
+def test_lint_reports_a_mesh_that_is_not_found_as_tc101_at_the_urdf(tmp_path):
+    from tcmpc.lint.driver import lint_file
+
+    mesh_arm(tmp_path / "packages")
+    (tmp_path / "packages" / "mypkg" / "meshes" / "link.stl").unlink()
+    task = tmp_path / "task.yaml"
+    robot = "{urdf: packages/mypkg/urdf/arm.urdf, package_path: [packages]}"
+    task.write_text(f"tcmpc: 1\nrobot: {robot}\ntask:\n  start: [0, 0, 1]\n  path:\n    - line: {{to: [0, 0.1, 1]}}\n")
+    _, diagnostics = lint_file(str(task))
+    found = [d for d in diagnostics if d.code == "TC101"]
+    assert len(found) == 1 and "package://mypkg/meshes/link.stl could not be found" in found[0].message
+    assert "robot.package_path" in found[0].message
