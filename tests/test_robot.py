@@ -89,7 +89,7 @@ def test_pseudoinverse_of_a_rank_deficient_jacobian_is_zero_and_singular(lwr):
 
     J = np.zeros((3, lwr.nq))
     J[0, 0], J[1, 1] = 0.5, 0.3
-    J_pinv, sigma_min = Kinematics.pseudoinverse(J)
+    J_pinv, sigma_min = Kinematics.plain_pseudoinverse(J)
     assert sigma_min < 1e-12 and Kinematics.singular(sigma_min)
     assert not J_pinv.any()
 

@@ -72,6 +72,8 @@ class Kinematics:
         self.full_data = robot.full_model.createData()
         self.tip = robot.tip_frame
         self.nq = robot.nq
+        weights = robot.joint_weights
+        self._scale = None if weights is None else 1.0 / np.sqrt(np.asarray(weights, dtype=float))
 
     def tip_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tip position [m] and its world-aligned linear Jacobian, shape (3, nq)."""
@@ -84,8 +86,17 @@ class Kinematics:
         tip: np.ndarray = pin.updateFramePlacement(self.model, self.data, self.tip).translation.copy()
         return tip
 
+    def pseudoinverse(self, J: np.ndarray) -> tuple[np.ndarray, float]:
+        """J^+ and the smallest singular value of J [m/rad] (see `plain_pseudoinverse`). With joint weights W (a
+        mobile base's), the weighted J^+ = W^-1 J^T (J W^-1 J^T)^-1, the joint velocity of least q'^T W q' that
+        follows the task: the pseudoinverse of J W^-1/2, scaled back by W^-1/2 (and its singular value)."""
+        if self._scale is None:
+            return self.plain_pseudoinverse(J)
+        J_pinv, sigma_min = self.plain_pseudoinverse(J * self._scale)
+        return self._scale[:, None] * J_pinv, sigma_min
+
     @staticmethod
-    def pseudoinverse(J: np.ndarray) -> tuple[np.ndarray, float]:
+    def plain_pseudoinverse(J: np.ndarray) -> tuple[np.ndarray, float]:
         """J^+ = J^T (J J^T)^-1 and the smallest singular value of J [m/rad]; J^+ is zero when J J^T is singular.
 
         J J^T is the small task-space matrix (3 x 3 for the tip position): its Cholesky factor gives the inverse,

@@ -28,6 +28,7 @@ from tcmpc.task import model as tm
 
 from .geometry import se3
 from .meshes import convex_hulls, disabled_collisions, search_path
+from .mobile import BASE_JOINTS, base_rate_limits, mount_on_base
 
 TIP_FRAME = "tool_tip"
 TOOL_BODY = "tool"
@@ -133,6 +134,8 @@ class Robot:
     #: The SRDF read, if any, and the folders mesh files were looked up in.
     srdf: str | None = None
     package_dirs: tuple[str, ...] = ()
+    #: Per active joint, its cost in the redundancy resolution (None: every joint alike); shape (nq,).
+    joint_weights: np.ndarray | None = None
 
     @property
     def nq(self) -> int:
@@ -404,13 +407,22 @@ def _rate_limits(name: str, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def _apply_limits(  # noqa: C901 -- one override per kind of limit
-    full: pin.Model, spec: tm.RobotLimits, names: list[str], revolute: np.ndarray, model_name: str = ""
+    full: pin.Model,
+    spec: tm.RobotLimits,
+    names: list[str],
+    revolute: np.ndarray,
+    model_name: str = "",
+    mobile: tm.MobileBase | None = None,
 ) -> JointLimits:
     lower = np.array(full.lowerPositionLimit, dtype=float)
     upper = np.array(full.upperPositionLimit, dtype=float)
     velocity = np.array(full.velocityLimit, dtype=float) * spec.velocity_scale
     torque = np.array(full.effortLimit, dtype=float) * spec.torque_scale
-    acceleration, jerk, torque_rate = _rate_limits(model_name, full.nv)
+    acceleration, jerk, torque_rate = _rate_limits(model_name, full.nv - (3 if mobile is not None else 0))
+    if mobile is not None:
+        acceleration, jerk, torque_rate = (
+            np.concatenate([b, a]) for b, a in zip(base_rate_limits(mobile), (acceleration, jerk, torque_rate))
+        )
     acceleration, jerk = acceleration * spec.acceleration_scale, jerk * spec.jerk_scale
     torque_rate = torque_rate * spec.torque_rate_scale
     for joint, override in spec.joints.items():
@@ -447,6 +459,23 @@ def _apply_limits(  # noqa: C901 -- one override per kind of limit
     return JointLimits(tuple(names), lower, upper, velocity, torque, acceleration, jerk, torque_rate)
 
 
+def _place_base(full: pin.Model, geometry: pin.GeometryModel, spec: tm.Base) -> tuple[pin.Model, pin.GeometryModel]:
+    """The arm placed at `spec` in the world, or mounted there on its mobile base."""
+    base = se3(tm.Pose(spec.xyz, spec.rpy))
+    if spec.mobile is not None:
+        return mount_on_base(full, geometry, spec.mobile, base)
+    for j in range(1, full.njoints):
+        if full.parents[j] == 0:
+            full.jointPlacements[j] = base * full.jointPlacements[j]
+    for frame in full.frames:
+        if frame.parentJoint == 0 and frame.name != "universe":
+            frame.placement = base * frame.placement
+    for obj in geometry.geometryObjects:
+        if obj.parentJoint == 0:
+            obj.placement = base * obj.placement
+    return full, geometry
+
+
 def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
     """The robot of a task's `robot:` section.
 
@@ -458,21 +487,10 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
     name, path = files.name, files.urdf
     full, geometry = _parse_urdf(path, files.package_dirs, files.locked)
     disabled = disabled_collisions(files.srdf) if files.srdf is not None else frozenset()
+    full, geometry = _place_base(full, convex_hulls(_merge_capsules(geometry)), spec.base)
     names = [full.names[j] for j in range(1, full.njoints)]
     # JointModelRX/RY/RZ/RevoluteUnaligned are revolute, JointModelPX/.../PrismaticUnaligned prismatic.
     revolute = np.array([full.joints[j].shortname().startswith("JointModelR") for j in range(1, full.njoints)])
-    geometry = convex_hulls(_merge_capsules(geometry))
-
-    base = se3(spec.base)
-    for j in range(1, full.njoints):
-        if full.parents[j] == 0:
-            full.jointPlacements[j] = base * full.jointPlacements[j]
-    for frame in full.frames:
-        if frame.parentJoint == 0 and frame.name != "universe":
-            frame.placement = base * frame.placement
-    for obj in geometry.geometryObjects:
-        if obj.parentJoint == 0:
-            obj.placement = base * obj.placement
 
     flange_name = spec.tool.frame or _default_flange(name, full)
     if not full.existFrame(flange_name):
@@ -507,7 +525,7 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
         )
         tool_geometry.append(TOOL_BODY)
 
-    full_limits = _apply_limits(full, spec.limits, names, revolute, spec.model or "")
+    full_limits = _apply_limits(full, spec.limits, names, revolute, spec.model or "", spec.base.mobile)
     frozen_q = pin.neutral(full)
     locked: list[int] = []
     for joint, value in spec.frozen.items():
@@ -555,7 +573,15 @@ def load_robot(spec: tm.Robot, task_dir: Path | str = ".") -> Robot:
         disabled_collisions=disabled,
         srdf=str(files.srdf) if files.srdf is not None else None,
         package_dirs=files.package_dirs,
+        joint_weights=_joint_weights(spec.base.mobile, active),
     )
+
+
+def _joint_weights(mobile: tm.MobileBase | None, active: list[str]) -> np.ndarray | None:
+    """The base joints' redundancy weight, 1 for the arm's; None without a mobile base."""
+    if mobile is None:
+        return None
+    return np.array([mobile.weight if name in BASE_JOINTS else 1.0 for name in active])
 
 
 def body_labels(robot: Robot) -> list[str]:
@@ -608,4 +634,5 @@ def model_joint_names(spec: tm.Robot, task_dir: Path | str = ".") -> list[str]:
     """
     files = resolve_model(spec, Path(task_dir))
     model, _ = _parse_urdf(files.urdf, files.package_dirs, files.locked)
-    return [model.names[j] for j in range(1, model.njoints)]
+    base = list(BASE_JOINTS) if spec.base.mobile is not None else []
+    return base + [model.names[j] for j in range(1, model.njoints)]

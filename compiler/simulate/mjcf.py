@@ -41,7 +41,7 @@ TOOL_BODY = "tool"
 
 
 class SimulationModelError(Exception):
-    """The task's robot has something the MuJoCo model cannot hold (a mesh collision shape)."""
+    """The task's robot has something the MuJoCo model cannot hold (a mesh collision shape, a mobile base)."""
 
 
 @dataclass(frozen=True)
@@ -145,6 +145,16 @@ def _robot_geoms(robot: Robot) -> dict[int, list[str]]:
     """Collision geoms per full-model joint (0: the base, in the world body), from the URDF."""
     from pathlib import Path
 
+    from tcmpc.model.meshes import is_mesh
+    from tcmpc.model.mobile import BASE_JOINTS
+
+    if any(is_mesh(obj.geometry) for obj in robot.geometry.geometryObjects):
+        raise SimulationModelError(
+            "a robot with collision meshes cannot be simulated yet; use boxes, spheres, cylinders and capsules as "
+            "the URDF's collision shapes"
+        )
+    if set(BASE_JOINTS) & set(robot.joint_names):
+        raise SimulationModelError("a robot on a mobile base cannot be simulated yet")
     urdf = Path(robot.urdf)
     geometry = pin.buildGeomFromUrdf(robot.full_model, str(urdf), pin.COLLISION, package_dirs=[str(urdf.parent)])
     out: dict[int, list[str]] = {}

@@ -142,6 +142,64 @@ class JointLimit:
 
 
 @dataclass(frozen=True)
+class MobileBase:
+    """A holonomic mobile base under the arm: three joints in front of the arm's (base_x, base_y along the world's
+    x and y, base_yaw about its z), their limits, its footprint on the floor and its share of the motion."""
+
+    kind: Literal["holonomic"] = spec("holonomic: x, y and yaw move independently (no differential drive)")
+    x: tuple[float, float] = spec("range of the base's x", unit="m", **_COORDINATE)
+    y: tuple[float, float] = spec("range of the base's y", unit="m", **_COORDINATE)
+    yaw: tuple[float, float] = spec("range of the base's heading", default=(-180.0, 180.0), unit="deg", **_ANGLE)
+    velocity: float = spec(
+        "velocity limit of x and y", default=0.5, unit="m/s", minimum=1e-3, maximum=MAX_JOINT_VELOCITY
+    )
+    yaw_velocity: float = spec(
+        "velocity limit of the heading", default=45.0, unit="deg/s", minimum=1e-3, maximum=MAX_JOINT_VELOCITY
+    )
+    acceleration: float = spec(
+        "acceleration limit of x and y", default=1.0, unit="m/s^2", minimum=1e-3, maximum=MAX_JOINT_ACCELERATION
+    )
+    yaw_acceleration: float = spec(
+        "acceleration limit of the heading", default=90.0, unit="deg/s^2", minimum=1e-3, maximum=MAX_JOINT_ACCELERATION
+    )
+    mass: float = spec(
+        "mass of the base, at the centre of its footprint", default=30.0, unit="kg", minimum=0.0, maximum=MAX_MASS
+    )
+    force: float = spec(
+        "drive force limit along x and along y", default=500.0, unit="N", minimum=1e-3, maximum=MAX_TORQUE
+    )
+    torque: float = spec("drive torque limit about z", default=200.0, unit="Nm", minimum=1e-3, maximum=MAX_TORQUE)
+    footprint: Vec3 = spec(
+        "the base's collision body: a box of these full extents standing on the floor under the base frame",
+        default=(0.6, 0.5, 0.4),
+        unit="m",
+        minimum=MIN_SIZE,
+        maximum=MAX_SIZE,
+    )
+    weight: float = spec(
+        "cost of the base's motion against the arm's in the redundancy resolution: the base's joints move as if "
+        "`weight` times heavier (1: alike; larger: the arm moves more, the base less)",
+        default=1.0,
+        minimum=1e-3,
+        maximum=1e3,
+    )
+
+
+@dataclass(frozen=True)
+class Base:
+    """Where the arm stands: a fixed placement in the world, or one on a mobile base (then in the base's frame)."""
+
+    xyz: Vec3 = spec(
+        "translation (on a mobile base: the arm's mount in the base frame)",
+        default=(0.0, 0.0, 0.0),
+        unit="m",
+        **_COORDINATE,
+    )
+    rpy: Vec3 = spec("roll, pitch, yaw about the fixed x, y, z axes", default=(0.0, 0.0, 0.0), unit="deg", **_ANGLE)
+    mobile: MobileBase | None = spec("a mobile base under the arm; none: the arm stands where `xyz` says", default=None)
+
+
+@dataclass(frozen=True)
 class RobotLimits:
     """Limits that replace or scale the model's."""
 
@@ -177,7 +235,7 @@ class Robot:
         default=(),
         max_items=32,
     )
-    base: Pose = spec("robot base in the world frame", default=Pose())
+    base: Base = spec("robot base in the world frame, fixed or on a mobile base", default=Base())
     tool: Tool = spec("the tool and its tip", default=Tool())
     frozen: Mapping[str, float] = spec("joints held fixed, by name", default=_EMPTY, unit="deg", **_ANGLE)
     q_init: tuple[float, ...] | None = spec(
