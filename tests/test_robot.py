@@ -11,7 +11,7 @@ import pytest
 
 from tcmpc.errors import RobotModelError, UnknownJointError
 from tcmpc.model.robot import load_robot
-from tcmpc.task.model import JointLimit, Pose, Robot, RobotLimits, Tool
+from tcmpc.task.model import Base, JointLimit, Robot, RobotLimits, Tool
 
 DH_ALPHA = [math.pi / 2, -math.pi / 2, -math.pi / 2, math.pi / 2, math.pi / 2, -math.pi / 2, 0.0]
 DH_D = [0.3105, 0.0, 0.400, 0.0, 0.390, 0.0, 0.078]
@@ -150,7 +150,7 @@ def test_frozen_joints_give_a_reduced_model(lwr):
 
 
 def test_tool_tip_and_base_pose(lwr_full):
-    spec = Robot(model="kuka_lwr4", base=Pose(xyz=(1.0, 2.0, 0.5), rpy=(0.0, 0.0, 90.0)), tool=Tool(tip=(0, 0, 0.1)))
+    spec = Robot(model="kuka_lwr4", base=Base(xyz=(1.0, 2.0, 0.5), rpy=(0.0, 0.0, 90.0)), tool=Tool(tip=(0, 0, 0.1)))
     moved = load_robot(spec)
     q = np.radians([10, -20, 30, 40, -50, 60, 0])
     local = load_robot(Robot(model="kuka_lwr4", tool=Tool(tip=(0, 0, 0.1)))).tip_position(q)
