@@ -157,7 +157,11 @@ class MobileBase:
         "velocity limit of the heading", default=45.0, unit="deg/s", minimum=1e-3, maximum=MAX_JOINT_VELOCITY
     )
     acceleration: float = spec(
-        "acceleration limit of x and y", default=1.0, unit="m/s^2", minimum=1e-3, maximum=MAX_JOINT_ACCELERATION
+        "acceleration limit of x and y (held by the rate_limited time law)",
+        default=1.0,
+        unit="m/s^2",
+        minimum=1e-3,
+        maximum=MAX_JOINT_ACCELERATION,
     )
     yaw_acceleration: float = spec(
         "acceleration limit of the heading", default=90.0, unit="deg/s^2", minimum=1e-3, maximum=MAX_JOINT_ACCELERATION
