@@ -718,8 +718,10 @@ def ik(task: str, s: float | None, seed: int | None) -> None:
         click.get_current_context().exit(ExitCode.NO_PLAN)
     text, error = _pasteable(cell, q, s)
     robot = cell.robot
+    prismatic = [n for n, r in zip(robot.active_joints, robot.revolute[robot.active_index]) if not r]
+    units = f"[deg; m: {' '.join(prismatic)}]" if prismatic else "[deg]"
     click.echo(
-        f"# {' '.join(robot.active_joints)} [deg]: tool tip at {where} to {error:.1e} m, within the joint limits, "
+        f"# {' '.join(robot.active_joints)} {units}: tool tip at {where} to {error:.1e} m, within the joint limits, "
         f"clearance {cell.task.scene.clearance:g} m kept"
     )
     click.echo(f"q_init: [{text}]")

@@ -59,7 +59,8 @@ planner:
   method: dynamic
   samples: 11
   seed: 0
-  time_limit: 300
+  time_limit: 600
+  step: 0.001                           # half the default: the 10 cm arcs at the end of a 3.4 m path
 
 output:
   rate: 1000

@@ -311,7 +311,7 @@ def test_ik_output_pasted_as_q_init_lints_clean(example, tmp_path):
 
     task, _ = load_task(example)
     joints = " ".join(load_robot(task.robot, EXAMPLES).active_joints)
-    assert comment.startswith(f"# {joints} [deg]") and line.startswith("q_init: [")
+    assert comment.startswith(f"# {joints} [deg") and line.startswith("q_init: [")
     text = example.read_text()
     if "  q_init:" in text:
         text = "\n".join(f"  {line}" if row.startswith("  q_init:") else row for row in text.splitlines()) + "\n"

@@ -125,3 +125,29 @@ def test_lint_names_the_base_joints_for_frozen_and_q_init():
         tm.Robot(model="kuka_lwr4", base=tm.Base(mobile=MOBILE), frozen={"base_yaw": 0.0, "A6": 0.0}),
     )
     assert robot.active_joints[:2] == ("base_x", "base_y") and "base_yaw" not in robot.active_joints
+
+
+@pytest.mark.slow
+def test_the_mobile_example_follows_a_path_longer_than_the_arm_reaches_and_verifies(tmp_path):
+    from conftest import EXAMPLES
+
+    from tcmpc.build import build
+    from tcmpc.model.ik import reach_ball
+    from tcmpc.model.workcell import build_workcell
+    from tcmpc.task.loader import load_task
+    from tcmpc.verify.folder import verify_folder
+    from tcmpc.verify.tolerances import TASK_ERROR_TOLERANCE
+
+    task, _ = load_task(EXAMPLES / "mobile_fetch.yaml")
+    cell = build_workcell(task)
+    fixed = load_robot(tm.Robot(model="kuka_lwr4", base=tm.Base(xyz=MOUNT), tool=task.robot.tool, frozen={"A6": 0}))
+    # Its ends are further apart than any two points the arm reaches from one place.
+    assert cell.path.length >= 2.0
+    assert np.linalg.norm(cell.path(cell.path.length) - cell.path(0.0)) > 2 * reach_ball(fixed)[1]
+    out = tmp_path / "plan"
+    build(EXAMPLES / "mobile_fetch.yaml", out)
+    certificate, _ = verify_folder(out)
+    # Within the certificate's tolerance, and within 1 um, as the fixed-base examples are.
+    assert certificate.passed and certificate.task_error_max.value <= min(TASK_ERROR_TOLERANCE, 1e-6)
+    header = (out / "trajectory.csv").read_text().splitlines()[0]
+    assert all(f'"{kind}_{joint}"' in header for kind in ("q", "qd") for joint in BASE_JOINTS)
