@@ -165,3 +165,23 @@ def test_default_gains_follow_the_torque_limits_and_damping_the_mass_matrix():
     assert np.allclose(damping / (2 * np.sqrt(gains.stiffness * mass)), tm.ControllerOptions().damping_ratio)
     with pytest.raises(UsageError, match="one per joint"):
         controller_gains(tm.ControllerOptions(stiffness=(1.0, 2.0)), ("a", "b", "c"), limits)
+
+
+@pytest.mark.parametrize("example", ["panda_wipe", "mobile_fetch"])
+def test_a_robot_with_meshes_or_a_mobile_base_is_refused_with_a_message(example):
+    from tcmpc.model.robot import load_robot
+    from tcmpc.model.scene import build_scene
+    from tcmpc.simulate.mjcf import SimulationModelError
+    from tcmpc.task.loader import load_task
+
+    from importlib import metadata
+
+    try:
+        metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        if example == "panda_wipe":
+            pytest.skip("needs the robots extra (example-robot-data)")
+    task, _ = load_task(EXAMPLES / f"{example}.yaml")
+    robot = load_robot(task.robot, EXAMPLES)
+    with pytest.raises(SimulationModelError, match="cannot be simulated yet"):
+        simulation_model(robot, build_scene(task.scene), task, 1000.0)
