@@ -169,12 +169,12 @@ def test_default_gains_follow_the_torque_limits_and_damping_the_mass_matrix():
 
 @pytest.mark.parametrize("example", ["panda_wipe", "mobile_fetch"])
 def test_a_robot_with_meshes_or_a_mobile_base_is_refused_with_a_message(example):
+    from importlib import metadata
+
     from tcmpc.model.robot import load_robot
     from tcmpc.model.scene import build_scene
     from tcmpc.simulate.mjcf import SimulationModelError
     from tcmpc.task.loader import load_task
-
-    from importlib import metadata
 
     try:
         metadata.distribution("example-robot-data")
