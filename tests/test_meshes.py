@@ -206,8 +206,8 @@ def test_a_self_contained_copy_of_a_urdf_finds_its_meshes_beside_it(arm_task, tm
 
 @pytest.mark.slow
 def test_a_plan_of_a_urdf_with_a_mesh_and_an_srdf_builds_and_its_folder_verifies(tmp_path):
-    """The whiteboard task on a copy of the LWR-IV whose wrist disc is a mesh, with an SRDF: the plan folder
-    carries the URDF, the mesh and the SRDF, and verifies from them alone."""
+    """The cyclic circle task (the quickest example to plan) on a copy of the LWR-IV whose wrist disc is a mesh,
+    with an SRDF: the plan folder carries the URDF, the mesh and the SRDF, and verifies from them alone."""
     from conftest import EXAMPLES, task_variant
 
     from tcmpc.build import build
@@ -226,11 +226,13 @@ def test_a_plan_of_a_urdf_with_a_mesh_and_an_srdf_builds_and_its_folder_verifies
         '<robot name="lwr"><disable_collisions link1="base_link" link2="link_2" reason="Never"/></robot>'
     )
     task = task_variant(
-        EXAMPLES / "whiteboard_smooth.yaml",
+        EXAMPLES / "cyclic_circle.yaml",
         tmp_path,
         {
             "  model: kuka_lwr4\n": "  urdf: lwr.urdf\n  srdf: lwr.srdf\n  package_path: [packages]\n",
             "  tool:\n": "  tool:\n    frame: flange\n",
+            # A time limit the shared test machine does not reach: the mesh's hull costs more than a cylinder.
+            "  seed: 0\n": "  seed: 0\n  time_limit: 600\n",
         },
     )
     out = tmp_path / "plan"
