@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tcmpc.errors import OptionOutOfRange, TargetRefused, TcmpcError, UsageError
+from tcmpc.compliance import compliant_references
 from tcmpc.join import join
 from tcmpc.lint.driver import lint_file
 from tcmpc.manifest import FILE as MANIFEST
@@ -395,7 +396,7 @@ def build(
         timed = time_task(cell, plan, rate=rate)
     except TimeLawInfeasible as exc:
         raise NoPlanFound(f"no feasible timing of the planned path: {exc}") from None
-    trajectory = join(timed, cell.robot)
+    trajectory = compliant_references(cell, join(timed, cell.robot))
     log(f"time law: {timed.duration:.3f} s (time-optimal {timed.time_optimal_duration:.3f} s)")
     try:
         certificate = certify(cell, trajectory)

@@ -93,6 +93,10 @@ MAX_IK_POINTS = 200
 #: Most inverse-kinematics iterations TC303 runs in all (a reachable point takes a few, an unreachable one up to 100
 #: per start, 17 starts); when they are spent, the remaining points are left to the planner.
 MAX_IK_ITERATIONS = 2000
+#: Sliding speed [m/s] that regularises the Coulomb friction of the exported feed-forward: the friction force is
+#: -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) (v_t the tip's velocity along the surface), so that it fades
+#: to zero continuously as the tool comes to rest (71 % of mu |f_d| at this speed, 99.5 % at ten times it).
+FRICTION_SPEED = 0.01
 
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").

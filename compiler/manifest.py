@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from tcmpc import __version__
+from tcmpc.compliance import offsets
 from tcmpc.model.limits import limits_record
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
@@ -29,6 +30,18 @@ def _runs(values: np.ndarray) -> list[list[int]]:
             out.append([int(start), int(k - 1), int(values[start])])
             start = k
     return out
+
+
+def references_record(cell: Workcell, tr: Trajectory) -> dict:
+    """How the exported references differ from the task's path: offset f_d / k_s into the pressed surfaces (the
+    largest |offset| [m]), and tau with the surfaces' Coulomb friction."""
+    offset = np.linalg.norm(offsets(cell, tr), axis=1)
+    mu = cell.forces.mu(tr.segment)
+    return {
+        "offset": bool(offset.max(initial=0.0) > 0.0),
+        "max_offset": float(offset.max(initial=0.0)),
+        "friction_feed_forward": bool(np.any((mu > 0.0) & (np.linalg.norm(tr.force, axis=1) > 0.0))),
+    }
 
 
 def manifest(
@@ -113,6 +126,7 @@ def manifest(
             "notes": list(timed.notes),
         },
         "subproblems": subproblems,
+        "references": references_record(cell, tr),
         "certificate": certificate.as_dict(),
         "columns": [{"name": c.name, "unit": c.unit, "description": c.description} for c in columns],
         "phases": phases,

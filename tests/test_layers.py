@@ -39,6 +39,7 @@ LAYER_OF = {
     "tcmpc.plan": "plan",
     "tcmpc.timelaw": "timelaw",
     "tcmpc.join": "join",
+    "tcmpc.compliance": "join",
     "tcmpc.verify": "verify",
     "tcmpc.backends": "backends",
     "tcmpc.simulate": "simulate",

@@ -2,15 +2,20 @@
 
 The ramp form rises from 0 with a quintic smoothstep (C2: force, its rate and its second derivative continuous), so
 that torques stay continuous when a contact is made at speed. The profile form is piecewise linear.
+
+The surface pressed on is compliant (stiffness k_s) and has friction (mu): the references sit f_d / k_s into it
+(`compliance_offset`), and the feed-forward adds the Coulomb friction against the tool's sliding (`friction_force`).
 """
 
 from __future__ import annotations
 
+import math
 from typing import overload
 
 import numpy as np
 import numpy.typing as npt
 
+from tcmpc.constants import FRICTION_SPEED
 from tcmpc.task import model as tm
 
 from .paths import Path
@@ -45,6 +50,35 @@ def force_magnitude(force: tm.Force, length: float, d: np.ndarray) -> np.ndarray
     return ramped
 
 
+def friction_force(mu: float, force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """The Coulomb friction [N] on a tool tip pressing `force` [N] (along the surface's inward normal) while it moves
+    at `velocity` [m/s] (both world frame, shape (3,)): -mu |f| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2), with v_t the
+    velocity's part along the surface. Zero where nothing is pressed."""
+    magnitude = float(np.linalg.norm(force))
+    if mu <= 0.0 or magnitude == 0.0:
+        return np.zeros(3)
+    normal = force / magnitude
+    tangential = velocity - normal * float(normal @ velocity)
+    scale = mu * magnitude / np.sqrt(float(tangential @ tangential) + FRICTION_SPEED**2)
+    friction: np.ndarray = -scale * tangential
+    return friction
+
+
+def coulomb_direction(force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """The unit direction [-] of the unregularised Coulomb friction against `velocity` along the surface pressed
+    with `force` (shape (3,)); zero when the tip does not slide or nothing is pressed."""
+    magnitude = float(np.linalg.norm(force))
+    if magnitude == 0.0:
+        return np.zeros(3)
+    normal = force / magnitude
+    tangential = velocity - normal * float(normal @ velocity)
+    speed = float(np.linalg.norm(tangential))
+    if speed <= 1e-12 * max(1.0, float(np.linalg.norm(velocity))):
+        return np.zeros(3)
+    direction: np.ndarray = -tangential / speed
+    return direction
+
+
 class ForceProfile:
     """f_d(s) in the world frame [N]: what the tool tip presses on the surfaces, zero off contact."""
 
@@ -53,15 +87,22 @@ class ForceProfile:
         self.path = path
         self.inward: list[np.ndarray | None] = []
         self.forces: list[tm.Force | None] = []
+        #: Per segment: the pressed surface's contact stiffness k_s [N/m] and friction coefficient mu (0 off contact).
+        self.stiffness: list[float] = []
+        self.friction: list[float] = []
         for segment in task.task.path:
             surface = surfaces.get(segment.contact) if segment.contact else None
             if surface is None or segment.force is None:
                 self.inward.append(None)
                 self.forces.append(None)
+                self.stiffness.append(math.inf)
+                self.friction.append(0.0)
                 continue
             n = np.asarray(surface.normal, dtype=float)
             self.inward.append(-n / np.linalg.norm(n))
             self.forces.append(segment.force)
+            self.stiffness.append(float(surface.stiffness))
+            self.friction.append(float(surface.friction))
 
     @property
     def any(self) -> bool:
@@ -95,3 +136,30 @@ class ForceProfile:
                 mask = idx == k
                 out[mask] = mags[mask, None] * inward
         return out[0] if scalar else out
+
+    def mu(self, segment: int | np.ndarray) -> np.ndarray:
+        """The friction coefficient mu [-] of the surface each segment presses on (0 where it presses none, and on
+        the moves off the path, segment -1)."""
+        index = np.asarray(segment, dtype=int)
+        table = np.asarray(self.friction, dtype=float)
+        friction: np.ndarray = np.where(index >= 0, table[np.clip(index, 0, len(table) - 1)], 0.0)
+        return friction
+
+    def k_s(self, segment: int | np.ndarray) -> np.ndarray:
+        """The contact stiffness k_s [N/m] of the surface each segment presses on (inf where it presses none, and on
+        the moves off the path, segment -1)."""
+        index = np.asarray(segment, dtype=int)
+        table = np.asarray(self.stiffness, dtype=float)
+        stiffness: np.ndarray = np.where(index >= 0, table[np.clip(index, 0, len(table) - 1)], math.inf)
+        return stiffness
+
+
+def compliance_offset(force: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+    """How far [m] the reference sits inside a compliant surface that pushes back `force` [N] (along its inward
+    normal, shape (n, 3)) with `stiffness` k_s [N/m] (shape (n,)): f_d / k_s, so that the surface, penetrated that
+    deep, returns f_d. Zero where nothing is pressed."""
+    force = np.asarray(force, dtype=float)
+    stiffness = np.asarray(stiffness, dtype=float)
+    with np.errstate(divide="ignore"):
+        offset: np.ndarray = np.where(np.isfinite(stiffness)[:, None], force / stiffness[:, None], 0.0)
+    return offset

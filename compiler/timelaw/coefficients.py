@@ -2,7 +2,8 @@
 
 Along a fixed joint path q(lambda), q-dot = q' lambda-dot and q-ddot = q'' lambda-dot^2 + q' lambda-ddot, so the
 torques of eq. (16) are linear in (lambda-ddot, lambda-dot^2):
-A = B(q) q', B = B(q) q'' + C(q, q') q', C = g(q) + J^T(q) f_d(s(lambda)). Every joint of the full model is
+A = B(q) q', B = B(q) q'' + C(q, q') q', C = g(q) + J^T(q) (f_d(s(lambda)) + f_mu), f_mu the Coulomb friction
+mu |f_d| against the tip's motion along the surface (direction of J q'). Every joint of the full model is
 included (a frozen joint still holds its torque). toppra and the CasADi smoother use the same arrays.
 """
 
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from tcmpc.model.forces import ForceProfile
+from tcmpc.model.forces import ForceProfile, coulomb_direction
 from tcmpc.model.limits import PathLimits, path_limits
 from tcmpc.model.paths import Path
 from tcmpc.model.robot import Robot
@@ -83,6 +84,7 @@ def path_dynamics(
     s = joint_path.s(lam)
     segments = segments_of(path, sub, s)
     f = forces(s, segments)
+    mu = forces.mu(segments)
     n, joints = len(lam), model.nv
     A, B, C = np.empty((n, joints)), np.empty((n, joints)), np.empty((n, joints))
     zero = np.zeros(joints)
@@ -94,7 +96,9 @@ def path_dynamics(
         C[k] = gravity
         if f[k].any():
             J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            C[k] += J.T @ f[k]
+            # Friction at its Coulomb value against the tip's direction of motion (lambda-dot >= 0): the exported
+            # feed-forward's regularised friction is never larger, and the sampled torques are checked with it.
+            C[k] += J.T @ (f[k] + mu[k] * np.linalg.norm(f[k]) * coulomb_direction(f[k], J @ v))
     velocity, torque = limits.along(segments)
     speed = np.abs(q1)
     with np.errstate(divide="ignore"):

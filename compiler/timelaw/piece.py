@@ -121,7 +121,8 @@ def _sample(
     qdd = q2 * (lamd**2)[:, None] + q1 * lamdd[:, None]
     force = cell.forces(s, segments)
     qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
-    tau = np.array([robot.contact_torques(data, qf[k], vf[k], af[k], force[k]) for k in range(len(times))])
+    mu = cell.forces.mu(segments)
+    tau = np.array([robot.contact_torques(data, qf[k], vf[k], af[k], force[k], mu[k]) for k in range(len(times))])
     rest = lamd == 0.0
     return TrajectoryPart(label, times, s, qf, vf, af, tau, cell.path(s), force, segments, rest)
 

@@ -15,6 +15,7 @@ from tcmpc.model.workcell import Workcell
 from tcmpc.task import model as tm
 from tcmpc.trajectory import Trajectory
 
+from .contact import coulomb_friction, surface_properties
 from .limits import limits_at_samples
 
 
@@ -23,8 +24,8 @@ class CheckContext:
     """The shared, read-only input of the checks (every array is read-only).
 
     velocity_limit [rad/s] and torque_limit [Nm]: each sample's limits, shape (n, nq) of the full model;
-    torque [Nm]: the torques recomputed by RNEA from q, q-dot, q-ddot plus J^T f for the desired contact force,
-    shape (n, nq); tip [m]: the tool tip by forward kinematics, shape (n, 3).
+    torque [Nm]: the torques recomputed by RNEA from q, q-dot, q-ddot plus J^T (f + f_mu) for the desired contact
+    force and the surface's friction against the tip's sliding, shape (n, nq); tip [m]: the tool tip by forward kinematics, shape (n, 3).
     """
 
     task: tm.Task
@@ -54,16 +55,18 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def inverse_dynamics(robot: Robot, trajectory: Trajectory) -> np.ndarray:
-    """RNEA torques with the desired contact force at every sample [Nm], shape (n, nq)."""
+def inverse_dynamics(robot: Robot, trajectory: Trajectory, task: tm.Task) -> np.ndarray:
+    """RNEA torques with the desired contact force at every sample [Nm], shape (n, nq), plus the Coulomb friction
+    of the task's pressed surfaces against the tip's sliding (`contact.coulomb_friction`)."""
     tr = trajectory
     model, data = robot.full_model, robot.full_model.createData()
+    _, friction = surface_properties(task, tr.segment)
     out = np.empty_like(tr.tau)
     for k in range(len(tr)):
         out[k] = pin.rnea(model, data, tr.q[k], tr.qd[k], tr.qdd[k])
         if tr.force[k].any():
             J = pin.computeFrameJacobian(model, data, tr.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            out[k] += J.T @ tr.force[k]
+            out[k] += J.T @ (tr.force[k] + coulomb_friction(friction[k], tr.force[k], J @ tr.qd[k]))
     return out
 
 
@@ -89,6 +92,6 @@ def check_context(cell: Workcell, trajectory: Trajectory) -> CheckContext:
         trajectory,
         _read_only(velocity),
         _read_only(torque),
-        _read_only(inverse_dynamics(cell.robot, trajectory)),
+        _read_only(inverse_dynamics(cell.robot, trajectory, cell.task)),
         _read_only(tip_positions(cell.robot, trajectory)),
     )

@@ -23,6 +23,7 @@ from tcmpc.task.loader import parse_task
 from tcmpc.trajectory import Trajectory
 
 from .certificate import Certificate, certify
+from .contact import pressing_changes
 from .context import tip_positions
 from .exports_check import C_HEADER, C_SOURCE, EXPORT_CHECKS
 from .gate import FolderRejected, Gate, GateFailure
@@ -196,7 +197,8 @@ def check_rows(cell: Workcell, declared: Declared, content: dict, tr: Trajectory
                     f"{offsets[segment + 1]:.4f} m)",
                 )
             )
-    moving = np.flatnonzero(tr.rest & (np.abs(tr.qd).max(axis=1) > REST_VELOCITY))
+    # A force built up or released at rest moves the reference into the compliant surface, not along the path.
+    moving = np.flatnonzero(tr.rest & (np.abs(tr.qd).max(axis=1) > REST_VELOCITY) & ~pressing_changes(tr.force))
     if len(moving):
         k = int(moving[0])
         failures.append(GateFailure(FILE, Gate.ROWS, f"rest (sample {k})", "marks a sample where the robot moves"))

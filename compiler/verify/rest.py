@@ -1,4 +1,5 @@
-"""Check: the robot is at rest at the start, at the end and at every stop between subproblems."""
+"""Check: the robot is at rest at the start, at the end and at every stop between subproblems (at a stop where a
+force is built up or released, it stands still on the path while its reference moves into the compliant surface)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import math
 
 import numpy as np
 
+from .contact import pressing_changes
 from .context import CheckContext
 from .result import CheckResult, Failure, Where
 from .tolerances import REST_VELOCITY
@@ -30,10 +32,10 @@ def check_rest(ctx: CheckContext) -> CheckResult:
             )
         if not speed[j] <= worst:
             worst, where = float(speed[j]), Where(float(tr.t[k]), float(tr.s[k]), names[j])
+    # Building up or releasing a force at a stop moves the reference into the compliant surface: at rest on the path.
+    still = (np.abs(tr.qd).max(axis=1) <= REST_VELOCITY) | pressing_changes(tr.force)
     for sub in ctx.subproblems[:-1]:
-        at = np.flatnonzero(
-            np.isclose(tr.s, sub.s_end, atol=1e-9, rtol=0.0) & (np.abs(tr.qd).max(axis=1) <= REST_VELOCITY)
-        )
+        at = np.flatnonzero(np.isclose(tr.s, sub.s_end, atol=1e-9, rtol=0.0) & still)
         if not len(at):
             failures.append(Failure("rest at a stop", 0.0, sub.s_end, "robot", math.nan, 0.0))
             worst, where = math.inf, Where(math.nan, sub.s_end, "robot")

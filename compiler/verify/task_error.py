@@ -1,9 +1,11 @@
-"""Check: the tool tip (forward kinematics of q) is on the desired path y_d(s) at every sample on the path."""
+"""Check: the tool tip (forward kinematics of q) is on the reference path at every sample on the path: the desired
+path y_d(s), moved f_d / k_s into a compliant surface where it presses one (`contact.reference_offset`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from .contact import reference_offset
 from .context import CheckContext
 from .result import CheckResult, Failure, Where
 from .tolerances import TASK_ERROR_TOLERANCE
@@ -13,15 +15,19 @@ NAME = "task error at every sample"
 
 
 def check_task_error(ctx: CheckContext) -> CheckResult:
-    """worst: the largest |k(q) - y_d(s)| [m] (samples of the approach and retract moves, off the path, count 0)."""
+    """worst: the largest |k(q) - (y_d(s) + f_d / k_s)| [m] (samples of the approach and retract moves, off the
+    path, count 0)."""
     tr = ctx.trajectory
     on_path = tr.segment >= 0
-    error = np.where(on_path, np.linalg.norm(ctx.tip - ctx.path(tr.s), axis=1), 0.0)
+    reference = ctx.path(tr.s) + reference_offset(ctx.task, tr.segment, tr.force)
+    error = np.where(on_path, np.linalg.norm(ctx.tip - reference, axis=1), 0.0)
     (k,) = worst_index(error)
     failures = []
     if exceeds(error[k], TASK_ERROR_TOLERANCE):
         failures.append(
-            Failure("task error |k(q) - y_d(s)|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m")
+            Failure(
+                "task error |k(q) - y_d(s) - f_d/k_s|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m"
+            )
         )
     where = Where(float(tr.t[k]), float(tr.s[k]), "tip")
     return CheckResult(NAME, float(error[k]), where, TASK_ERROR_TOLERANCE, " m", tuple(failures))

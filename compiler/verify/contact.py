@@ -1,0 +1,62 @@
+"""The certificate's own reading of the pressed surfaces: per sample, the contact stiffness k_s and friction mu.
+
+Read from the task here (segment -> its `contact` -> the surface), not from the force profile the planner and the
+time law use, so that the offset of the references and the friction in tau are recomputed, not repeated:
+the reference's tip sits f_d / k_s inside the surface, and tau holds J^T (f_d + f_mu) with the Coulomb friction
+f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against the tip's sliding velocity v_t.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tcmpc.constants import FRICTION_SPEED
+from tcmpc.task import model as tm
+
+
+def surface_properties(task: tm.Task, segment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(k_s [N/m], mu [-]) of the surface pressed at each sample of these segments, shape (n,) each: inf and 0 off
+    contact and off the path (segment -1)."""
+    surfaces = {s.name: s for s in task.scene.surfaces}
+    stiffness, friction = np.full(len(segment), np.inf), np.zeros(len(segment))
+    for k, seg in enumerate(task.task.path):
+        surface = surfaces.get(seg.contact) if seg.contact else None
+        if surface is not None and seg.force is not None:
+            stiffness[segment == k] = surface.stiffness
+            friction[segment == k] = surface.friction
+    return stiffness, friction
+
+
+def reference_offset(task: tm.Task, segment: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """Where the reference's tip sits relative to the path [m], shape (n, 3): f_d / k_s, f_d's component along the
+    pressed surface's inward normal (zero where no surface is pressed)."""
+    surfaces = {s.name: s for s in task.scene.surfaces}
+    out = np.zeros((len(segment), 3))
+    for k, seg in enumerate(task.task.path):
+        surface = surfaces.get(seg.contact) if seg.contact else None
+        if surface is None or seg.force is None:
+            continue
+        inward = -np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
+        mine = segment == k
+        out[mine] = np.outer(force[mine] @ inward, inward) / surface.stiffness
+    return out
+
+
+def coulomb_friction(mu: float, force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """The regularised Coulomb friction [N] on a tip pressing `force` [N] while it moves at `velocity` [m/s]."""
+    magnitude = float(np.linalg.norm(force))
+    if mu <= 0.0 or magnitude == 0.0:
+        return np.zeros(3)
+    normal = force / magnitude
+    sliding = velocity - normal * float(normal @ velocity)
+    friction: np.ndarray = -mu * magnitude * sliding / np.sqrt(float(sliding @ sliding) + FRICTION_SPEED**2)
+    return friction
+
+
+def pressing_changes(force: np.ndarray) -> np.ndarray:
+    """Samples where the desired force [N] (shape (n, 3)) differs from a neighbour's, shape (n,): a force built up
+    or released at rest, where the reference moves f_d / k_s into the compliant surface while the tool stands
+    still on the path (the task error check holds its tip on the offset path)."""
+    step = np.linalg.norm(np.diff(force, axis=0), axis=1) > 0.0
+    changes: np.ndarray = np.concatenate([[False], step]) | np.concatenate([step, [False]])
+    return changes
