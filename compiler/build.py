@@ -18,8 +18,8 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from tcmpc.errors import OptionOutOfRange, TargetRefused, TcmpcError, UsageError
 from tcmpc.compliance import compliant_references
+from tcmpc.errors import OptionOutOfRange, TargetRefused, TcmpcError, UsageError
 from tcmpc.join import join
 from tcmpc.lint.driver import lint_file
 from tcmpc.manifest import FILE as MANIFEST

@@ -7,7 +7,8 @@ steps from the timed q with the minimum-norm solution of the active joints (J^+ 
 |f_d| / (k_s |J|) (1e-3 rad for 10 N on 3e4 N/m), stays in the planned null-space branch. q-dot and q-ddot get the
 correction's derivatives by central differences on the plan's period (the correction is smooth: the force is, and
 it is zero, or constant at rest, at both ends), and tau is recomputed from the corrected q, q-dot, q-ddot with
-J^T (f_d + f_mu), f_mu the regularised Coulomb friction against the tip's sliding (`forces.friction_force`).
+J^T (f_d - f_mu), f_mu the surface's regularised Coulomb friction on the tip, against its sliding
+(`forces.friction_force`): the arm pushes the tip along against it.
 
 The plan and the time law stay on the task's path: the offset is an export-time correction of the references,
 small against every margin the time law keeps; the certificate checks the exported references against the offset

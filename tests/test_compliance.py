@@ -87,12 +87,13 @@ def test_certificate_fails_references_not_offset_or_offset_wrongly(built_smooth)
 
 
 def _friction_of(robot, tr, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """(the force [N] tau holds at the tip beyond RNEA + J^T f_d, the tip's velocity [m/s]) at sample k."""
+    """(the friction f_mu [N] that tau overcomes beyond RNEA + J^T f_d (tau = ... + J^T (f_d - f_mu)), the tip's
+    velocity [m/s]) at sample k."""
     model, data = robot.full_model, robot.full_model.createData()
     rest = pin.rnea(model, data, tr.q[k], tr.qd[k], tr.qdd[k])
     J = pin.computeFrameJacobian(model, data, tr.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
     extra = np.linalg.lstsq(J.T, tr.tau[k] - rest - J.T @ tr.force[k], rcond=None)[0]
-    return extra, J @ tr.qd[k]
+    return -extra, J @ tr.qd[k]
 
 
 @pytest.mark.slow
@@ -116,5 +117,5 @@ def test_feed_forward_holds_the_friction_against_the_tips_sliding(built_nonsmoot
         friction, _ = _friction_of(robot, tr, k)
         model, data = robot.full_model, robot.full_model.createData()
         J = pin.computeFrameJacobian(model, data, tr.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-        stripped.tau[k] -= J.T @ friction
+        stripped.tau[k] += J.T @ friction
     assert TORQUE_CONSISTENCY in _failed(certify(result.cell, stripped))

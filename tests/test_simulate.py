@@ -85,7 +85,7 @@ def test_model_has_the_plans_kinematics_and_dynamics(cyclic_plan):
         data.qpos[:] = plan.q[k]
         data.qvel[:] = plan.qd[k]
         mujoco.mj_forward(model, data)
-        assert np.allclose(data.site_xpos[model.site(TIP_SITE).id], plan.tip_d[k], atol=1e-6)
+        assert np.allclose(data.site_xpos[model.site(TIP_SITE).id], plan.tip[k], atol=1e-6)
         mass = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, mass)
         upper = pin.crba(full, pdata, plan.q[k])

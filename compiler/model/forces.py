@@ -51,7 +51,7 @@ def force_magnitude(force: tm.Force, length: float, d: np.ndarray) -> np.ndarray
 
 
 def friction_force(mu: float, force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-    """The Coulomb friction [N] on a tool tip pressing `force` [N] (along the surface's inward normal) while it moves
+    """The surface's Coulomb friction [N] on a tool tip pressing `force` [N] (along the inward normal) while it moves
     at `velocity` [m/s] (both world frame, shape (3,)): -mu |f| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2), with v_t the
     velocity's part along the surface. Zero where nothing is pressed."""
     magnitude = float(np.linalg.norm(force))

@@ -120,13 +120,14 @@ class Robot:
     def contact_torques(
         self, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, force: np.ndarray, mu: float = 0.0
     ) -> np.ndarray:
-        """tau = M(q) a + n(q, v) + J^T(q) (f + f_mu) [Nm] on the full model (q, v, a of every joint; `data` its
+        """tau = M(q) a + n(q, v) + J^T(q) (f - f_mu) [Nm] on the full model (q, v, a of every joint; `data` its
         scratch): the torques that move the arm so while the tool tip presses f [N, world frame] on a surface with
-        friction coefficient mu, f_mu the friction against the tip's sliding (`forces.friction_force`)."""
+        friction coefficient mu, f_mu the surface's friction on the tip, against its sliding
+        (`forces.friction_force`), which the arm overcomes."""
         tau: np.ndarray = pin.rnea(self.full_model, data, q, v, a).copy()
         if force.any():
             J = pin.computeFrameJacobian(self.full_model, data, q, self.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            tau += J.T @ (force + friction_force(mu, force, J @ v))
+            tau += J.T @ (force - friction_force(mu, force, J @ v))
         return tau
 
     def tip_position(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:

@@ -40,7 +40,8 @@ TASK_COPY = "task.yaml"
 class Plan:
     """What a plan folder holds for a replay: the task, the robot and scene built from it, the references.
 
-    Shapes: t (n,); q, qd, tau (n, joints) [rad, rad/s, Nm]; tip_d, force (n, 3) [m, N].
+    Shapes: t (n,); q, qd, tau (n, joints) [rad, rad/s, Nm]; tip (the references' tool tip: the path y_d(s) moved
+    f_d / k_s into a pressed surface), tip_d (the path), force (n, 3) [m, N].
     """
 
     folder: Path
@@ -52,6 +53,7 @@ class Plan:
     q: np.ndarray
     qd: np.ndarray
     tau: np.ndarray
+    tip: np.ndarray
     tip_d: np.ndarray
     force: np.ndarray
 
@@ -130,6 +132,7 @@ def read_plan(folder: str | Path) -> Plan:
         block("q", joints),
         block("qd", joints),
         block("tau", joints),
+        block("tip", "xyz"),
         block("tip_d", "xyz"),
         block("force", "xyz"),
     )

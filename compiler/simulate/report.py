@@ -1,8 +1,9 @@
 """What a simulated run shows against its plan: figures, the task's tolerances, simulation.json and plots.
 
-Figures: the tip error |tip - tip_d| over the plan, in free space and in contact; the contact force against the
+Figures: the tip error |tip - tip_ref| over the plan (tip_ref the references' tool tip, the plan's tip column: on
+the path, or f_d / k_s into a pressed surface, where the compliant surface returns f_d), in free space and in contact; the contact force against the
 plan's f_d (relative error where f_d >= simulation.tolerance.force_floor); when each contact is made and broken
-(the normal force above CONTACT_FORCE) against the plan (f_d above it); joint torques against their limits; any
+(the normal force above CONTACT_FORCE) against the plan (f_d above the same threshold); joint torques against their limits; any
 contact of the robot with another obstacle.
 """
 
@@ -104,7 +105,9 @@ def _surface_figures(run: Replay, k: int, floor: float) -> dict:
     force = run.normal_force[:, k]
     counted = desired >= floor
     relative = np.abs(force[counted] - desired[counted]) / desired[counted]
-    planned = _intervals(desired > 0.0, plan.t)
+    # The plan's contact by the same threshold as the simulated one: a force released at rest stays below
+    # CONTACT_FORCE for the last fifth of its smoothstep, which is not a contact to be matched.
+    planned = _intervals(desired > CONTACT_FORCE, plan.t)
     simulated = _intervals(force > CONTACT_FORCE, plan.t)
     events, matched = _contact_events(planned, simulated)
     force_figures: dict = {"samples": int(counted.sum())}
@@ -136,7 +139,7 @@ def _surface_figures(run: Replay, k: int, floor: float) -> dict:
 def figures(run: Replay) -> dict:
     """Everything simulation.json records about a run (plain numbers, SI units)."""
     plan, tolerance = run.plan, run.plan.task.simulation.tolerance
-    error = np.linalg.norm(run.tip - plan.tip_d, axis=1)
+    error = np.linalg.norm(run.tip - plan.tip, axis=1)
     in_contact = np.linalg.norm(plan.force, axis=1) > 0
     limits = plan.robot.full_limits.torque
     ratio = np.abs(run.torque).max(axis=0) / limits
@@ -235,8 +238,8 @@ def write_plots(run: Replay, folder: Path) -> list[str]:
 
     fig, ax = plt.subplots(figsize=(8, 3))
     _shade_contact(ax, t, contact)
-    ax.plot(t, 1000 * np.linalg.norm(run.tip - plan.tip_d, axis=1), lw=1, color="C0")
-    ax.set(xlabel="time [s]", ylabel="tip error [mm]", title="simulated tip error |tip - tip_d| (contact shaded)")
+    ax.plot(t, 1000 * np.linalg.norm(run.tip - plan.tip, axis=1), lw=1, color="C0")
+    ax.set(xlabel="time [s]", ylabel="tip error [mm]", title="simulated tip error |tip - tip_ref| (contact shaded)")
     fig.tight_layout()
     fig.savefig(folder / "tip_error.png", dpi=90, metadata=_METADATA)
     plt.close(fig)

@@ -2,8 +2,8 @@
 
 Along a fixed joint path q(lambda), q-dot = q' lambda-dot and q-ddot = q'' lambda-dot^2 + q' lambda-ddot, so the
 torques of eq. (16) are linear in (lambda-ddot, lambda-dot^2):
-A = B(q) q', B = B(q) q'' + C(q, q') q', C = g(q) + J^T(q) (f_d(s(lambda)) + f_mu), f_mu the Coulomb friction
-mu |f_d| against the tip's motion along the surface (direction of J q'). Every joint of the full model is
+A = B(q) q', B = B(q) q'' + C(q, q') q', C = g(q) + J^T(q) (f_d(s(lambda)) - f_mu), f_mu the surface's Coulomb
+friction mu |f_d| on the tip, against its motion along the surface (direction of J q'), which the arm overcomes. Every joint of the full model is
 included (a frozen joint still holds its torque). toppra and the CasADi smoother use the same arrays.
 """
 
@@ -98,7 +98,7 @@ def path_dynamics(
             J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
             # Friction at its Coulomb value against the tip's direction of motion (lambda-dot >= 0): the exported
             # feed-forward's regularised friction is never larger, and the sampled torques are checked with it.
-            C[k] += J.T @ (f[k] + mu[k] * np.linalg.norm(f[k]) * coulomb_direction(f[k], J @ v))
+            C[k] += J.T @ (f[k] - mu[k] * np.linalg.norm(f[k]) * coulomb_direction(f[k], J @ v))
     velocity, torque = limits.along(segments)
     speed = np.abs(q1)
     with np.errstate(divide="ignore"):

@@ -2,7 +2,7 @@
 
 Read from the task here (segment -> its `contact` -> the surface), not from the force profile the planner and the
 time law use, so that the offset of the references and the friction in tau are recomputed, not repeated:
-the reference's tip sits f_d / k_s inside the surface, and tau holds J^T (f_d + f_mu) with the Coulomb friction
+the reference's tip sits f_d / k_s inside the surface, and tau holds J^T (f_d - f_mu) with the Coulomb friction
 f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against the tip's sliding velocity v_t.
 """
 
@@ -43,7 +43,8 @@ def reference_offset(task: tm.Task, segment: np.ndarray, force: np.ndarray) -> n
 
 
 def coulomb_friction(mu: float, force: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-    """The regularised Coulomb friction [N] on a tip pressing `force` [N] while it moves at `velocity` [m/s]."""
+    """The surface's regularised Coulomb friction [N] on a tip pressing `force` [N] while it moves at `velocity`
+    [m/s] (against its sliding)."""
     magnitude = float(np.linalg.norm(force))
     if mu <= 0.0 or magnitude == 0.0:
         return np.zeros(3)

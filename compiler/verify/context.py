@@ -24,8 +24,9 @@ class CheckContext:
     """The shared, read-only input of the checks (every array is read-only).
 
     velocity_limit [rad/s] and torque_limit [Nm]: each sample's limits, shape (n, nq) of the full model;
-    torque [Nm]: the torques recomputed by RNEA from q, q-dot, q-ddot plus J^T (f + f_mu) for the desired contact
-    force and the surface's friction against the tip's sliding, shape (n, nq); tip [m]: the tool tip by forward kinematics, shape (n, 3).
+    torque [Nm]: the torques recomputed by RNEA from q, q-dot, q-ddot plus J^T (f - f_mu) for the desired contact
+    force f and the surface's friction f_mu on the sliding tip, shape (n, nq); tip [m]: the tool tip by forward
+    kinematics, shape (n, 3).
     """
 
     task: tm.Task
@@ -66,7 +67,7 @@ def inverse_dynamics(robot: Robot, trajectory: Trajectory, task: tm.Task) -> np.
         out[k] = pin.rnea(model, data, tr.q[k], tr.qd[k], tr.qdd[k])
         if tr.force[k].any():
             J = pin.computeFrameJacobian(model, data, tr.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            out[k] += J.T @ (tr.force[k] + coulomb_friction(friction[k], tr.force[k], J @ tr.qd[k]))
+            out[k] += J.T @ (tr.force[k] - coulomb_friction(friction[k], tr.force[k], J @ tr.qd[k]))
     return out
 
 
