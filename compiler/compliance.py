@@ -1,8 +1,11 @@
-"""The compliant-contact stage: the joined trajectory's references moved f_d / k_s into the surfaces they press on.
+"""The compliant-contact stage: the joined trajectory's references moved into the surfaces they press on, as deep as
+the surface returns f_d.
 
-A compliant surface (contact stiffness k_s) pushes back only as deep as it is penetrated, so a reference on the
-surface gets a force shared between the controller's stiffness and the surface's. Here every sample's tip target
-becomes k(q) + f_d / k_s (f_d points along the surface's inward normal), and q is corrected to reach it by Newton
+A compliant surface (contact stiffness k_s, damping b_s) pushes back only as deep as it is penetrated, so a
+reference on the surface gets a force shared between the controller's stiffness and the surface's. Here every
+sample's tip target becomes k(q) + p n_in, with p the depth at which k_s p + b_s p' = |f_d| (`forces.penetration`:
+f_d / k_s at a steady force, trailing it by b_s / k_s while it changes and relaxing after it), and q is corrected
+to reach it by Newton
 steps from the timed q with the minimum-norm solution of the active joints (J^+ e): the correction, about
 |f_d| / (k_s |J|) (1e-3 rad for 10 N on 3e4 N/m), stays in the planned null-space branch. q-dot and q-ddot get the
 correction's derivatives by central differences on the plan's period (the correction is smooth: the force is, and
@@ -23,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from tcmpc.join import tip_positions
-from tcmpc.model.forces import compliance_offset
+from tcmpc.model.forces import penetration
 from tcmpc.model.robot import Robot
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import Trajectory
@@ -65,16 +68,26 @@ def _torques(cell: Workcell, tr: Trajectory, q: np.ndarray, qd: np.ndarray, qdd:
 
 
 def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
-    """f_d / k_s at every sample [m], shape (n, 3): how far the reference sits inside the surface pressed there."""
-    return compliance_offset(tr.force, cell.forces.k_s(tr.segment))
+    """How far the reference sits inside each surface at every sample [m], along its inward normal, shape (n, 3):
+    the depth at which the surface returns the force pressed on it (`forces.penetration`; f_d / k_s at a steady
+    force)."""
+    out = np.zeros((len(tr), 3))
+    for surface in cell.task.scene.surfaces:
+        pressing = [k for k, seg in enumerate(cell.task.task.path) if seg.contact == surface.name and seg.force]
+        if not pressing:
+            continue
+        inward = -np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
+        normal_force = np.where(np.isin(tr.segment, pressing), tr.force @ inward, 0.0)
+        out += np.outer(penetration(normal_force, surface.stiffness, surface.damping, tr.period), inward)
+    return out
 
 
 def compliant_references(cell: Workcell, tr: Trajectory) -> Trajectory:
-    """The joined trajectory `tr` with q, q-dot, q-ddot moved f_d / k_s into the pressed surfaces, tau recomputed
+    """The joined trajectory `tr` with q, q-dot, q-ddot moved into the pressed surfaces (`offsets`), tau recomputed
     with friction, and the tip the forward kinematics of the new q (tip_d stays the task's path y_d(s))."""
     offset = offsets(cell, tr)
     q = tr.q.copy()
-    for k in np.flatnonzero(np.linalg.norm(offset, axis=1) > 0.0):
+    for k in np.flatnonzero(np.linalg.norm(offset, axis=1) > _NEWTON_TOLERANCE):
         q[k] = _corrected(cell.robot, tr.q[k], tr.tip[k] + offset[k])
     velocity, acceleration = _derivatives(q - tr.q, tr.period)
     qd, qdd = tr.qd + velocity, tr.qdd + acceleration

@@ -97,6 +97,11 @@ MAX_IK_ITERATIONS = 2000
 #: -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) (v_t the tip's velocity along the surface), so that it fades
 #: to zero continuously as the tool comes to rest (71 % of mu |f_d| at this speed, 99.5 % at ten times it).
 FRICTION_SPEED = 0.01
+#: Where a plan ends, the references' depth in a compliant surface returns to 0 over this many of its time constants
+#: b_s / k_s ...
+SETTLE_TIME_CONSTANTS = 5.0
+#: ... before the plan's last this many samples, which stay on the path (at rest).
+END_SAMPLES_AT_REST = 3
 
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").

@@ -33,8 +33,8 @@ def _runs(values: np.ndarray) -> list[list[int]]:
 
 
 def references_record(cell: Workcell, tr: Trajectory) -> dict:
-    """How the exported references differ from the task's path: offset f_d / k_s into the pressed surfaces (the
-    largest |offset| [m]), and tau with the surfaces' Coulomb friction."""
+    """How the exported references differ from the task's path: offset into the pressed surfaces as deep as they
+    return f_d (the largest |offset| [m]), and tau with the surfaces' Coulomb friction."""
     offset = np.linalg.norm(offsets(cell, tr), axis=1)
     mu = cell.forces.mu(tr.segment)
     return {

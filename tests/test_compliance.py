@@ -39,50 +39,52 @@ def test_friction_opposes_the_sliding_and_fades_at_rest():
     assert coulomb_direction(force, np.array([5.0, 0.0, 2.0])) == pytest.approx([0.0, 0.0, -1.0])
 
 
-def _inside(cell, tr) -> tuple[np.ndarray, np.ndarray]:
-    """(depth of the reference's tip inside the pressed surface [m], f_d / k_s [m]) at every pressing sample."""
-    surfaces = {s.name: s for s in cell.task.scene.surfaces}
-    pressing = np.flatnonzero(np.linalg.norm(tr.force, axis=1) > 0)
-    depth, expected = np.empty(len(pressing)), np.empty(len(pressing))
-    for i, k in enumerate(pressing):
-        surface = surfaces[cell.task.task.path[tr.segment[k]].contact]
-        normal = np.asarray(surface.normal) / np.linalg.norm(surface.normal)
-        depth[i] = -(tr.tip[k] - np.asarray(surface.point)) @ normal
-        expected[i] = np.linalg.norm(tr.force[k]) / surface.stiffness
-    return depth, expected
+def _depth(cell, tr) -> tuple[np.ndarray, object]:
+    """The depth of the references' tip inside the (single) pressed surface at every sample [m], and the surface."""
+    (surface,) = cell.task.scene.surfaces
+    normal = np.asarray(surface.normal) / np.linalg.norm(surface.normal)
+    return -(tr.tip - np.asarray(surface.point)) @ normal, surface
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("built", ["built_smooth", "built_nonsmooth"])
-def test_every_pressing_sample_reference_lies_f_over_k_inside_the_surface(built, request):
+def test_references_sit_as_deep_in_the_surface_as_returns_the_force(built, request):
     result, folder = request.getfixturevalue(built)
     tr = result.trajectory
-    depth, expected = _inside(result.cell, tr)
-    assert len(depth) > 100
-    assert np.abs(depth - expected).max() < 1e-6
-    assert expected.max() > 1e-4  # 10 N on 3e4 N/m
-    free = np.linalg.norm(tr.force, axis=1) == 0
-    assert np.abs(tr.tip[free] - tr.tip_d[free]).max() < 1e-5  # off contact the reference is the path
+    depth, board = _depth(result.cell, tr)
+    pressing = np.linalg.norm(tr.force, axis=1)
+    # The board, penetrated that deep, returns k_s p + b_s p' = f_d at every sample (p' by central differences).
+    returned = board.stiffness * depth + board.damping * np.gradient(depth, tr.period)
+    contact = pressing > 0
+    assert contact.sum() > 100
+    assert np.abs(returned - pressing)[contact].max() < 0.01 * pressing.max()
+    # Where the force has been steady for 20 time constants b_s / k_s, the depth is f_d / k_s.
+    window = int(np.ceil(20 * board.damping / board.stiffness / tr.period))
+    steady = [k for k in range(window, len(tr)) if contact[k] and np.ptp(pressing[k - window : k + 1]) == 0.0]
+    assert len(steady) > 10
+    assert np.abs(depth[steady] - pressing[steady] / board.stiffness).max() < 1e-9
+    assert pressing.max() / board.stiffness > 1e-4  # 10 N on 3e4 N/m: 0.33 mm
+    # Off the board the reference is the path (the depth relaxes within 30 time constants after contact).
+    far = np.flatnonzero(~contact)
+    after = np.array([np.all(~contact[max(0, k - 30 * window // 20) : k + 1]) for k in far])
+    assert np.abs(tr.tip[far[after]] - tr.tip_d[far[after]]).max() < 1e-5
     record = json.loads((folder / "plan.json").read_text())["references"]
     assert record["offset"] is True
-    assert record["max_offset"] == pytest.approx(expected.max())
+    assert record["max_offset"] == pytest.approx(np.abs(depth).max(), rel=1e-6)
 
 
 @pytest.mark.slow
 def test_certificate_fails_references_not_offset_or_offset_wrongly(built_smooth):
     result, _ = built_smooth
     cell = result.cell
+    (board,) = cell.task.scene.surfaces
     on_path = join(result.timed, cell.robot)
     assert TASK_ERROR in _failed(certify(cell, on_path))
-    # The same references against a surface twice as stiff: offset by twice what the task's board needs.
-    stiffer = replace(
-        cell.task,
-        scene=replace(
-            cell.task.scene,
-            surfaces=tuple(replace(s, stiffness=2.0 * s.stiffness) for s in cell.task.scene.surfaces),
-        ),
-    )
-    assert TASK_ERROR in _failed(certify(replace(cell, task=stiffer), result.trajectory))
+    # The same references against a board twice as stiff (offset twice too deep), or without its damping (offset
+    # f_d / k_s, not trailing it while the force changes).
+    for change in ({"stiffness": 2.0 * board.stiffness}, {"damping": 0.0}):
+        task = replace(cell.task, scene=replace(cell.task.scene, surfaces=(replace(board, **change),)))
+        assert TASK_ERROR in _failed(certify(replace(cell, task=task), result.trajectory)), change
     assert TASK_ERROR not in _failed(certify(cell, result.trajectory))
 
 

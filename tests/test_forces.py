@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tcmpc.model.forces import ForceProfile, force_magnitude, smoothstep
 from tcmpc.task.model import Force
@@ -41,3 +42,42 @@ def test_direction_is_the_inward_normal(smooth_task):
     mid = (path.offsets[1] + path.offsets[2]) / 2
     np.testing.assert_allclose(forces(mid), [10.0, 0.0, 0.0])  # the board's outward normal is -x
     np.testing.assert_allclose(forces(np.array([0.1, path.offsets[1], path.offsets[2], 0.9])), 0.0, atol=1e-12)
+
+
+def _ramped_force(period: float) -> np.ndarray:
+    """10 N built up and released by quintic smoothsteps over 30 ms, held 420 ms, sampled every `period` [s]."""
+    t = np.arange(0.0, 0.6, period)
+    up = smoothstep((t - 0.05) / 0.03)
+    down = 1.0 - smoothstep((t - 0.5) / 0.03)
+    return 10.0 * np.minimum(up, down)
+
+
+@pytest.mark.parametrize("stiffness, damping", [(3e4, 100.0), (1e4, 100.0), (3e4, 0.0)])
+def test_penetration_is_the_depth_at_which_the_surface_returns_the_force(stiffness, damping):
+    from tcmpc.constants import END_SAMPLES_AT_REST
+    from tcmpc.model.forces import penetration
+
+    period = 1e-3
+    force = _ramped_force(period)
+    depth = penetration(force, stiffness, damping, period)
+    returned = stiffness * depth + damping * np.gradient(depth, period)
+    assert np.abs(returned - force).max() < 0.01 * force.max()
+    # Held for 30 time constants b_s / k_s: relaxed to f / k_s.
+    window = int(30 * damping / stiffness / period)
+    held = np.array([k >= window and np.all(force[k - window : k + 1] == 10.0) for k in range(len(force))])
+    assert held.sum() > 10
+    assert np.allclose(depth[held], 10.0 / stiffness, rtol=0.0, atol=1e-12)
+    assert not depth[-END_SAMPLES_AT_REST:].any()
+    assert np.all(depth >= -1e-15)
+
+
+def test_penetration_settles_when_the_plan_ends_pressing():
+    from tcmpc.constants import END_SAMPLES_AT_REST
+    from tcmpc.model.forces import penetration
+
+    period = 1e-3
+    force = _ramped_force(period)[:535]  # ends just after the release: the depth has not relaxed
+    depth = penetration(force, 3e4, 100.0, period)
+    returned = 3e4 * depth + 100.0 * np.gradient(depth, period)
+    assert not depth[-END_SAMPLES_AT_REST:].any()
+    assert np.all(returned <= force + 0.01 * force.max())  # the surface then returns less, never more

@@ -3,8 +3,9 @@
 The ramp form rises from 0 with a quintic smoothstep (C2: force, its rate and its second derivative continuous), so
 that torques stay continuous when a contact is made at speed. The profile form is piecewise linear.
 
-The surface pressed on is compliant (stiffness k_s) and has friction (mu): the references sit f_d / k_s into it
-(`compliance_offset`), and the feed-forward adds the Coulomb friction against the tool's sliding (`friction_force`).
+The surface pressed on is compliant (stiffness k_s, damping b_s) and has friction (mu): the references sit as deep
+in it as returns f_d (`penetration`: f_d / k_s at a steady force), and the feed-forward overcomes the Coulomb
+friction against the tool's sliding (`friction_force`).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import overload
 import numpy as np
 import numpy.typing as npt
 
-from tcmpc.constants import FRICTION_SPEED
+from tcmpc.constants import END_SAMPLES_AT_REST, FRICTION_SPEED, SETTLE_TIME_CONSTANTS
 from tcmpc.task import model as tm
 
 from .paths import Path
@@ -87,21 +88,18 @@ class ForceProfile:
         self.path = path
         self.inward: list[np.ndarray | None] = []
         self.forces: list[tm.Force | None] = []
-        #: Per segment: the pressed surface's contact stiffness k_s [N/m] and friction coefficient mu (0 off contact).
-        self.stiffness: list[float] = []
+        #: Per segment: the pressed surface's friction coefficient mu (0 off contact).
         self.friction: list[float] = []
         for segment in task.task.path:
             surface = surfaces.get(segment.contact) if segment.contact else None
             if surface is None or segment.force is None:
                 self.inward.append(None)
                 self.forces.append(None)
-                self.stiffness.append(math.inf)
                 self.friction.append(0.0)
                 continue
             n = np.asarray(surface.normal, dtype=float)
             self.inward.append(-n / np.linalg.norm(n))
             self.forces.append(segment.force)
-            self.stiffness.append(float(surface.stiffness))
             self.friction.append(float(surface.friction))
 
     @property
@@ -145,21 +143,32 @@ class ForceProfile:
         friction: np.ndarray = np.where(index >= 0, table[np.clip(index, 0, len(table) - 1)], 0.0)
         return friction
 
-    def k_s(self, segment: int | np.ndarray) -> np.ndarray:
-        """The contact stiffness k_s [N/m] of the surface each segment presses on (inf where it presses none, and on
-        the moves off the path, segment -1)."""
-        index = np.asarray(segment, dtype=int)
-        table = np.asarray(self.stiffness, dtype=float)
-        stiffness: np.ndarray = np.where(index >= 0, table[np.clip(index, 0, len(table) - 1)], math.inf)
-        return stiffness
 
+def penetration(force: np.ndarray, stiffness: float, damping: float, period: float) -> np.ndarray:
+    """The depth p [m] at which a Kelvin-Voigt surface, k_s p + b_s p' = f, returns the normal force `force` [N]
+    sampled every `period` [s] (shape (n,)), from p = 0 before the first sample.
 
-def compliance_offset(force: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
-    """How far [m] the reference sits inside a compliant surface that pushes back `force` [N] (along its inward
-    normal, shape (n, 3)) with `stiffness` k_s [N/m] (shape (n,)): f_d / k_s, so that the surface, penetrated that
-    deep, returns f_d. Zero where nothing is pressed."""
-    force = np.asarray(force, dtype=float)
-    stiffness = np.asarray(stiffness, dtype=float)
-    with np.errstate(divide="ignore"):
-        offset: np.ndarray = np.where(np.isfinite(stiffness)[:, None], force / stiffness[:, None], 0.0)
-    return offset
+    p is f / k_s through the first-order lag 1 / (1 + tau s), tau = b_s / k_s, solved exactly for a force linear
+    between samples: the only depth that returns f with p' bounded (it trails f / k_s by about tau while the force
+    changes, and relaxes as exp(-t / tau) once f is 0, where the surface returns nothing). b_s = 0 gives f / k_s.
+    A plan may end before the depth has relaxed (a release at its end): the depth is brought to 0 over the
+    SETTLE_TIME_CONSTANTS tau before its last END_SAMPLES_AT_REST samples (a quintic smoothstep: the surface then
+    returns less than f, never more), so that it ends at rest on its path.
+    """
+    target = np.asarray(force, dtype=float) / stiffness
+    if damping <= 0.0:
+        return target
+    tau = damping / stiffness
+    decay = math.exp(-period / tau)
+    lag = tau * (1.0 - decay) / period
+    depth = np.empty_like(target)
+    p = 0.0
+    previous = 0.0
+    for k, g in enumerate(target):
+        p = decay * p + g - decay * previous - lag * (g - previous)
+        depth[k] = p
+        previous = g
+    settle = max(1, math.ceil(SETTLE_TIME_CONSTANTS * tau / period))
+    end = len(depth) - END_SAMPLES_AT_REST
+    window: np.ndarray = 1.0 - smoothstep((np.arange(len(depth)) - (end - settle)) / settle)
+    return depth * window

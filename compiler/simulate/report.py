@@ -1,10 +1,10 @@
 """What a simulated run shows against its plan: figures, the task's tolerances, simulation.json and plots.
 
 Figures: the tip error |tip - tip_ref| over the plan (tip_ref the references' tool tip, the plan's tip column: on
-the path, or f_d / k_s into a pressed surface, where the compliant surface returns f_d), in free space and in contact; the contact force against the
-plan's f_d (relative error where f_d >= simulation.tolerance.force_floor); when each contact is made and broken
-(the normal force above CONTACT_FORCE) against the plan (f_d above the same threshold); joint torques against their limits; any
-contact of the robot with another obstacle.
+the path, or inside a pressed surface as deep as it returns f_d), in free space and in contact; the contact force
+against the plan's f_d (relative error where f_d >= simulation.tolerance.force_floor); when each contact is made
+and broken (the normal force above CONTACT_FORCE) against the plan (f_d above the same threshold); joint torques
+against their limits; any contact of the robot with another obstacle.
 """
 
 from __future__ import annotations

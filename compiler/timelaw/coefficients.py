@@ -2,9 +2,10 @@
 
 Along a fixed joint path q(lambda), q-dot = q' lambda-dot and q-ddot = q'' lambda-dot^2 + q' lambda-ddot, so the
 torques of eq. (16) are linear in (lambda-ddot, lambda-dot^2):
-A = B(q) q', B = B(q) q'' + C(q, q') q', C = g(q) + J^T(q) (f_d(s(lambda)) - f_mu), f_mu the surface's Coulomb
-friction mu |f_d| on the tip, against its motion along the surface (direction of J q'), which the arm overcomes. Every joint of the full model is
-included (a frozen joint still holds its torque). toppra and the CasADi smoother use the same arrays.
+A = B(q) q', B = B(q) q'' + C(q, q') q', C = g(q) + J^T(q) (f_d(s(lambda)) - f_mu), f_mu the surface's
+Coulomb friction mu |f_d| on the tip, against its motion along the surface (direction of J q'), which the arm
+overcomes. Every joint of the full model is included (a frozen joint still holds its torque). toppra and the
+CasADi smoother use the same arrays.
 """
 
 from __future__ import annotations

@@ -2,15 +2,16 @@
 
 Read from the task here (segment -> its `contact` -> the surface), not from the force profile the planner and the
 time law use, so that the offset of the references and the friction in tau are recomputed, not repeated:
-the reference's tip sits f_d / k_s inside the surface, and tau holds J^T (f_d - f_mu) with the Coulomb friction
-f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against the tip's sliding velocity v_t.
+the reference's tip sits inside the surface as deep as it returns f_d (f_d / k_s at a steady force), and tau
+holds J^T (f_d - f_mu) with the Coulomb friction f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against
+the tip's sliding velocity v_t.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from tcmpc.constants import FRICTION_SPEED
+from tcmpc.constants import END_SAMPLES_AT_REST, FRICTION_SPEED, SETTLE_TIME_CONSTANTS
 from tcmpc.task import model as tm
 
 
@@ -27,18 +28,43 @@ def surface_properties(task: tm.Task, segment: np.ndarray) -> tuple[np.ndarray, 
     return stiffness, friction
 
 
-def reference_offset(task: tm.Task, segment: np.ndarray, force: np.ndarray) -> np.ndarray:
-    """Where the reference's tip sits relative to the path [m], shape (n, 3): f_d / k_s, f_d's component along the
-    pressed surface's inward normal (zero where no surface is pressed)."""
-    surfaces = {s.name: s for s in task.scene.surfaces}
+def _kelvin_voigt_depth(normal_force: np.ndarray, stiffness: float, damping: float, period: float) -> np.ndarray:
+    """p [m] with k_s p + b_s p' = f for f [N] linear between samples `period` [s] apart, p = 0 before the first
+    and at the plan's end."""
+    g = normal_force / stiffness
+    if damping <= 0.0:
+        return g
+    tau = damping / stiffness
+    a = np.exp(-period / tau)
+    depth = np.zeros(len(g))
+    p, g_before = 0.0, 0.0
+    for k in range(len(g)):
+        slope = (g[k] - g_before) / period
+        # Over one period p relaxes towards the particular solution g(t) - tau g'(t) of tau p' + p = g.
+        p = g[k] - tau * slope + (p - g_before + tau * slope) * a
+        depth[k] = p
+        g_before = g[k]
+    # Brought to 0 by a quintic smoothstep before the plan's last samples, which are on the path.
+    width = max(1, int(np.ceil(SETTLE_TIME_CONSTANTS * tau / period)))
+    x = np.clip((np.arange(len(g)) - (len(g) - END_SAMPLES_AT_REST - width)) / width, 0.0, 1.0)
+    return depth * (1.0 - x**3 * (10.0 - 15.0 * x + 6.0 * x**2))
+
+
+def reference_offset(task: tm.Task, segment: np.ndarray, force: np.ndarray, period: float) -> np.ndarray:
+    """Where the reference's tip sits relative to the path [m], shape (n, 3): along each pressed surface's inward
+    normal, as deep as the surface (k_s p + b_s p' = f) returns f_d's component along it (f_d / k_s at a steady
+    force); samples `period` [s] apart."""
     out = np.zeros((len(segment), 3))
-    for k, seg in enumerate(task.task.path):
-        surface = surfaces.get(seg.contact) if seg.contact else None
-        if surface is None or seg.force is None:
+    for surface in task.scene.surfaces:
+        mine = np.zeros(len(segment), dtype=bool)
+        for k, seg in enumerate(task.task.path):
+            if seg.contact == surface.name and seg.force is not None:
+                mine |= segment == k
+        if not mine.any():
             continue
         inward = -np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
-        mine = segment == k
-        out[mine] = np.outer(force[mine] @ inward, inward) / surface.stiffness
+        depth = _kelvin_voigt_depth(np.where(mine, force @ inward, 0.0), surface.stiffness, surface.damping, period)
+        out += np.outer(depth, inward)
     return out
 
 

@@ -1,5 +1,6 @@
 """Check: the tool tip (forward kinematics of q) is on the reference path at every sample on the path: the desired
-path y_d(s), moved f_d / k_s into a compliant surface where it presses one (`contact.reference_offset`)."""
+path y_d(s), moved into a compliant surface as deep as it returns f_d (f_d / k_s at a steady force;
+`contact.reference_offset`)."""
 
 from __future__ import annotations
 
@@ -15,18 +16,18 @@ NAME = "task error at every sample"
 
 
 def check_task_error(ctx: CheckContext) -> CheckResult:
-    """worst: the largest |k(q) - (y_d(s) + f_d / k_s)| [m] (samples of the approach and retract moves, off the
-    path, count 0)."""
+    """worst: the largest |k(q) - (y_d(s) + p n_in)| [m], p the surface's depth that returns f_d (samples of the
+    approach and retract moves, off the path, count 0)."""
     tr = ctx.trajectory
     on_path = tr.segment >= 0
-    reference = ctx.path(tr.s) + reference_offset(ctx.task, tr.segment, tr.force)
+    reference = ctx.path(tr.s) + reference_offset(ctx.task, tr.segment, tr.force, tr.period)
     error = np.where(on_path, np.linalg.norm(ctx.tip - reference, axis=1), 0.0)
     (k,) = worst_index(error)
     failures = []
     if exceeds(error[k], TASK_ERROR_TOLERANCE):
         failures.append(
             Failure(
-                "task error |k(q) - y_d(s) - f_d/k_s|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m"
+                "task error |k(q) - y_d(s) - p n_in|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m"
             )
         )
     where = Where(float(tr.t[k]), float(tr.s[k]), "tip")
