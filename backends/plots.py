@@ -4,7 +4,8 @@
 - velocities.png: each active joint's velocity with its limit, in the task file's units (deg/s, m/s for a prismatic
   joint);
 - time_history.png: the path parameter s(t) with the segment junctions, and the path speed ds/dt;
-- task_error.png: |k(q) - y_d(s)| in µm against the certificate's tolerance;
+- task_error.png: |k(q) - y_d(s) - p n_in| in µm (p the references' depth in a pressed surface) against the
+  certificate's tolerance;
 - clearance.png: per obstacle, the distance of the robot's bodies to it over time against the clearance it needs;
 - tool_path.png: the tool tip's path seen from above, from the side and from the front, with the obstacles;
 - force.png: the desired contact force, only for a task with contact.
@@ -210,14 +211,17 @@ def _plot_time_history(cell: Workcell, tr: Trajectory, path: Path) -> None:
 
 
 def _plot_task_error(cell: Workcell, tr: Trajectory, path: Path) -> None:
+    from tcmpc.compliance import offsets
     from tcmpc.verify.certificate import TASK_ERROR_TOLERANCE
 
-    error = np.where(tr.segment >= 0, np.linalg.norm(tr.tip - tr.tip_d, axis=1), np.nan) * 1e6
+    # The references sit inside a pressed surface as deep as it returns f_d: the error is against that.
+    reference = tr.tip_d + offsets(cell, tr)
+    error = np.where(tr.segment >= 0, np.linalg.norm(tr.tip - reference, axis=1), np.nan) * 1e6
     fig = _Figure(1, f"{cell.task.title}: task error", height=2.6)
     ax = fig.axes[0]
     fig.shade(ax, rest_spans(tr), contact_spans(tr, cell))
     (line,) = ax.plot(tr.t, error, lw=1.0, color="tab:blue")
-    fig.name("|k(q) - y_d(s)|, tool tip from the joints vs the path", line)
+    fig.name("|k(q) - y_d(s) - p n_in|, tool tip from the joints vs the path (p: depth in a pressed surface)", line)
     tolerance = ax.axhline(TASK_ERROR_TOLERANCE * 1e6, **_LIMIT)
     fig.name(f"certificate's tolerance ({TASK_ERROR_TOLERANCE * 1e6:g} µm)", tolerance)
     ax.set_yscale("log")

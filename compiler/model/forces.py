@@ -155,20 +155,18 @@ def penetration(force: np.ndarray, stiffness: float, damping: float, period: flo
     SETTLE_TIME_CONSTANTS tau before its last END_SAMPLES_AT_REST samples (a quintic smoothstep: the surface then
     returns less than f, never more), so that it ends at rest on its path.
     """
-    target = np.asarray(force, dtype=float) / stiffness
-    if damping <= 0.0:
-        return target
+    depth = np.asarray(force, dtype=float) / stiffness
     tau = damping / stiffness
-    decay = math.exp(-period / tau)
-    lag = tau * (1.0 - decay) / period
-    depth = np.empty_like(target)
-    p = 0.0
-    previous = 0.0
-    for k, g in enumerate(target):
-        p = decay * p + g - decay * previous - lag * (g - previous)
-        depth[k] = p
-        previous = g
+    if tau > 0.0:
+        decay = math.exp(-period / tau)
+        lag = tau * (1.0 - decay) / period
+        p = previous = 0.0
+        for k, g in enumerate(depth.copy()):
+            p = decay * p + g - decay * previous - lag * (g - previous)
+            depth[k] = p
+            previous = g
     settle = max(1, math.ceil(SETTLE_TIME_CONSTANTS * tau / period))
     end = len(depth) - END_SAMPLES_AT_REST
     window: np.ndarray = 1.0 - smoothstep((np.arange(len(depth)) - (end - settle)) / settle)
-    return depth * window
+    settled: np.ndarray = depth * window
+    return settled

@@ -32,13 +32,11 @@ def _kelvin_voigt_depth(normal_force: np.ndarray, stiffness: float, damping: flo
     """p [m] with k_s p + b_s p' = f for f [N] linear between samples `period` [s] apart, p = 0 before the first
     and at the plan's end."""
     g = normal_force / stiffness
-    if damping <= 0.0:
-        return g
     tau = damping / stiffness
-    a = np.exp(-period / tau)
-    depth = np.zeros(len(g))
+    a = np.exp(-period / tau) if tau > 0.0 else 0.0
+    depth = g.copy()
     p, g_before = 0.0, 0.0
-    for k in range(len(g)):
+    for k in range(len(g) if tau > 0.0 else 0):
         slope = (g[k] - g_before) / period
         # Over one period p relaxes towards the particular solution g(t) - tau g'(t) of tau p' + p = g.
         p = g[k] - tau * slope + (p - g_before + tau * slope) * a

@@ -27,7 +27,7 @@ def check_task_error(ctx: CheckContext) -> CheckResult:
     if exceeds(error[k], TASK_ERROR_TOLERANCE):
         failures.append(
             Failure(
-                "task error |k(q) - y_d(s) - p n_in|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m"
+                "task error |k(q) - y_d(s)|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m"
             )
         )
     where = Where(float(tr.t[k]), float(tr.s[k]), "tip")
