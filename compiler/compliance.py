@@ -31,7 +31,7 @@ from tcmpc.model.robot import Robot
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import Trajectory
 
-#: Newton steps stop when the tip is this close to its target [m] (far below the certificate's 1e-6 m).
+#: Newton steps stop when the tip is this close to its target [m] (far below the certificate's 1e-5 m).
 _NEWTON_TOLERANCE = 1e-13
 _NEWTON_STEPS = 20
 
@@ -73,7 +73,9 @@ def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
     force)."""
     out = np.zeros((len(tr), 3))
     for surface in cell.task.scene.surfaces:
-        pressing = [k for k, seg in enumerate(cell.task.task.path) if seg.contact == surface.name and seg.force]
+        pressing = [
+            k for k, seg in enumerate(cell.task.task.path) if seg.contact == surface.name and seg.force is not None
+        ]
         if not pressing:
             continue
         inward = -np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)

@@ -134,10 +134,11 @@ class Kinematics:
         drift: np.ndarray = pin.getFrameClassicalAcceleration(self.model, self.data, self.tip, _LWA).linear.copy()
         return drift
 
-    def torques(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """tau = B(q) qdd + n(q, qd) + J^T(q) f_d for every joint of the full model [Nm]; q, qd, qdd active."""
+    def torques(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, force: np.ndarray, mu: float = 0.0) -> np.ndarray:
+        """tau = B(q) qdd + n(q, qd) + J^T(q) (f_d - f_mu) for every joint of the full model [Nm]; q, qd, qdd active,
+        f_mu the friction (coefficient mu) of the pressed surface on the sliding tip (`Robot.contact_torques`)."""
         robot = self.robot
-        return robot.contact_torques(self.full_data, robot.q_full(q), robot.v_full(qd), robot.v_full(qdd), force)
+        return robot.contact_torques(self.full_data, robot.q_full(q), robot.v_full(qd), robot.v_full(qdd), force, mu)
 
     def holding_torques(self, q: np.ndarray, force: np.ndarray) -> np.ndarray:
         """g(q) + J^T(q) f_d: the torque to stand still at q pressing f_d [Nm], every joint of the full model."""

@@ -173,7 +173,7 @@ def _state_at(
     if over.any():
         k = int(np.argmax(np.abs(qd) / point.velocity))
         return Rejection("velocity", problem.robot.active_joints[k], point.segment, s)
-    tau = kin.torques(q, qd, qdd, point.force)
+    tau = kin.torques(q, qd, qdd, point.force, float(problem.forces.mu(point.segment)))
     over = np.abs(tau) > point.torque
     if over.any():
         return _torque_rejection(problem, kin, q, tau, point, s)
@@ -336,6 +336,7 @@ def timed_self_motion(
     g = int(problem.leaf_index[geometric.leaf_from])
     force, vlim, tlim = problem.force[g], problem.velocity_limit[g], problem.torque_limit[g]
     segment = int(problem.segment[g])
+    mu = float(problem.forces.mu(segment))
     s = float(geometric.s[0])
     lam = np.linspace(0.0, 1.0, m + 1)
     q_lam = np.gradient(q, lam, axis=0, edge_order=2)
@@ -354,11 +355,11 @@ def timed_self_motion(
         lam_dot, lam_ddot = p1 / duration, p2 / duration**2
         qd = q_lam * lam_dot[:, None]
         qdd = q_lamlam * (lam_dot**2)[:, None] + q_lam * lam_ddot[:, None]
-        tau = np.array([kin.torques(q[j], qd[j], qdd[j], force) for j in range(m + 1)])
+        tau = np.array([kin.torques(q[j], qd[j], qdd[j], force, mu) for j in range(m + 1)])
         # Exactly at rest at both ends (the profile's slope vanishes there; bisection leaves round-off).
         qd[0] = qd[-1] = 0.0
         qdd[0], qdd[-1] = q_lamlam[0] * 0.0 + q_lam[0] * lam_ddot[0], q_lam[-1] * lam_ddot[-1]
-        tau[[0, -1]] = [kin.torques(q[j], qd[j], qdd[j], force) for j in (0, m)]
+        tau[[0, -1]] = [kin.torques(q[j], qd[j], qdd[j], force, mu) for j in (0, m)]
         if np.all(np.abs(qd) <= vlim) and np.all(np.abs(tau) <= tlim):
             break
         duration *= _TIMING_GROWTH

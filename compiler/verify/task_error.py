@@ -26,9 +26,7 @@ def check_task_error(ctx: CheckContext) -> CheckResult:
     failures = []
     if exceeds(error[k], TASK_ERROR_TOLERANCE):
         failures.append(
-            Failure(
-                "task error |k(q) - y_d(s)|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m"
-            )
+            Failure("task error |k(q) - y_d(s)|", tr.t[k], tr.s[k], "tip", error[k], TASK_ERROR_TOLERANCE, " m")
         )
     where = Where(float(tr.t[k]), float(tr.s[k]), "tip")
     return CheckResult(NAME, float(error[k]), where, TASK_ERROR_TOLERANCE, " m", tuple(failures))
