@@ -56,8 +56,9 @@ def test_references_sit_as_deep_in_the_surface_as_returns_the_force(built, reque
     # The board, penetrated that deep, returns k_s p + b_s p' = f_d at every sample (p' by central differences).
     returned = board.stiffness * depth + board.damping * np.gradient(depth, tr.period)
     contact = pressing > 0
-    assert contact.sum() > 100
-    assert np.abs(returned - pressing)[contact].max() < 0.01 * pressing.max()
+    inside = contact & np.roll(contact, 1) & np.roll(contact, -1)  # p' from samples on the board
+    assert inside.sum() > 100
+    assert np.abs(returned - pressing)[inside].max() < 0.01 * pressing.max()
     # Where the force has been steady for 20 time constants b_s / k_s, the depth is f_d / k_s.
     window = int(np.ceil(20 * board.damping / board.stiffness / tr.period))
     steady = [k for k in range(window, len(tr)) if contact[k] and np.ptp(pressing[k - window : k + 1]) == 0.0]

@@ -122,7 +122,8 @@ def _without_force_term(folder: Path) -> None:
 def test_plan_without_its_force_term_fails_the_force_tolerance(tmp_path):
     # The board as the task leaves it: the default stiffness, damping and friction.
     text = (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text()
-    text += "\nsimulation:\n  tolerance: {force_error_mean: 0.5}\n"
+    # The references sit as deep in the board as it returns f_d: the force within 5 % on average, 15 % everywhere.
+    text += "\nsimulation:\n  tolerance: {force_error_mean: 0.05, force_error: 0.15}\n"
     task = tmp_path / "task.yaml"
     task.write_text(text)
     plan = tmp_path / "plan"
