@@ -130,6 +130,7 @@ def test_plan_without_its_force_term_fails_the_force_tolerance(tmp_path):
     build(task, plan)
     result = simulate_folder(plan)
     assert result.passed
+    assert _exit_code(["verify", str(plan)]) == 0  # plan/simulation/ is not part of the plan
     with_term = json.loads((plan / "simulation" / "simulation.json").read_text())
     # On the robot too the board pushes back k p + b p' (p the tip's penetration), and friction stays within mu f.
     run, board = result.run, result.run.plan.task.scene.surfaces[0]

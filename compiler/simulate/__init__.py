@@ -11,10 +11,12 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from tcmpc.verify.plan_file import SIMULATION_FOLDER
+
 from .replay import Replay, read_plan, run_plan
 from .report import Exceeded, exceeded, figures, write_report
 
-FOLDER = "simulation"
+FOLDER = SIMULATION_FOLDER
 
 
 @dataclass(frozen=True)

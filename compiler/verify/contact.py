@@ -10,9 +10,14 @@ the tip's sliding velocity v_t.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from tcmpc.constants import END_SAMPLES_AT_REST, FRICTION_SPEED, SETTLE_TIME_CONSTANTS
+from tcmpc.model.robot import Robot
 from tcmpc.task import model as tm
+from tcmpc.trajectory import Trajectory
+
+from .tolerances import REST_TIP_SPEED
 
 
 def surface_properties(task: tm.Task, segment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -78,10 +83,19 @@ def coulomb_friction(mu: float, force: np.ndarray, velocity: np.ndarray) -> np.n
     return friction
 
 
-def pressing_changes(force: np.ndarray) -> np.ndarray:
-    """Samples where the desired force [N] (shape (n, 3)) differs from a neighbour's, shape (n,): a force built up
-    or released at rest, where the reference moves f_d / k_s into the compliant surface while the tool stands
-    still on the path (the task error check holds its tip on the offset path)."""
-    step = np.linalg.norm(np.diff(force, axis=0), axis=1) > 0.0
-    changes: np.ndarray = np.concatenate([[False], step]) | np.concatenate([step, [False]])
-    return changes
+def pressing_in_place(robot: Robot, tr: Trajectory) -> np.ndarray:
+    """Samples where a force is built up or released with the tool still on the path, shape (n,): the desired force
+    differs from a neighbour's and the tip does not slide along the pressed surface (|J q-dot| along it at most
+    REST_TIP_SPEED). There the reference moves only into the compliant surface, as the force changes."""
+    step = np.linalg.norm(np.diff(tr.force, axis=0), axis=1) > 0.0
+    changes = np.concatenate([[False], step]) | np.concatenate([step, [False]])
+    model, data = robot.full_model, robot.full_model.createData()
+    out = np.zeros(len(tr), dtype=bool)
+    for k in np.flatnonzero(changes):
+        # The pressed surface's normal: the force's direction here, or at the neighbour where it is not yet 0.
+        pressed = max((tr.force[j] for j in (k, k - 1, k + 1) if 0 <= j < len(tr)), key=np.linalg.norm)
+        normal = pressed / np.linalg.norm(pressed)
+        J = pin.computeFrameJacobian(model, data, tr.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        velocity = J @ tr.qd[k]
+        out[k] = bool(np.linalg.norm(velocity - normal * float(normal @ velocity)) <= REST_TIP_SPEED)
+    return out

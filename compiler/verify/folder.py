@@ -23,12 +23,12 @@ from tcmpc.task.loader import parse_task
 from tcmpc.trajectory import Trajectory
 
 from .certificate import Certificate, certify
-from .contact import pressing_changes
+from .contact import pressing_in_place
 from .context import tip_positions
 from .exports_check import C_HEADER, C_SOURCE, EXPORT_CHECKS
 from .gate import FolderRejected, Gate, GateFailure
 from .manifest_check import Declared, read_declared
-from .plan_file import FILE, TASK_COPY, expand_runs, read_manifest, sha256
+from .plan_file import FILE, SIMULATION_FOLDER, TASK_COPY, expand_runs, read_manifest, sha256
 from .result import CertificateUnsupported
 from .table_check import CSV, read_table
 from .tolerances import REST_VELOCITY
@@ -76,9 +76,14 @@ def check_files(folder: Path, declared: Declared) -> list[GateFailure]:
 
 
 def check_unlisted(folder: Path, declared: Declared) -> list[GateFailure]:
-    """No file in the folder that plan.json does not list (a listing removed while its file stays)."""
+    """No file in the folder that plan.json does not list (a listing removed while its file stays); what `tcmpc
+    simulate` wrote into its subfolder is not the plan's."""
     known = set(declared.files) | {FILE, TASK_COPY}
-    present = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    present = sorted(
+        p.relative_to(folder).as_posix()
+        for p in folder.rglob("*")
+        if p.is_file() and p.relative_to(folder).parts[0] != SIMULATION_FOLDER
+    )
     return [
         GateFailure(name, Gate.FILE_HASH, f"{FILE} files", "is in the folder but not listed")
         for name in present
@@ -198,7 +203,7 @@ def check_rows(cell: Workcell, declared: Declared, content: dict, tr: Trajectory
                 )
             )
     # A force built up or released at rest moves the reference into the compliant surface, not along the path.
-    moving = np.flatnonzero(tr.rest & (np.abs(tr.qd).max(axis=1) > REST_VELOCITY) & ~pressing_changes(tr.force))
+    moving = np.flatnonzero(tr.rest & (np.abs(tr.qd).max(axis=1) > REST_VELOCITY) & ~pressing_in_place(cell.robot, tr))
     if len(moving):
         k = int(moving[0])
         failures.append(GateFailure(FILE, Gate.ROWS, f"rest (sample {k})", "marks a sample where the robot moves"))

@@ -12,6 +12,8 @@ import numpy as np
 FORMAT = 1
 FILE = "plan.json"
 TASK_COPY = "task.yaml"
+#: The subfolder `tcmpc simulate` writes into a plan folder by default: not part of the plan, not listed.
+SIMULATION_FOLDER = "simulation"
 
 
 def sha256(path: Path) -> str:

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .contact import pressing_changes
+from .contact import pressing_in_place
 from .context import CheckContext
 from .result import CheckResult, Failure, Where
 from .tolerances import REST_VELOCITY
@@ -33,7 +33,7 @@ def check_rest(ctx: CheckContext) -> CheckResult:
         if not speed[j] <= worst:
             worst, where = float(speed[j]), Where(float(tr.t[k]), float(tr.s[k]), names[j])
     # Building up or releasing a force at a stop moves the reference into the compliant surface: at rest on the path.
-    still = (np.abs(tr.qd).max(axis=1) <= REST_VELOCITY) | pressing_changes(tr.force)
+    still = (np.abs(tr.qd).max(axis=1) <= REST_VELOCITY) | pressing_in_place(ctx.robot, tr)
     for sub in ctx.subproblems[:-1]:
         at = np.flatnonzero(np.isclose(tr.s, sub.s_end, atol=1e-9, rtol=0.0) & still)
         if not len(at):

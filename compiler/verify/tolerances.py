@@ -16,6 +16,9 @@ VELOCITY_CONSISTENCY = 1e-3
 #: Largest velocity at a point of rest [rad/s] and largest desired force where contact is made or broken at speed
 #: (interpolated at the transition point from the samples around it) [N].
 REST_VELOCITY = 1e-9
+#: Largest speed of the tool tip along the pressed surface [m/s] at a stop where a force is built up or released
+#: (its reference moves into the compliant surface there, not along it).
+REST_TIP_SPEED = 1e-5
 TRANSITION_FORCE = 0.05
 #: Largest joint-space gap between the end and the start of a cyclic task [rad].
 CLOSURE_TOLERANCE = 1e-6
