@@ -27,6 +27,7 @@ from tcmpc.plan.result import PlannedPath, PlanStatus
 from tcmpc.plan.search import Goals, grow
 from tcmpc.plan.tcmp import KinematicSearch
 from tcmpc.verify.certificate import _Clearance
+from tcmpc.verify.contact import coulomb_friction, surface_properties
 
 #: A time limit no test run reaches [s]: what a seed plans must not depend on how loaded the machine is.
 UNHURRIED = 1e6
@@ -132,7 +133,8 @@ def recomputed_torques(cell, path) -> np.ndarray:
         f = cell.forces(np.array([path.s[k]]), np.array([segments[k]]))[0]
         if f.any():
             J = pin.computeFrameJacobian(model, data, q, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            out[k] += J.T @ f
+            mu = float(surface_properties(cell.task, np.array([segments[k]]))[1][0])
+            out[k] += J.T @ (f - coulomb_friction(mu, f, J @ v))  # the arm overcomes the surface's friction
     return out
 
 

@@ -15,6 +15,7 @@ from tcmpc.timelaw.geometric import split_pieces
 from tcmpc.timelaw.law import time_task
 from tcmpc.timelaw.piece import STEP_REDUCTION, LawOptions, PieceRequest, time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.verify.contact import coulomb_friction, surface_properties
 
 
 @pytest.fixture(scope="module")
@@ -36,10 +37,12 @@ def independent_torques(cell, tr) -> np.ndarray:
     robot = cell.robot
     model, data = robot.full_model, robot.full_model.createData()
     out = np.empty_like(tr.tau)
+    _, mu = surface_properties(cell.task, tr.segment)
     for k in range(len(tr)):
         out[k] = pin.rnea(model, data, tr.q[k], tr.qd[k], tr.qdd[k])
         J = pin.computeFrameJacobian(model, data, tr.q[k], robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-        out[k] += J.T @ tr.force[k]
+        # The arm overcomes the surface's friction on the sliding tip.
+        out[k] += J.T @ (tr.force[k] - coulomb_friction(mu[k], tr.force[k], J @ tr.qd[k]))
     return out
 
 
