@@ -173,7 +173,8 @@ def _state_at(
     if over.any():
         k = int(np.argmax(np.abs(qd) / point.velocity))
         return Rejection("velocity", problem.robot.active_joints[k], point.segment, s)
-    tau = kin.torques(q, qd, qdd, point.force, float(problem.forces.mu(point.segment)))
+    mu = problem.forces.friction[point.segment] if point.force.any() else 0.0
+    tau = kin.torques(q, qd, qdd, point.force, mu)
     over = np.abs(tau) > point.torque
     if over.any():
         return _torque_rejection(problem, kin, q, tau, point, s)
@@ -336,7 +337,7 @@ def timed_self_motion(
     g = int(problem.leaf_index[geometric.leaf_from])
     force, vlim, tlim = problem.force[g], problem.velocity_limit[g], problem.torque_limit[g]
     segment = int(problem.segment[g])
-    mu = float(problem.forces.mu(segment))
+    mu = problem.forces.friction[segment]
     s = float(geometric.s[0])
     lam = np.linspace(0.0, 1.0, m + 1)
     q_lam = np.gradient(q, lam, axis=0, edge_order=2)
