@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from tcmpc import __version__
+from tcmpc.compliance import offsets
 from tcmpc.model.limits import limits_record
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
@@ -49,6 +50,16 @@ def _tool_speed(cell: Workcell, tr: Trajectory) -> dict:
             entry["held_fraction"] = held.get(k)
         segments.append(entry)
     return {"band": HOLD_BAND, "held_fraction_required": HELD_FRACTION, "segments": segments}
+def references_record(cell: Workcell, tr: Trajectory) -> dict:
+    """How the exported references differ from the task's path: offset into the pressed surfaces as deep as they
+    return f_d (the largest |offset| [m]), and tau with the surfaces' Coulomb friction."""
+    offset = np.linalg.norm(offsets(cell, tr), axis=1)
+    mu = cell.forces.mu(tr.segment)
+    return {
+        "offset": bool(offset.max(initial=0.0) > 0.0),
+        "max_offset": float(offset.max(initial=0.0)),
+        "friction_feed_forward": bool(np.any((mu > 0.0) & (np.linalg.norm(tr.force, axis=1) > 0.0))),
+    }
 
 
 def manifest(
@@ -134,6 +145,7 @@ def manifest(
             "notes": list(timed.notes),
         },
         "stops": stops_record(timed),
+        "references": references_record(cell, tr),
         "subproblems": subproblems,
         "certificate": certificate.as_dict(),
         "columns": [{"name": c.name, "unit": c.unit, "description": c.description} for c in columns],

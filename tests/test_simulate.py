@@ -85,7 +85,7 @@ def test_model_has_the_plans_kinematics_and_dynamics(cyclic_plan):
         data.qpos[:] = plan.q[k]
         data.qvel[:] = plan.qd[k]
         mujoco.mj_forward(model, data)
-        assert np.allclose(data.site_xpos[model.site(TIP_SITE).id], plan.tip_d[k], atol=1e-6)
+        assert np.allclose(data.site_xpos[model.site(TIP_SITE).id], plan.tip[k], atol=1e-6)
         mass = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, mass)
         upper = pin.crba(full, pdata, plan.q[k])
@@ -122,13 +122,15 @@ def _without_force_term(folder: Path) -> None:
 def test_plan_without_its_force_term_fails_the_force_tolerance(tmp_path):
     # The board as the task leaves it: the default stiffness, damping and friction.
     text = (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text()
-    text += "\nsimulation:\n  tolerance: {force_error_mean: 0.5}\n"
+    # The references sit as deep in the board as it returns f_d: the force within 5 % on average, 15 % everywhere.
+    text += "\nsimulation:\n  tolerance: {force_error_mean: 0.05, force_error: 0.15}\n"
     task = tmp_path / "task.yaml"
     task.write_text(text)
     plan = tmp_path / "plan"
     build(task, plan)
     result = simulate_folder(plan)
     assert result.passed
+    assert _exit_code(["verify", str(plan)]) == 0  # plan/simulation/ is not part of the plan
     with_term = json.loads((plan / "simulation" / "simulation.json").read_text())
     # On the robot too the board pushes back k p + b p' (p the tip's penetration), and friction stays within mu f.
     run, board = result.run, result.run.plan.task.scene.surfaces[0]
