@@ -16,8 +16,8 @@ from tcmpc.timelaw.law import time_task
 from tcmpc.timelaw.piece import STEP_REDUCTION, LawOptions, PieceRequest, time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
 from tcmpc.timelaw.stops import StopReason, between_pieces
-from tcmpc.verify.rests import rests_inside
 from tcmpc.verify.contact import coulomb_friction, surface_properties
+from tcmpc.verify.rests import rests_inside
 
 
 @pytest.fixture(scope="module")
