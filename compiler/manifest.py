@@ -50,6 +50,8 @@ def _tool_speed(cell: Workcell, tr: Trajectory) -> dict:
             entry["held_fraction"] = held.get(k)
         segments.append(entry)
     return {"band": HOLD_BAND, "held_fraction_required": HELD_FRACTION, "segments": segments}
+
+
 def references_record(cell: Workcell, tr: Trajectory) -> dict:
     """How the exported references differ from the task's path: offset into the pressed surfaces as deep as they
     return f_d (the largest |offset| [m]), and tau with the surfaces' Coulomb friction."""
