@@ -45,12 +45,13 @@ MAX_TIME = 86400.0
 MAX_MASS = 1000.0
 #: Number of full turns of a circle segment.
 MAX_TURNS = 100
-#: Number of path segments, points of one spline, obstacles, surfaces, waypoints of one motion, points of one
+#: Number of path segments, points of one spline, obstacles, surfaces, people, waypoints of one motion, points of one
 #: force profile.
 MAX_SEGMENTS = 100
 MAX_SPLINE_POINTS = 1000
 MAX_OBSTACLES = 200
 MAX_SURFACES = 200
+MAX_HUMANS = 20
 MAX_WAYPOINTS = 1000
 MAX_PROFILE_POINTS = 1000
 #: Largest |integer| read where the model gives no bound of its own (2^53: every such integer is a float too).

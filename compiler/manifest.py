@@ -57,6 +57,7 @@ def manifest(
                 "vertices": result.vertices,
                 "edges_tried": result.edges_tried,
                 "rejections": describe_rejections(result.rejections, 5),
+                **({"separation": result.separation} if result.separation else {}),
                 "pieces": [
                     {
                         "duration": p.duration,

@@ -17,6 +17,7 @@ from tcmpc.constants import PATH_CHECK_STEP
 from tcmpc.errors import PathGeometryError, RobotModelError
 from tcmpc.model.forces import ForceProfile
 from tcmpc.model.paths import Path, build_path
+from tcmpc.model.people import people_with
 from tcmpc.model.robot import Robot, load_robot, model_joint_names
 from tcmpc.model.scene import Scene, build_scene
 from tcmpc.model.transitions import Junction, junctions
@@ -73,8 +74,9 @@ class LintContext:
 
     @functools.cached_property
     def scene(self) -> Scene | None:
-        """The scene, or None when a scene rule (TC201-TC204) found a problem that makes it unusable."""
-        return build_scene(self.task.scene) if self.scene_valid else None
+        """The scene with its people, or None when a scene rule (TC201-TC204) found a problem that makes it
+        unusable."""
+        return build_scene(self.task.scene, people_with(self.task.scene, self.robot)) if self.scene_valid else None
 
     @functools.cached_property
     def scene_valid(self) -> bool:

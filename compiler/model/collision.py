@@ -1,7 +1,8 @@
 """The planner's collision world: robot bodies against the scene and against themselves, with Pinocchio and coal.
 
-Every robot body keeps `scene.clearance` from every obstacle (a coal security margin, so a collision query is a
-clearance query; the margin carries half the check resolution, so the clearance holds between checks too).
+Every robot body keeps `scene.clearance` from every obstacle, and a person's own clearance from its parts (a coal
+security margin, so a collision query is a clearance query; the margin carries half the check resolution, so the
+clearance holds between checks too).
 Two exceptions, both about the tool tip touching a contact surface by design:
 - on a contact segment, and on the free segments right before and after it, the tool is checked against the
   surface's obstacle with no margin and without its last CONTACT_TIP_ALLOWANCE towards the tip (the "shaft"), so
@@ -157,7 +158,7 @@ class CollisionWorld:
     def __init__(self, robot: Robot, scene: Scene, task: tm.Task) -> None:
         self.robot = robot
         self.scene = scene
-        self.resolution = check_resolution(scene.clearance)
+        self.resolution = check_resolution(scene.smallest_clearance)
         slack = self.resolution / 2
         gm = robot.geometry.copy()
         labels = body_labels(robot)
@@ -180,7 +181,7 @@ class CollisionWorld:
             for i in range(n_robot):
                 if robot.geometry.geometryObjects[i].parentJoint == 0 and not obstacle.moving:
                     continue
-                pairs.append(Pair(i, k, f"{labels[i]} / {obstacle.name}", scene.clearance + slack))
+                pairs.append(Pair(i, k, f"{labels[i]} / {obstacle.name}", scene.clearance_of(obstacle) + slack))
             if self.shaft_index is not None:
                 pairs.append(Pair(self.shaft_index, k, f"{SHAFT} / {obstacle.name}", slack))
         self.pairs = pairs

@@ -1,8 +1,13 @@
-"""The scene: obstacles (static or moving on known waypoints), their poses at time t, and contact surfaces."""
+"""The scene: obstacles (static or moving on known waypoints), their poses at time t, and contact surfaces.
+
+People (`tcmpc.model.people`) are in the scene as obstacles too, one per capsule of their bodies, each with its
+own clearance (the person's protective separation distance at rest).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -10,6 +15,9 @@ import pinocchio as pin
 from tcmpc.task import model as tm
 
 from .geometry import interpolate_se3, rotation_rpy_deg, se3, unit
+
+if TYPE_CHECKING:
+    from .people import Person
 
 
 @dataclass(frozen=True)
@@ -57,13 +65,15 @@ class Shape:
 
 @dataclass(frozen=True)
 class SceneObstacle:
-    """An obstacle with its shape and placement; a moving one interpolates its waypoints."""
+    """An obstacle with its shape and placement; a moving one interpolates its waypoints. `clearance` [m] is its
+    own (a person's part), None: the scene's."""
 
     name: str
     shape: Shape
     pose: pin.SE3
     waypoint_times: tuple[float, ...] = ()
     waypoint_poses: tuple[pin.SE3, ...] = ()
+    clearance: float | None = None
 
     @property
     def moving(self) -> bool:
@@ -121,22 +131,33 @@ class ContactSurface:
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything around the robot, in SI units."""
+    """Everything around the robot, in SI units; `obstacles` holds the task's obstacles, then the people's parts."""
 
     clearance: float
     obstacles: tuple[SceneObstacle, ...]
     surfaces: dict[str, ContactSurface]
+    people: tuple[Person, ...] = ()
 
     def obstacle(self, name: str) -> SceneObstacle:
         return next(o for o in self.obstacles if o.name == name)
+
+    def clearance_of(self, obstacle: SceneObstacle) -> float:
+        """The distance every robot body keeps from an obstacle [m]: its own, else the scene's."""
+        return self.clearance if obstacle.clearance is None else obstacle.clearance
+
+    @property
+    def smallest_clearance(self) -> float:
+        """The smallest clearance any obstacle asks for [m] (the scene's when there are no people)."""
+        return min([self.clearance, *(o.clearance for o in self.obstacles if o.clearance is not None)])
 
     @property
     def moving(self) -> bool:
         return any(o.moving for o in self.obstacles)
 
 
-def build_scene(scene: tm.Scene) -> Scene:
-    """The scene of a task (names must be unique and shapes valid: lint checks that first)."""
+def build_scene(scene: tm.Scene, people: tuple[Person, ...] = ()) -> Scene:
+    """The scene of a task (names must be unique and shapes valid: lint checks that first), with its `people`
+    (`tcmpc.model.people.build_people`) as obstacles after the task's."""
     obstacles = []
     for o in scene.obstacles:
         times = tuple(w.t for w in o.motion) if o.motion else ()
@@ -150,4 +171,5 @@ def build_scene(scene: tm.Scene) -> Scene:
         s.name: ContactSurface(s.name, s.obstacle, np.asarray(s.point, dtype=float), unit(s.normal))
         for s in scene.surfaces
     }
-    return Scene(scene.clearance, tuple(obstacles), surfaces)
+    obstacles += [part for person in people for part in person.parts]
+    return Scene(scene.clearance, tuple(obstacles), surfaces, people)

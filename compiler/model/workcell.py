@@ -20,6 +20,7 @@ from .ik import initial_configuration, solve_position_ik
 from .kinematics import Kinematics
 from .limits import PathLimits, path_limits
 from .paths import Path, build_path
+from .people import people_with
 from .robot import Robot, load_robot
 from .scene import Scene, build_scene
 from .split import Subproblem, split
@@ -46,7 +47,7 @@ class Workcell:
 def build_workcell(task: Task) -> Workcell:
     """The workcell of a task that lints clean."""
     robot = load_robot(task.robot, FsPath(task.source.directory))
-    scene = build_scene(task.scene)
+    scene = build_scene(task.scene, people_with(task.scene, robot))
     path = build_path(task.task)
     return Workcell(
         task,

@@ -62,6 +62,8 @@ class PlanResult:
     #: unless the path's stops were shortcut afterwards by a first-order motion (static scenes), whose timing the
     #: time law sets.
     state_time: PlannedPath | None = None
+    #: Per person of the scene, the smallest distance of any robot body from it along the path found [m].
+    separation: dict[str, float] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

@@ -25,6 +25,7 @@ from .edges import Edge
 from .feasibility import check_holding
 from .problem import Problem
 from .result import PlannedPath, PlanResult, PlanStatus, describe_rejections
+from .separation import path_separation, separation_cost
 from .tree import Tree
 
 #: Probability of extending from the furthest leaf reached (else a leaf drawn uniformly among those reached).
@@ -48,11 +49,18 @@ class Goals:
     extra * k); with extra = min_extra = 0 it stops at the first.
     """
 
-    def __init__(self, extra: float = QUALITY_EXTRA, min_extra: int = QUALITY_MIN_EXTRA) -> None:
+    def __init__(
+        self,
+        extra: float = QUALITY_EXTRA,
+        min_extra: int = QUALITY_MIN_EXTRA,
+        separation: Callable[[PlannedPath], dict[str, float]] | None = None,
+    ) -> None:
+        """`separation` gives a path's distance from each person [m] (`tcmpc.plan.separation`); None: no people."""
         self.paths: list[PlannedPath] = []
         self.deadline: int | None = None
         self.extra = extra
         self.min_extra = min_extra
+        self.separation = separation
 
     def add(self, path: PlannedPath, tried: int) -> None:
         self.paths.append(path)
@@ -63,10 +71,13 @@ class Goals:
         return self.deadline is not None and tried >= self.deadline
 
     def best(self) -> PlannedPath:
-        """The path with the fewest rest points, then the shortest in joint space."""
+        """The path with the fewest rest points, then the lowest cost: the shortest in joint space, less the
+        separation from the people it keeps (`separation_cost`)."""
 
         def score(path: PlannedPath) -> tuple[int, float]:
-            return int(path.rest.sum()), float(np.linalg.norm(np.diff(path.q, axis=0), axis=1).sum())
+            length = float(np.linalg.norm(np.diff(path.q, axis=0), axis=1).sum())
+            people = separation_cost(self.separation(path)) if self.separation is not None else 0.0
+            return int(path.rest.sum()), length + people
 
         return min(self.paths, key=score)
 
@@ -260,7 +271,7 @@ def grow(
     if early is not None:
         return early
     search = make_search(problem, kin, checker, rng)
-    goals = Goals() if goals is None else goals
+    goals = Goals(separation=_separation_of(problem)) if goals is None else goals
     tried = 0
     for tried in range(1, budget.max_iterations + 1):
         if goals.done(tried):
@@ -285,6 +296,9 @@ def grow(
         )
     path, message = search.solution(goals)
     n = problem.n_leaves
+    separation = path_separation(problem, path)
+    if separation:
+        message += "; " + ", ".join(f"{name} {d:.3f} m away at the closest" for name, d in separation.items())
     return PlanResult(
         PlanStatus.EXACT,
         method,
@@ -299,7 +313,15 @@ def grow(
         message,
         # The state-time planner's paths carry their own timing (s-dot, q-dot, torques).
         state_time=path if path.sdot is not None else None,
+        separation=separation,
     )
+
+
+def _separation_of(problem: Problem) -> Callable[[PlannedPath], dict[str, float]] | None:
+    """The separation of a path from the people of the problem's scene, None without people."""
+    if not problem.scene.people:
+        return None
+    return lambda path: path_separation(problem, path)
 
 
 def _timeout(

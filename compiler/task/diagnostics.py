@@ -35,6 +35,17 @@ _ALL = [
     Code(
         "TC204", "unknown-obstacle", "a surface names an obstacle that does not exist, or a segment an unknown surface"
     ),
+    Code(
+        "TC220",
+        "person-on-path",
+        "the path comes closer to a static person than the protective separation distance at rest",
+    ),
+    Code(
+        "TC221",
+        "person-at-rest-point",
+        "a moving person comes closer to a rest point (start, end, stop) than the separation at rest, in a time window",
+        "warning",
+    ),
     Code("TC301", "degenerate-segment", "zero-length segment, arc whose end is not on its circle, ambiguous arc"),
     Code("TC302", "corner-needs-stop", "tangent discontinuity at a junction that has no stop"),
     Code("TC303", "unreachable", "a path point the robot cannot reach"),

@@ -18,6 +18,7 @@ from tcmpc.constants import (
     MAX_COORDINATE,
     MAX_DIRECTION,
     MAX_FORCE,
+    MAX_HUMANS,
     MAX_JOINT_VELOCITY,
     MAX_MASS,
     MAX_OBSTACLES,
@@ -209,6 +210,98 @@ class Obstacle:
 
 
 @dataclass(frozen=True)
+class BodyPart:
+    """One capsule of a person's body, placed in the person's frame (x forward, z up, origin on the floor)."""
+
+    name: str = spec("name of the part, unique in the person (reports say `person/part`)")
+    radius: float = spec("radius of the capsule", unit="m", **_SIZE)
+    length: float = spec("length of the cylindrical part along the local z axis (without the ends)", unit="m", **_SIZE)
+    pose: Pose = spec("the capsule's centre and orientation in the person's frame", default=Pose())
+
+
+@dataclass(frozen=True)
+class Separation:
+    """Speed and separation monitoring (ISO/TS 15066:2016, 5.5.4): the protective separation distance
+    S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r the robot keeps from a person at every instant."""
+
+    approach_speed: float = spec(
+        "v_h, the speed the person may approach at (ISO 13855: 1.6 m/s for walking)",
+        default=1.6,
+        unit="m/s",
+        minimum=0.0,
+        maximum=10.0,
+    )
+    reaction_time: float = spec(
+        "T_r, from the person's intrusion to the robot starting to brake (sensor and controller)",
+        default=0.1,
+        unit="s",
+        minimum=0.0,
+        maximum=10.0,
+    )
+    stopping_time: float | None = spec(
+        "T_s, the time a protective stop takes; default: the largest velocity limit over acceleration limit of "
+        "the robot's active joints",
+        default=None,
+        unit="s",
+        exclusive_minimum=0.0,
+        maximum=10.0,
+    )
+    intrusion: float = spec(
+        "C, the distance a body part may reach towards the robot before it is detected; 0 because the person's "
+        "capsules already hold the arms (ISO 13855's 0.85 m is for a sensor that does not see them)",
+        default=0.0,
+        unit="m",
+        minimum=0.0,
+        maximum=10.0,
+    )
+    sensor_uncertainty: float = spec(
+        "Z_d, the position uncertainty of the person's detection (take it from the sensor's data sheet)",
+        default=0.05,
+        unit="m",
+        minimum=0.0,
+        maximum=10.0,
+    )
+    robot_uncertainty: float = spec(
+        "Z_r, the position uncertainty of the robot (its positioning and the controller's tracking error)",
+        default=0.01,
+        unit="m",
+        minimum=0.0,
+        maximum=10.0,
+    )
+
+
+@dataclass(frozen=True)
+class Human:
+    """A person in the cell: a body of capsules (a standing adult's unless given), static or moving on waypoints,
+    that the robot keeps the protective separation distance from."""
+
+    name: str = spec("unique name among obstacles and people, used in reports")
+    pose: Pose = spec(
+        "the person's frame in the world: origin on the floor between the feet, x forward, z up (a moving "
+        "person follows its `motion` instead)",
+        default=Pose(),
+    )
+    height: float = spec(
+        "body height of the default figure (its parts scale with it)", default=1.75, unit="m", minimum=0.5, maximum=2.5
+    )
+    parts: tuple[BodyPart, ...] | None = spec(
+        "the body's capsules in the person's frame; default: a standing adult of `height` (legs, torso, head, "
+        "upper and lower arms)",
+        default=None,
+        min_items=1,
+        max_items=32,
+    )
+    motion: tuple[Waypoint, ...] | None = spec(
+        "waypoints {t, xyz, rpy} of the person's frame with strictly increasing t; at rest before the first and "
+        "after the last",
+        default=None,
+        min_items=1,
+        max_items=MAX_WAYPOINTS,
+    )
+    separation: Separation = spec("the protective separation distance's parameters", default=Separation())
+
+
+@dataclass(frozen=True)
 class Surface:
     """A plane on an obstacle's boundary that the tool may touch and press on."""
 
@@ -250,6 +343,11 @@ class Scene:
     )
     obstacles: tuple[Obstacle, ...] = spec("solids to avoid", default=(), max_items=MAX_OBSTACLES)
     surfaces: tuple[Surface, ...] = spec("surfaces the tool may touch", default=(), max_items=MAX_SURFACES)
+    humans: tuple[Human, ...] = spec(
+        "people in the cell: the robot keeps the protective separation distance from each",
+        default=(),
+        max_items=MAX_HUMANS,
+    )
 
 
 @dataclass(frozen=True)

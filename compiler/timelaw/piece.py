@@ -22,6 +22,7 @@ from .geometric import JointPath
 from .rated import rate_limited_law
 from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
 from .sampling import node_times, periods, sample_at, sample_law
+from .separation import separation_ratios
 from .smoothing import SmoothLaw, TimeWindows, smooth_law
 from .windows import free_windows
 
@@ -143,11 +144,15 @@ def _violation(cell: Workcell, part: TrajectoryPart) -> str | None:
     return None
 
 
-def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
-    """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints."""
+def _ratios(cell: Workcell, part: TrajectoryPart, start: float = 0.0) -> np.ndarray:
+    """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints, and of the speeds towards the
+    people over their bounds (`separation`; the part starts at absolute time `start` [s])."""
     velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
     active = cell.robot.active_index
-    return np.maximum(np.max(np.abs(part.tau) / torque, axis=1), np.max(np.abs(part.qd[:, active]) / velocity, axis=1))
+    joints = np.maximum(
+        np.max(np.abs(part.tau) / torque, axis=1), np.max(np.abs(part.qd[:, active]) / velocity, axis=1)
+    )
+    return np.maximum(joints, separation_ratios(cell, part, start))
 
 
 def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
@@ -419,7 +424,7 @@ def _stretched(
         stretch *= STRETCH_STEP
         times, lam_t, lamd, lamdd = sample_law(lam, x / stretch**2, period, width)
         part = _sample(cell, request.sub, request.joint_path, lam_t, lamd, lamdd, request.label, times)
-        if np.all(_ratios(cell, part) <= 1.0 + CHECK_SLACK):
+        if np.all(_ratios(cell, part, request.start_time + solved.smooth.delay) <= 1.0 + CHECK_SLACK):
             duration = float(node_times(lam, x / stretch**2)[-1])
             if moving:
                 break  # slowing down would move the grid points out of their windows
@@ -532,7 +537,7 @@ def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[
         x = solved.x
         sampled = _sample_widened(cell, request, law, grid.lam, solved, width, moving)
         width = sampled.width
-        ratio = _ratios(cell, sampled.part)
+        ratio = _ratios(cell, sampled.part, request.start_time + solved.smooth.delay)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
         if not len(over):
             return (

@@ -30,6 +30,8 @@ from .jerk import check_jerk
 from .joint_limits import check_joint_limits
 from .rest import check_rest
 from .result import CertificateUnsupported, CheckResult, Failure
+from .separation import NAME as SEPARATION
+from .separation import check_separation
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
@@ -66,6 +68,7 @@ CHECKS: tuple[Check, ...] = (
     check_torque_consistency,
     check_task_error,
     check_clearance,
+    check_separation,
     check_rest,
     check_transition_force,
     check_closure,
@@ -102,6 +105,8 @@ class Certificate:
     closure: float | None = None
     checks: tuple[str, ...] = field(default=())
     results: tuple[CheckResult, ...] = field(default=(), compare=False)
+    #: Per person: the smallest distance to the robot [m], the smallest margin d - S_p [m] and where it is.
+    people: dict[str, dict] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -120,6 +125,8 @@ class Certificate:
         }
         if self.closure is not None:
             out["closure"] = self.closure
+        if self.people:
+            out["people"] = self.people
         return out
 
 
@@ -153,6 +160,7 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
         closure.worst if closure is not None else None,
         tuple(r.name for r in results),
         results,
+        dict(by_check[SEPARATION].details) if SEPARATION in by_check else {},
     )
 
 

@@ -1,7 +1,8 @@
 """Check: clearance to every obstacle (moving ones at their time) and between bodies, with python-fcl.
 
 python-fcl, not the planner's coal checker, and the rule of the task format read here on its own: every robot body
-keeps `scene.clearance` from every obstacle, except that on a contact segment and on the free segments right
+keeps `scene.clearance` from every obstacle (a person's parts their own clearance, the protective separation
+distance at rest), except that on a contact segment and on the free segments right
 before and after it the tool may touch the surface's obstacle with its last CONTACT_TIP_ALLOWANCE (its "shaft",
 the rest of it, may not go into it). Bodies fixed to the base are not checked against static obstacles. Between
 two samples the configuration is interpolated finely enough that no point of the robot moves more than the check
@@ -89,6 +90,7 @@ class Clearance:
         self.obstacles = [(o, fcl.CollisionObject(_obstacle_shape(o))) for o in scene.obstacles]
         self.self_pairs = self_collision_pairs(robot)
         self.clearance = scene.clearance
+        self.scene = scene
         self.segments = task.task.path
         self.surface_obstacle = {n: s.obstacle for n, s in scene.surfaces.items()}
 
@@ -128,7 +130,7 @@ class Clearance:
                 else:
                     d, required, label = (
                         self._distance(body, obj),
-                        self.clearance,
+                        self.scene.clearance_of(obstacle),
                         f"{self.labels[k]} / {obstacle.name}",
                     )
                 if d - required < best:

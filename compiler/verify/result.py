@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
+from typing import Any
 
 from tcmpc.errors import TcmpcError
 
@@ -61,6 +62,8 @@ class CheckResult:
     unit: str
     failures: tuple[Failure, ...] = ()
     bound: Bound = Bound.AT_MOST
+    #: Figures of the check for plan.json besides its worst value (the separation check's, per person).
+    details: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
     def passed(self) -> bool:

@@ -1,7 +1,7 @@
 """TC201 bad-geometry: a shape with a size below MIN_SIZE (1e-6 m), or a zero normal (shorter than 1e-9).
 
-Checks obstacles, the tool's shape, surface normals and the directions a path segment gives (arc and circle
-normals, a spline's end tangent).
+Checks obstacles, people's capsules, the tool's shape, surface normals and the directions a path segment gives
+(arc and circle normals, a spline's end tangent).
 
 Fails:
     - name: lamp
@@ -48,6 +48,12 @@ def check_scene(context: LintContext) -> Iterator[Finding]:
     scene = context.task.scene
     for i, obstacle in enumerate(scene.obstacles):
         yield from _sizes(obstacle, ("scene", "obstacles", i))
+    for i, human in enumerate(scene.humans):
+        for k, part in enumerate(human.parts or ()):
+            if part.radius < MIN_SIZE:
+                yield Finding(
+                    CODE, ("scene", "humans", i, "parts", k, "radius"), _too_small("capsule radius", part.radius)
+                )
     for i, surface in enumerate(scene.surfaces):
         if np.linalg.norm(surface.normal) < MIN_DIRECTION_NORM:
             yield Finding(

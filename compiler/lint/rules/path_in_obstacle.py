@@ -23,7 +23,8 @@ def allowed_distances(context: LintContext, segment: int) -> dict[str, float]:
     scene, task = context.scene, context.task
     assert scene is not None, "called by check() on a usable scene"
     path = task.task.path
-    out = {o.name: scene.clearance for o in scene.obstacles if not o.moving}
+    # People's parts are TC220's, with their own clearance.
+    out = {o.name: scene.clearance for o in scene.obstacles if not o.moving and o.clearance is None}
     contact = path[segment].contact
     if contact is not None and contact in scene.surfaces:
         out.pop(scene.surfaces[contact].obstacle, None)

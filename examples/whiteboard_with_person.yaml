@@ -1,0 +1,64 @@
+# yaml-language-server: $schema=../schemas/task.schema.json
+#
+# The smooth whiteboard task (whiteboard_smooth.yaml) with people in the cell. A colleague stands beside the
+# board, facing it; a visitor walks past behind the robot from t = 0 to 2.4 s. The robot keeps ISO/TS 15066's
+# protective separation distance S_p from both at every sample: its speed towards each person is bounded by the
+# distance left above S_p at rest (0.63 m here with the default parameters: v_h = 1.6 m/s, T_r = 0.1 s, T_s from
+# the robot's limits, Z_d = 0.05 m, Z_r = 0.01 m), so the plan slows down where the visitor passes.
+# The people stand on the floor, 0.75 m below the table top (the world frame is on the table).
+tcmpc: 1
+name: whiteboard-with-person
+
+robot:
+  model: kuka_lwr4
+  base: {xyz: [0, 0, 0]}
+  tool:
+    tip: [0, 0, 0.10]
+    shape: {cylinder: {radius: 0.01, length: 0.10}}
+  frozen: {A6: 0}                       # the wrist roll: it moves neither the tip nor the force
+  q_init: [-17.57, -12.77, -16.05, 83.3, -5.78, -62.14]   # A1 A2 E1 A3 A4 A5 [deg]: elbow up, tool pointing down
+
+scene:
+  clearance: 0.01
+  obstacles:
+    - name: table
+      box: [1.6, 1.2, 0.05]
+      pose: {xyz: [0.3, 0, -0.025]}
+    - name: wall
+      box: [0.05, 2.0, 1.6]
+      pose: {xyz: [0.745, 0, 0.8]}
+    - name: whiteboard
+      box: [0.02, 1.0, 0.8]
+      pose: {xyz: [0.71, 0, 0.5]}
+    - name: lamp
+      cylinder: {radius: 0.06, length: 0.6}
+      pose: {xyz: [0.40, 0.05, 1.02]}
+  surfaces:
+    - name: board
+      obstacle: whiteboard
+      point: [0.70, 0, 0.5]
+      normal: [-1, 0, 0]
+  humans:
+    - name: colleague                   # a standing adult of 1.75 m (the default figure), facing the board
+      pose: {xyz: [0.45, 1.35, -0.75], rpy: [0, 0, -90]}
+    - name: visitor                     # walks along y behind the robot at 1.25 m/s
+      motion:
+        - {t: 0.0, xyz: [-1.1, -1.5, -0.75], rpy: [0, 0, 90]}
+        - {t: 2.4, xyz: [-1.1, 1.5, -0.75], rpy: [0, 0, 90]}
+
+task:
+  start: [0.45, -0.30, 0.50]
+  path:
+    - arc: {to: [0.70, -0.05, 0.50], center: [0.45, -0.05, 0.50]}
+    - line: {to: [0.70, 0.20, 0.50]}
+      contact: board
+      force: {normal: 10, ramp: 0.05}
+    - arc: {to: [0.45, 0.45, 0.50], center: [0.45, 0.20, 0.50]}
+
+planner:
+  method: dynamic
+  samples: 11
+  seed: 0
+
+output:
+  rate: 1000
