@@ -31,7 +31,9 @@ def test_bad_task_fires_its_code_at_the_node_at_fault(path):
     assert {(d.code, d.line, d.column) for d in diagnostics} == expected(path)
     assert path.stem.split("_")[0] in {d.code for d in diagnostics}
     for d in diagnostics:
-        assert d.message and d.severity == "error"
+        # TC221 is the one warning: whether the robot is at the rest point while the person passes depends on the
+        # timing.
+        assert d.message and d.severity == ("warning" if d.code == "TC221" else "error")
 
 
 def test_every_code_has_a_bad_task():

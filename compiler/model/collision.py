@@ -78,7 +78,7 @@ def _shaft(robot: Robot) -> pin.GeometryObject | None:
     return pin.GeometryObject(SHAFT, tool.parentJoint, tool.parentFrame, placement, shape)
 
 
-def _bounding_radius(geometry: coal.CollisionGeometry) -> float:
+def bounding_radius(geometry: coal.CollisionGeometry) -> float:
     """An upper bound of the distance from a shape's own origin to any of its points [m]."""
     geometry.computeLocalAABB()
     return float(np.linalg.norm(geometry.aabb_center)) + float(geometry.aabb_radius)
@@ -111,7 +111,7 @@ def body_motion_bounds(model: pin.Model, geometry: pin.GeometryModel, fallback_r
         chain = _ancestors(model, obj.parentJoint)
         if not chain:
             continue
-        own = float(np.linalg.norm(obj.placement.translation)) + _bounding_radius(obj.geometry)
+        own = float(np.linalg.norm(obj.placement.translation)) + bounding_radius(obj.geometry)
         # chain[0] is the object's joint; every joint further down adds the links between it and the object.
         links = 0.0
         for k, joint in enumerate(chain):

@@ -1,4 +1,4 @@
-"""People in the cell: bodies of capsules that move like obstacles, and the protective separation distance S_p.
+"""People in the cell: the default figure, the stopping time from the robot's limits, and the task's people built.
 
 Speed and separation monitoring (ISO/TS 15066:2016, 5.5.4): at every instant the robot must be able to stop
 before it reaches a person, so the distance between them is at least
@@ -9,9 +9,10 @@ before it reaches a person, so the distance between them is at least
     S_s = v_r T_s / 2        the robot braking from v_r to rest in T_s at a constant deceleration,
 
 with v_r the robot's speed towards the person (0 when it moves away), C the intrusion distance and Z_d, Z_r the
-person's and the robot's position uncertainties. With the robot at rest S_p is the person's `rest_distance`: the
-clearance every robot body keeps from the person's capsules (the planner's, the time law's windows', the
-certificate's). Above it, the distance left bounds the robot's speed towards the person (`speed_bound`).
+person's and the robot's position uncertainties (`tcmpc.model.scene.Person`). With the robot at rest S_p is the
+person's `rest_distance`: the clearance every robot body keeps from the person's capsules (the planner's, the time
+law's windows', the certificate's). Above it, the distance left bounds the robot's speed towards the person
+(`speed_bound`).
 
 The default figure is a standing adult of body height H (x forward, z up, origin on the floor between the feet).
 Heights and breadths are Drillis and Contini's segment proportions (1966, as tabulated in D. A. Winter,
@@ -24,7 +25,7 @@ al., 2014; about 0.33 m for the upper arm and 0.29 m for the forearm of a 1.75 m
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
@@ -33,7 +34,7 @@ from tcmpc.task import model as tm
 
 from .geometry import rotation_rpy_deg, se3
 from .robot import Robot
-from .scene import SceneObstacle, Shape
+from .scene import Person, SceneObstacle, Shape
 
 #: Stopping time [s] when the robot has no finite acceleration limit to compute it from (a URDF gives none).
 DEFAULT_STOPPING_TIME = 0.5
@@ -63,48 +64,6 @@ def default_figure(height: float) -> tuple[tm.BodyPart, ...]:
 def body_parts(human: tm.Human) -> tuple[tm.BodyPart, ...]:
     """The person's capsules: the given ones, or the default figure of its height."""
     return human.parts if human.parts is not None else default_figure(human.height)
-
-
-@dataclass(frozen=True)
-class Person:
-    """A person with the parts of its body as obstacles (named `person/part`) and its separation parameters:
-    approach speed v_h [m/s], reaction time T_r [s], stopping time T_s [s], intrusion distance C [m] and the
-    uncertainties Z_d, Z_r [m]."""
-
-    name: str
-    parts: tuple[SceneObstacle, ...]
-    approach_speed: float
-    reaction_time: float
-    stopping_time: float
-    intrusion: float
-    sensor_uncertainty: float
-    robot_uncertainty: float
-
-    @property
-    def moving(self) -> bool:
-        return any(p.moving for p in self.parts)
-
-    @property
-    def rest_distance(self) -> float:
-        """S_p with the robot at rest [m]: S_h + C + Z_d + Z_r."""
-        s_h = self.approach_speed * (self.reaction_time + self.stopping_time)
-        return s_h + self.intrusion + self.sensor_uncertainty + self.robot_uncertainty
-
-    @property
-    def speed_lever(self) -> float:
-        """How much S_p grows per m/s of the robot's speed towards the person [s]: T_r + T_s / 2."""
-        return self.reaction_time + 0.5 * self.stopping_time
-
-    def protective_distance(self, speed: np.ndarray | float) -> np.ndarray:
-        """S_p [m] at the robot's speed towards the person [m/s] (a speed away from it counts as 0)."""
-        distance: np.ndarray = self.rest_distance + self.speed_lever * np.maximum(np.asarray(speed, dtype=float), 0.0)
-        return distance
-
-    def speed_bound(self, distance: np.ndarray | float) -> np.ndarray:
-        """The largest speed towards the person [m/s] at which `distance` [m] is still at least S_p (negative: the
-        robot must be at rest, and farther away)."""
-        bound: np.ndarray = (np.asarray(distance, dtype=float) - self.rest_distance) / max(self.speed_lever, 1e-9)
-        return bound
 
 
 def robot_stopping_time(velocity: np.ndarray, acceleration: np.ndarray) -> float:

@@ -1,13 +1,12 @@
 """The scene: obstacles (static or moving on known waypoints), their poses at time t, and contact surfaces.
 
-People (`tcmpc.model.people`) are in the scene as obstacles too, one per capsule of their bodies, each with its
-own clearance (the person's protective separation distance at rest).
+People are in the scene as obstacles too, one per capsule of their bodies, each with its own clearance (the
+person's protective separation distance at rest, see `Person`; `tcmpc.model.people` builds them).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -15,9 +14,6 @@ import pinocchio as pin
 from tcmpc.task import model as tm
 
 from .geometry import interpolate_se3, rotation_rpy_deg, se3, unit
-
-if TYPE_CHECKING:
-    from .people import Person
 
 
 @dataclass(frozen=True)
@@ -117,6 +113,48 @@ class SceneObstacle:
         m = self.placement(t)
         local = (np.atleast_2d(points) - m.translation) @ m.rotation
         return self.shape.signed_distance(local)
+
+
+@dataclass(frozen=True)
+class Person:
+    """A person with the parts of its body as obstacles (named `person/part`) and its separation parameters:
+    approach speed v_h [m/s], reaction time T_r [s], stopping time T_s [s], intrusion distance C [m] and the
+    uncertainties Z_d, Z_r [m]."""
+
+    name: str
+    parts: tuple[SceneObstacle, ...]
+    approach_speed: float
+    reaction_time: float
+    stopping_time: float
+    intrusion: float
+    sensor_uncertainty: float
+    robot_uncertainty: float
+
+    @property
+    def moving(self) -> bool:
+        return any(p.moving for p in self.parts)
+
+    @property
+    def rest_distance(self) -> float:
+        """S_p with the robot at rest [m]: S_h + C + Z_d + Z_r."""
+        s_h = self.approach_speed * (self.reaction_time + self.stopping_time)
+        return s_h + self.intrusion + self.sensor_uncertainty + self.robot_uncertainty
+
+    @property
+    def speed_lever(self) -> float:
+        """How much S_p grows per m/s of the robot's speed towards the person [s]: T_r + T_s / 2."""
+        return self.reaction_time + 0.5 * self.stopping_time
+
+    def protective_distance(self, speed: np.ndarray | float) -> np.ndarray:
+        """S_p [m] at the robot's speed towards the person [m/s] (a speed away from it counts as 0)."""
+        distance: np.ndarray = self.rest_distance + self.speed_lever * np.maximum(np.asarray(speed, dtype=float), 0.0)
+        return distance
+
+    def speed_bound(self, distance: np.ndarray | float) -> np.ndarray:
+        """The largest speed towards the person [m/s] at which `distance` [m] is still at least S_p (negative: the
+        robot must be at rest, and farther away)."""
+        bound: np.ndarray = (np.asarray(distance, dtype=float) - self.rest_distance) / max(self.speed_lever, 1e-9)
+        return bound
 
 
 @dataclass(frozen=True)

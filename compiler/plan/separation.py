@@ -32,7 +32,8 @@ def path_separation(problem: Problem, path: PlannedPath) -> dict[str, float]:
     owner = {world.obstacle_index[part.name]: person.name for person in people for part in person.parts}
     out = {person.name: float("inf") for person in people}
     data = world.model.createData()
-    segments = problem.segment[np.clip(np.searchsorted(problem.grid, path.s, side="right") - 1, 0, len(problem.segment) - 1)]
+    at = np.searchsorted(problem.grid, path.s, side="right") - 1
+    segments = problem.segment[np.clip(at, 0, len(problem.segment) - 1)]
     for q, t, segment in zip(path.q, path.t, segments):
         profile = world.distance_profile(int(segment))
         distances = world.free_distances(q, int(segment), float(t), data) + world.required[profile.indices]

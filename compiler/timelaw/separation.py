@@ -14,31 +14,17 @@ which hold the people's parts with S_p(0) as their clearance, keep the robot wai
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import coal
 import numpy as np
 import pinocchio as pin
 
-from tcmpc.model.collision import obstacle_geometry
-from tcmpc.model.people import Person
+from tcmpc.model.collision import bounding_radius, obstacle_geometry
+from tcmpc.model.scene import Person, SceneObstacle
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import TrajectoryPart
 
 #: The ratio of a sample that moves towards a person already within its protective distance at rest.
 RATIO_CAP = 100.0
-
-
-@dataclass(frozen=True)
-class Approach:
-    """The worst sample of a part for one person: its index, the body, distance [m], speed towards the person
-    [m/s] and the speed allowed there [m/s]."""
-
-    sample: int
-    body: str
-    distance: float
-    speed: float
-    allowed: float
 
 
 def _transform(M: pin.SE3) -> coal.Transform3s:
@@ -53,75 +39,95 @@ class SeparationMonitor:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
-        self.bodies = [(o.name, o.parentJoint, o.placement, o.geometry) for o in robot.geometry.geometryObjects]
-        self.people: list[tuple[Person, list[tuple[object, coal.CollisionGeometry]]]] = [
+        self.bodies = [
+            (o.name, o.parentJoint, o.placement, o.geometry, bounding_radius(o.geometry))
+            for o in robot.geometry.geometryObjects
+        ]
+        self.people: list[tuple[Person, list[tuple[SceneObstacle, coal.CollisionGeometry]]]] = [
             (person, [(part, obstacle_geometry(part)) for part in person.parts]) for person in cell.scene.people
         ]
         self.request = coal.DistanceRequest()
 
-    def _nearest(self, body: coal.CollisionGeometry, M: pin.SE3, person: int, t: float) -> tuple[float, np.ndarray]:
-        """The distance [m] from a body placed at M to a person's capsules at time t, and the unit direction from
-        the body's nearest point to the person's (world frame) together with that point: shape (2, 3)."""
-        best, points = np.inf, np.zeros((2, 3))
+    def _nearest(
+        self, body: coal.CollisionGeometry, M: pin.SE3, parts: list[tuple[pin.SE3, float, coal.CollisionGeometry]]
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        """The distance [m] from a body placed at M to a person's capsules placed as given, and the nearest points
+        on the body and on the person (world frame)."""
+        best, p_body, p_person = np.inf, np.zeros(3), np.zeros(3)
         tb = _transform(M)
-        for part, geometry in self.people[person][1]:
+        for placement, _, geometry in parts:
             result = coal.DistanceResult()
-            d = coal.distance(body, tb, geometry, _transform(part.placement(t)), self.request, result)
+            d = coal.distance(body, tb, geometry, _transform(placement), self.request, result)
             if d < best:
-                best = float(d)
-                points = np.array([result.getNearestPoint1(), result.getNearestPoint2()])
-        return best, points
+                best, p_body, p_person = (
+                    float(d),
+                    np.array(result.getNearestPoint1()),
+                    np.array(result.getNearestPoint2()),
+                )
+        return best, p_body, p_person
 
     def sample(self, q: np.ndarray, v: np.ndarray, t: float) -> list[list[tuple[float, float]]]:
-        """Per person, per body: (distance [m], speed towards the person [m/s]) at active q [rad], v [rad/s] and
-        absolute time t [s]."""
+        """Per person, per moving body: (distance [m], speed towards the person [m/s]) at active q [rad], v [rad/s]
+        and absolute time t [s], for the pairs that may go faster than their bound; a pair whose bounding spheres
+        are far enough apart for the body's fastest point to be within the bound is left out."""
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, q, v)
+        placed = []
+        for _, joint, placement, geometry, radius in self.bodies:
+            if joint == 0:
+                continue  # fixed to the base: it does not move towards anyone
+            oMi = data.oMi[joint]
+            twist = pin.getVelocity(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
+            M = oMi * placement
+            origin_speed = twist.linear + np.cross(twist.angular, M.translation - oMi.translation)
+            fastest = float(np.linalg.norm(origin_speed)) + float(np.linalg.norm(twist.angular)) * radius
+            placed.append((oMi, M, geometry, twist, fastest))
+        centres = np.array([p[1].translation for p in placed])
+        radii = np.array([self.bodies[k][4] for k in range(len(self.bodies)) if self.bodies[k][1] != 0])
+        fastest = np.array([p[4] for p in placed])
         out = []
-        for k in range(len(self.people)):
+        for person, parts in self.people:
+            where = [(part.placement(t), part.bounding_radius(), geometry) for part, geometry in parts]
+            part_centres = np.array([w[0].translation for w in where])
+            part_radii = np.array([w[1] for w in where])
+            gaps = np.linalg.norm(centres[:, None, :] - part_centres[None, :, :], axis=2) - part_radii[None, :]
+            apart = gaps.min(axis=1) - radii
+            # Where even the fastest point of a body keeps its bound at the spheres' distance, it keeps it at the
+            # body's real distance, which is no smaller.
+            maybe = np.flatnonzero(person.speed_bound(apart) < fastest)
             row = []
-            for _, joint, placement, geometry in self.bodies:
-                oMi = data.oMi[joint]
-                d, (p_robot, p_person) = self._nearest(geometry, oMi * placement, k, t)
+            for b in maybe:
+                oMi, M, geometry, twist, _ = placed[int(b)]
+                d, p_robot, p_person = self._nearest(geometry, M, where)
                 gap = p_person - p_robot
                 norm = float(np.linalg.norm(gap))
-                if joint == 0 or norm < 1e-12:
-                    row.append((d, 0.0))
-                    continue
-                twist = pin.getVelocity(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
                 velocity = twist.linear + np.cross(twist.angular, p_robot - oMi.translation)
-                row.append((d, float(velocity @ gap) / norm))
+                row.append((d, float(velocity @ gap) / norm if norm > 1e-12 else 0.0))
             out.append(row)
         return out
 
-    def worst(self, part: TrajectoryPart, start: float) -> tuple[np.ndarray, list[Approach | None]]:
+    def ratios(self, part: TrajectoryPart, start: float) -> np.ndarray:
         """Per sample of a part that starts at absolute time `start` [s], the largest ratio of a speed towards a
-        person to its bound (0 at rest or moving away), and per person its worst sample."""
+        person to its bound (exact where it may exceed 1; 0 at rest, moving away, or where it is clearly below 1)."""
         active = self.robot.active_index
         ratios = np.zeros(len(part.t))
-        worst: list[Approach | None] = [None] * len(self.people)
-        worst_ratio = [-np.inf] * len(self.people)
         for i in range(len(part.t)):
             if part.rest[i] or not np.any(part.qd[i, active]):
                 continue
             for k, row in enumerate(self.sample(part.q[i, active], part.qd[i, active], start + float(part.t[i]))):
                 person = self.people[k][0]
-                for b, (d, speed) in enumerate(row):
+                for d, speed in row:
                     if speed <= 0.0:
                         continue
                     allowed = float(person.speed_bound(d))
                     ratio = speed / allowed if allowed > 0.0 else RATIO_CAP
-                    ratio = min(ratio, RATIO_CAP)
-                    ratios[i] = max(ratios[i], ratio)
-                    if ratio > worst_ratio[k]:
-                        worst_ratio[k] = ratio
-                        worst[k] = Approach(i, self.bodies[b][0], d, speed, allowed)
-        return ratios, worst
+                    ratios[i] = max(ratios[i], min(ratio, RATIO_CAP))
+        return ratios
 
 
 def separation_ratios(cell: Workcell, part: TrajectoryPart, start: float) -> np.ndarray:
     """Per sample of a part that starts at absolute time `start` [s]: the largest speed towards a person over the
-    speed its protective separation distance allows (zeros without people)."""
+    speed its protective separation distance allows, where it may exceed 1 (zeros without people)."""
     if not cell.scene.people:
         return np.zeros(len(part.t))
-    return SeparationMonitor(cell).worst(part, start)[0]
+    return SeparationMonitor(cell).ratios(part, start)

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from tcmpc.lint.context import Finding, LintContext
-from tcmpc.model.people import Person
+from tcmpc.model.scene import Person
 
 CODE = "TC221"
 #: Sampling step of a person's motion when its distance to a rest point is checked [s].

@@ -1,0 +1,104 @@
+"""Speed and separation monitoring end to end: the example with people builds and verifies, the certificate's check
+fails when a person comes closer than the plan allowed for, and the time law slows down for people.
+
+The example is built once for the module; the trajectories of whiteboard_smooth (built once per session) serve as
+the plan made without people.
+"""
+
+from __future__ import annotations
+
+import fcl
+import numpy as np
+import pytest
+from conftest import EXAMPLES, task_variant
+
+from tcmpc.build import build
+from tcmpc.model.workcell import build_workcell
+from tcmpc.task.loader import load_task
+from tcmpc.verify.clearance import _obstacle_shape
+from tcmpc.verify.context import check_context
+from tcmpc.verify.separation import _Bodies, _nearest, check_separation
+
+pytestmark = pytest.mark.slow
+
+EXAMPLE = EXAMPLES / "whiteboard_with_person.yaml"
+COLLEAGUE = "pose: {xyz: [0.45, 1.35, -0.75], rpy: [0, 0, -90]}"
+#: The colleague 20 cm closer to the board's end of the path.
+CLOSER = "pose: {xyz: [0.45, 1.15, -0.75], rpy: [0, 0, -90]}"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    return build(EXAMPLE, tmp_path_factory.mktemp("people") / "plan")
+
+
+def closer_cell(tmp_path):
+    task, diagnostics = load_task(task_variant(EXAMPLE, tmp_path, {COLLEAGUE: CLOSER}))
+    assert task is not None, diagnostics
+    return build_workcell(task)
+
+
+def test_the_example_builds_and_its_certificate_checks_every_person(built):
+    certificate = built.certificate
+    assert certificate.passed, certificate.failures
+    assert set(certificate.people) == {"colleague", "visitor"}
+    for figures in certificate.people.values():
+        assert figures["margin_min"] >= -1e-6
+        assert figures["separation_min"] >= figures["distance"] - 1e-12
+        assert figures["protective_distance"] > 0.6  # S_p is at least its value at rest, 0.63 m here
+
+
+def test_moved_20_cm_closer_the_colleague_fails_the_certificate_of_the_plan_made_for_it(built, tmp_path):
+    result = check_separation(check_context(closer_cell(tmp_path), built.trajectory))
+    assert result is not None and not result.passed
+    failure = result.failures[0]
+    assert "colleague" in failure.subject and "below S_p" in failure.requirement
+    assert result.worst < 0
+
+
+def test_the_plan_made_without_people_fails_the_certificate_with_them(built_smooth):
+    """The same task timed without people passes its own certificate, not one that has the people in the cell."""
+    smooth, _ = built_smooth
+    task, diagnostics = load_task(EXAMPLE)
+    assert task is not None, diagnostics
+    result = check_separation(check_context(build_workcell(task), smooth.trajectory))
+    assert result is not None and not result.passed
+
+
+def test_moved_20_cm_closer_the_colleague_slows_the_plan_down(built, tmp_path):
+    closer = build(task_variant(EXAMPLE, tmp_path, {COLLEAGUE: CLOSER}), tmp_path / "plan")
+    assert closer.certificate.passed
+    assert closer.trajectory.duration > built.trajectory.duration
+    assert (
+        closer.certificate.people["colleague"]["separation_min"]
+        < built.certificate.people["colleague"]["separation_min"]
+    )
+
+
+def speed_towards(cell, trajectory, person: str, within: float) -> float:
+    """The largest speed of a robot body towards `person` while that body is within `within` [m] of them [m/s]
+    (python-fcl, as the certificate measures it)."""
+    ctx = check_context(cell, trajectory)
+    target = next(p for p in cell.scene.people if p.name == person)
+    parts = [(part, fcl.CollisionObject(_obstacle_shape(part))) for part in target.parts]
+    bodies = _Bodies(ctx.robot)
+    active = ctx.robot.active_index
+    fastest = 0.0
+    for k in range(len(trajectory)):
+        bodies.place(trajectory.q[k, active], trajectory.qd[k, active])
+        for part, obj in parts:
+            M = part.placement(float(trajectory.t[k]))
+            obj.setTransform(fcl.Transform(M.rotation, M.translation))
+        for b, (_, _, body) in enumerate(bodies.bodies):
+            d, p_body, p_person = _nearest(body, [obj for _, obj in parts])
+            if d <= within:
+                gap = p_person - p_body
+                fastest = max(fastest, float(bodies.point_velocity(b, p_body) @ gap) / float(np.linalg.norm(gap)))
+    return fastest
+
+
+def test_the_robot_approaches_the_visitor_slower_than_without_people(built, built_smooth):
+    smooth, _ = built_smooth
+    with_people = speed_towards(built.cell, built.trajectory, "visitor", 1.5)
+    without = speed_towards(built.cell, smooth.trajectory, "visitor", 1.5)
+    assert with_people < without
