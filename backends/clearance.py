@@ -6,7 +6,8 @@ Bodies fixed to the base are left out against static obstacles (nothing in the p
 planner and the certificate leave them out too). What each distance must keep: `scene.clearance`, except the tool
 from the obstacle of a contact surface on the contact segment and the free segments next to it: there its tip may
 touch, even tilted, so the tool's distance is its shaft's (the tool without its last CONTACT_TIP_ALLOWANCE towards
-the tip), which must stay out of the obstacle (0), as the planner and the certificate check it.
+the tip), which must stay out of the obstacle (0), as the planner and the certificate check it. People's parts
+are left out: the separation plot (`tcmpc.backends.separation`) shows them against S_p.
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ def clearances(cell: Workcell, trajectory: Trajectory, most: int) -> list[Obstac
     rows = sample_rows(len(trajectory), most)
     data = robot.model.createData()
     request = coal.DistanceRequest()
-    obstacles = cell.scene.obstacles
+    obstacles = [o for o in cell.scene.obstacles if o.clearance is None]
     arm = np.full((len(obstacles), len(rows)), np.inf)
     tool_distance = np.full((len(obstacles), len(rows)), np.nan)
     q_active = trajectory.q[:, robot.active_index]

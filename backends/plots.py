@@ -30,6 +30,8 @@ _DPI = 90
 _PNG_LEVEL = 1
 #: Largest number of samples at which the clearance plot computes distances (evenly spread, ends included).
 CLEARANCE_SAMPLES = 400
+#: Samples of the separation plot (each costs a distance query per robot body and person's part).
+SEPARATION_SAMPLES = 400
 _REST = {"facecolor": "none", "edgecolor": "0.65", "hatch": "//", "lw": 0}
 _CONTACT_COLORS = ("tab:blue", "tab:purple", "tab:cyan", "tab:olive")
 _LIMIT = {"color": "tab:red", "lw": 0.9, "ls": "--"}
@@ -265,6 +267,37 @@ def _plot_clearance(cell: Workcell, tr: Trajectory, path: Path) -> None:
     fig.save(path)
 
 
+def _plot_separation(cell: Workcell, tr: Trajectory, path: Path) -> None:
+    from .separation import separations
+
+    found = separations(cell, tr, SEPARATION_SAMPLES)
+    fig = _Figure(len(found), f"{cell.task.title}: separation from each person and S_p (ISO/TS 15066)", height=1.9)
+    rests, contacts = rest_spans(tr), contact_spans(tr, cell)
+    for ax, item in zip(fig.axes, found):
+        fig.shade(ax, rests, contacts)
+        (distance,) = ax.plot(item.t, item.distance, lw=1.1, color="tab:blue")
+        fig.name("separation (closest robot body)", distance)
+        (needed,) = ax.plot(item.t, item.protective, lw=1.1, color="tab:orange")
+        fig.name("S_p of the body with the least margin", needed)
+        (rest,) = ax.plot(item.t, np.full(len(item.t), item.at_rest), **_LIMIT)
+        fig.name("S_p at rest", rest)
+        k = int(np.argmin(item.margin))
+        ax.plot(item.t[k], item.distance[k], "v", color="tab:red", ms=5)
+        ax.set_ylabel(f"{item.name}\n[m]", fontsize=8.5)
+        ax.text(
+            0.99,
+            0.92,
+            f"least margin {item.margin[k] * 1e3:.0f} mm at t = {item.t[k]:.2f} s",
+            fontsize=7.5,
+            ha="right",
+            va="top",
+            transform=ax.transAxes,
+        )
+        ax.tick_params(labelsize=8)
+        ax.margins(x=0)
+    fig.save(path)
+
+
 def _fibonacci_sphere(n: int) -> np.ndarray:
     k = np.arange(n) + 0.5
     z = 1 - 2 * k / n
@@ -331,22 +364,37 @@ def _nearest_time(obstacle, tr: Trajectory) -> float:
     return float(tr.t[rows[int(np.argmin(gaps))]])
 
 
+def _groups(cell: Workcell) -> dict[str, str]:
+    """What each obstacle is drawn as: its own name, or its person's for a part of a person's body."""
+    groups = {o.name: o.name for o in cell.scene.obstacles}
+    groups.update({part.name: person.name for person in cell.scene.people for part in person.parts})
+    return groups
+
+
 def _obstacle_outlines(cell: Workcell, tr: Trajectory, axes: tuple[int, int]) -> list[Outline]:
-    """Every obstacle seen along the remaining axis; a moving one at its first pose, nearest the tip, and last.
+    """Every obstacle seen along the remaining axis; a moving one at its first pose, nearest the tip, and last
+    (a person's parts at the times of the person's first part, so that the body is drawn whole).
     In the top view, an obstacle wholly below the tool tip's path is marked `below` (it is drawn as an outline)."""
     out = []
     lowest = float(tr.tip[:, 2].min())
+    groups = _groups(cell)
+    people = {p.name for p in cell.scene.people}
+    nearest: dict[str, float] = {}
     for obstacle in cell.scene.obstacles:
         local = shape_points(obstacle.shape)
+        group = groups[obstacle.name]
         if obstacle.moving:
-            times = [(float(tr.t[0]), "first"), (_nearest_time(obstacle, tr), "nearest"), (float(tr.t[-1]), "last")]
+            if group not in nearest:
+                nearest[group] = _nearest_time(obstacle, tr)
+            times = [(float(tr.t[0]), "first"), (nearest[group], "nearest"), (float(tr.t[-1]), "last")]
         else:
             times = [(float(tr.t[0]), "static")]
         for t, pose in times:
             M = obstacle.placement(t)
             world = local @ M.rotation.T + M.translation
-            below = axes == (0, 1) and float(world[:, 2].max()) < lowest
-            out.append(Outline(obstacle.name, t, _outline(world, axes), pose, below))
+            # A person is drawn whole, legs too.
+            below = axes == (0, 1) and float(world[:, 2].max()) < lowest and group not in people
+            out.append(Outline(group, t, _outline(world, axes), pose, below))
     return out
 
 
@@ -354,7 +402,8 @@ def _draw_obstacles(fig: _Figure, ax, cell: Workcell, tr: Trajectory, outlines: 
     """Each obstacle's outline in its own colour, named in the legend; a moving one filled at its first pose and
     where it comes nearest the tip, dashed at its last, with the track of its centre dotted."""
     patches = fig.plt.matplotlib.patches
-    names = [o.name for o in cell.scene.obstacles]
+    groups = _groups(cell)
+    names = list(dict.fromkeys(groups.values()))
     for item in outlines:
         color = _OBSTACLE_COLORS[names.index(item.name) % len(_OBSTACLE_COLORS)]
         if item.below:
@@ -365,19 +414,23 @@ def _draw_obstacles(fig: _Figure, ax, cell: Workcell, tr: Trajectory, outlines: 
         else:
             style = {"facecolor": color, "alpha": 0.3 if item.pose != "nearest" else 0.55}
         patch = ax.add_patch(patches.Polygon(item.points, closed=True, edgecolor=color, lw=1.0, **style))
+        kind = "person" if item.name in {p.name for p in cell.scene.people} else "obstacle"
         label = {
-            "static": f"obstacle {item.name}",
+            "static": f"{kind} {item.name}",
             "first": f"{item.name} at t = {item.t:.2f} s (start)",
             "nearest": f"{item.name} at t = {item.t:.2f} s (nearest the tip)",
             "last": f"{item.name} at t = {item.t:.2f} s (end)",
         }[item.pose]
         fig.name(label, patch)
+    tracked: set[str] = set()
     for obstacle in cell.scene.obstacles:
-        if obstacle.moving:
-            color = _OBSTACLE_COLORS[names.index(obstacle.name) % len(_OBSTACLE_COLORS)]
+        group = groups[obstacle.name]
+        if obstacle.moving and group not in tracked:
+            tracked.add(group)
+            color = _OBSTACLE_COLORS[names.index(group) % len(_OBSTACLE_COLORS)]
             track = np.array([obstacle.placement(t).translation for t in np.linspace(tr.t[0], tr.t[-1], 100)])
             (line,) = ax.plot(track[:, axes[0]], track[:, axes[1]], color=color, lw=0.9, ls=":")
-            fig.name(f"{obstacle.name}'s centre, moving", line)
+            fig.name(f"{group}'s {'track' if group != obstacle.name else 'centre'}, moving", line)
 
 
 def _plot_tool_path(cell: Workcell, tr: Trajectory, path: Path) -> None:
@@ -439,8 +492,10 @@ def write_plots(trajectory: Trajectory, folder: Path, cell: Workcell) -> list[st
         ("time_history", lambda p: _plot_time_history(cell, tr, p)),
         ("task_error", lambda p: _plot_task_error(cell, tr, p)),
     ]
-    if cell.scene.obstacles:
+    if any(o.clearance is None for o in cell.scene.obstacles):
         plots.append(("clearance", lambda p: _plot_clearance(cell, tr, p)))
+    if cell.scene.people:
+        plots.append(("separation", lambda p: _plot_separation(cell, tr, p)))
     plots.append(("tool_path", lambda p: _plot_tool_path(cell, tr, p)))
     if any(segment.contact is not None for segment in cell.task.task.path):
         plots.append(("force", lambda p: _plot_force(cell, tr, p)))

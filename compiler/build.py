@@ -339,6 +339,14 @@ def _write_folder(
     return written
 
 
+def _person_summary(name: str, figures: dict) -> str:
+    """One person's figures for the build's summary: the closest approach and the least margin above S_p."""
+    return (
+        f"{name} {figures['separation_min']:.3f} m at the closest, least margin {figures['margin_min'] * 1000:.0f} mm "
+        f"above S_p {figures['protective_distance']:.3f} m ({figures['body']}, t = {figures['time']:.3f} s)"
+    )
+
+
 def build(
     task_path: str | Path,
     out: str | Path,
@@ -407,6 +415,8 @@ def build(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
+    if certificate.people:
+        log("people: " + "; ".join(_person_summary(name, f) for name, f in certificate.people.items()))
     written = _write_folder(
         cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )

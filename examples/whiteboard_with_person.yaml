@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../schemas/task.schema.json
 #
 # The smooth whiteboard task (whiteboard_smooth.yaml) with people in the cell. A colleague stands beside the
-# board, facing it; a visitor walks past behind the robot from t = 0 to 2.4 s. The robot keeps ISO/TS 15066's
+# board, facing it; a visitor walks past behind the robot from t = 0 to 2 s. The robot keeps ISO/TS 15066's
 # protective separation distance S_p from both at every sample: its speed towards each person is bounded by the
 # distance left above S_p at rest (0.63 m here with the default parameters: v_h = 1.6 m/s, T_r = 0.1 s, T_s from
 # the robot's limits, Z_d = 0.05 m, Z_r = 0.01 m), so the plan slows down where the visitor passes.
@@ -41,10 +41,10 @@ scene:
   humans:
     - name: colleague                   # a standing adult of 1.75 m (the default figure), facing the board
       pose: {xyz: [0.45, 1.35, -0.75], rpy: [0, 0, -90]}
-    - name: visitor                     # walks along y behind the robot at 1.25 m/s
+    - name: visitor                     # walks along y behind the robot at 1.2 m/s, behind its base at t = 0.75 s
       motion:
-        - {t: 0.0, xyz: [-1.1, -1.5, -0.75], rpy: [0, 0, 90]}
-        - {t: 2.4, xyz: [-1.1, 1.5, -0.75], rpy: [0, 0, 90]}
+        - {t: 0.0, xyz: [-1.1, -0.9, -0.75], rpy: [0, 0, 90]}
+        - {t: 2.0, xyz: [-1.1, 1.5, -0.75], rpy: [0, 0, 90]}
 
 task:
   start: [0.45, -0.30, 0.50]

@@ -1,4 +1,5 @@
-"""`tcmpc lint --explain`: what the compiler understood of a task: segments, transition points, subproblems.
+"""`tcmpc lint --explain`: what the compiler understood of a task: segments, transition points, subproblems,
+and the people in the cell.
 
 `explanation` gives it as data (for `--format json`), `explain` as text. A task with lint errors is explained as
 far as it could be built: without a path, only why; without a usable scene, the segments and subproblems only.
@@ -10,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from tcmpc.model.scene import Person
 from tcmpc.model.split import split
 
 from .context import LintContext
@@ -66,6 +68,8 @@ def explanation(context: LintContext) -> dict[str, Any]:
         }
         for sp in split(task, path)
     ]
+    if task.scene.humans and context.scene is not None:
+        out["people"] = [_person(person) for person in context.scene.people]
     junctions = context.junctions
     if junctions is None:
         out["not_explained"].append("the transition points need a valid scene (see the scene's errors)")
@@ -96,6 +100,19 @@ def explanation(context: LintContext) -> dict[str, Any]:
         if j.corner and not j.transition
     ]
     return out
+
+
+def _person(person: Person) -> dict[str, Any]:
+    """A person as the planner and the time law see it: S_p at rest [m], the stopping time [s], when it moves."""
+    times = [t for part in person.parts for t in part.waypoint_times]
+    return {
+        "name": person.name,
+        "parts": len(person.parts),
+        "rest_distance": person.rest_distance,
+        "stopping_time": person.stopping_time,
+        "speed_lever": person.speed_lever,
+        "moving": [min(times), max(times)] if times else None,
+    }
 
 
 def explain(context: LintContext) -> str:
@@ -139,4 +156,12 @@ def render(facts: dict[str, Any]) -> str:
     for sp in facts["subproblems"]:
         first, last = sp["segments"]
         out.append(f"  {sp['index']}. segments {first}..{last}, s {sp['s_start']:.4f} .. {sp['s_end']:.4f} m")
+    if facts.get("people"):
+        out.append("people (S_p = S_p at rest + (T_r + T_s / 2) times the robot's speed towards them):")
+    for p in facts.get("people") or ():
+        moving = "static" if p["moving"] is None else f"moving from t = {p['moving'][0]:g} to {p['moving'][1]:g} s"
+        out.append(
+            f"  {p['name']}: {p['parts']} capsules, {moving}, S_p at rest {p['rest_distance']:.3f} m, "
+            f"T_s {p['stopping_time']:.3f} s, T_r + T_s / 2 = {p['speed_lever']:.3f} s"
+        )
     return "\n".join(out)

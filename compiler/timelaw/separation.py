@@ -80,8 +80,8 @@ class SeparationMonitor:
             twist = pin.getVelocity(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
             M = oMi * placement
             origin_speed = twist.linear + np.cross(twist.angular, M.translation - oMi.translation)
-            fastest = float(np.linalg.norm(origin_speed)) + float(np.linalg.norm(twist.angular)) * radius
-            placed.append((oMi, M, geometry, twist, fastest))
+            top = float(np.linalg.norm(origin_speed)) + float(np.linalg.norm(twist.angular)) * radius
+            placed.append((oMi, M, geometry, twist, top))
         centres = np.array([p[1].translation for p in placed])
         radii = np.array([self.bodies[k][4] for k in range(len(self.bodies)) if self.bodies[k][1] != 0])
         fastest = np.array([p[4] for p in placed])

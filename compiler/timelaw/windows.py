@@ -10,6 +10,7 @@ passed over in a few steps rather than thousands).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 
@@ -49,8 +50,10 @@ def free_windows(
 
     for k in range(len(q)):
         t0 = float(planned[k])
-        hi[k] = _widen(t0, last, step, lambda t, k=k: free(k, t), lambda t, k=k: leap(k, t), 1.0)
-        lo[k] = _widen(t0, first, step, lambda t, k=k: free(k, t), lambda t, k=k: leap(k, t), -1.0)
+        is_free: Callable[[float], bool] = functools.partial(free, k)
+        stays: Callable[[float], float] = functools.partial(leap, k)
+        hi[k] = _widen(t0, last, step, is_free, stays, 1.0)
+        lo[k] = _widen(t0, first, step, is_free, stays, -1.0)
     return TimeWindows(lo, hi, start)
 
 
