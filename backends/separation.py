@@ -78,3 +78,40 @@ def separations(cell: Workcell, trajectory: Trajectory, most: int) -> list[Perso
             PersonSeparation(person.name, trajectory.t[rows], distance, protective, margin, person.rest_distance)
         )
     return out
+
+
+def fastest_approach(cell: Workcell, trajectory: Trajectory, person: str, within: float) -> float:
+    """The largest speed [m/s] of any robot body towards `person` (at its nearest point, J(q) v) at a sample where
+    that body is within `within` [m] of the person; 0 if none is (or none moves towards them)."""
+    robot = cell.robot
+    target = next(p for p in cell.scene.people if p.name == person)
+    shapes = [(part, obstacle_geometry(part)) for part in target.parts]
+    data = robot.model.createData()
+    request = coal.DistanceRequest()
+    active = robot.active_index
+    fastest = 0.0
+    for row in range(len(trajectory)):
+        pin.forwardKinematics(robot.model, data, trajectory.q[row, active], trajectory.qd[row, active])
+        t = float(trajectory.t[row])
+        placed_parts = [(part.placement(t), shape) for part, shape in shapes]
+        for body in robot.geometry.geometryObjects:
+            if body.parentJoint == 0:
+                continue
+            placed = data.oMi[body.parentJoint] * body.placement
+            where = coal.Transform3s(placed.rotation, placed.translation)
+            best, result = np.inf, coal.DistanceResult()
+            for M, shape in placed_parts:
+                candidate = coal.DistanceResult()
+                d = coal.distance(
+                    body.geometry, where, shape, coal.Transform3s(M.rotation, M.translation), request, candidate
+                )
+                if d < best:
+                    best, result = float(d), candidate
+            if best > within:
+                continue
+            p_robot, p_person = np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
+            gap = p_person - p_robot
+            twist = pin.getVelocity(robot.model, data, body.parentJoint, pin.LOCAL_WORLD_ALIGNED)
+            velocity = twist.linear + np.cross(twist.angular, p_robot - data.oMi[body.parentJoint].translation)
+            fastest = max(fastest, float(velocity @ gap) / max(float(np.linalg.norm(gap)), 1e-12))
+    return fastest

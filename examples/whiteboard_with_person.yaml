@@ -59,6 +59,7 @@ planner:
   method: dynamic
   samples: 11
   seed: 0
+  time_limit: 600                       # the people's 14 capsules make every collision query longer
 
 output:
   rate: 1000

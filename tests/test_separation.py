@@ -7,17 +7,15 @@ the plan made without people.
 
 from __future__ import annotations
 
-import fcl
-import numpy as np
 import pytest
 from conftest import EXAMPLES, task_variant
 
+from tcmpc.backends.separation import fastest_approach
 from tcmpc.build import build
 from tcmpc.model.workcell import build_workcell
 from tcmpc.task.loader import load_task
-from tcmpc.verify.clearance import _obstacle_shape
 from tcmpc.verify.context import check_context
-from tcmpc.verify.separation import _Bodies, _nearest, check_separation
+from tcmpc.verify.separation import check_separation
 
 pytestmark = pytest.mark.slow
 
@@ -75,30 +73,8 @@ def test_moved_20_cm_closer_the_colleague_slows_the_plan_down(built, tmp_path):
     )
 
 
-def speed_towards(cell, trajectory, person: str, within: float) -> float:
-    """The largest speed of a robot body towards `person` while that body is within `within` [m] of them [m/s]
-    (python-fcl, as the certificate measures it)."""
-    ctx = check_context(cell, trajectory)
-    target = next(p for p in cell.scene.people if p.name == person)
-    parts = [(part, fcl.CollisionObject(_obstacle_shape(part))) for part in target.parts]
-    bodies = _Bodies(ctx.robot)
-    active = ctx.robot.active_index
-    fastest = 0.0
-    for k in range(len(trajectory)):
-        bodies.place(trajectory.q[k, active], trajectory.qd[k, active])
-        for part, obj in parts:
-            M = part.placement(float(trajectory.t[k]))
-            obj.setTransform(fcl.Transform(M.rotation, M.translation))
-        for b, (_, _, body) in enumerate(bodies.bodies):
-            d, p_body, p_person = _nearest(body, [obj for _, obj in parts])
-            if d <= within:
-                gap = p_person - p_body
-                fastest = max(fastest, float(bodies.point_velocity(b, p_body) @ gap) / float(np.linalg.norm(gap)))
-    return fastest
-
-
 def test_the_robot_approaches_the_visitor_slower_than_without_people(built, built_smooth):
     smooth, _ = built_smooth
-    with_people = speed_towards(built.cell, built.trajectory, "visitor", 1.5)
-    without = speed_towards(built.cell, smooth.trajectory, "visitor", 1.5)
-    assert with_people < without
+    with_people = fastest_approach(built.cell, built.trajectory, "visitor", 1.5)
+    without = fastest_approach(built.cell, smooth.trajectory, "visitor", 1.5)
+    assert 0 < with_people < without

@@ -31,6 +31,7 @@ from .problem import Problem
 from .result import PlannedPath, PlanResult
 from .search import GROWN, REJECTED, Frontier, Goals, Progress, Step, choose_leaf, grow, joint_weights
 from .second_order import DynamicState, rest_velocity, second_order_edge, timed_self_motion
+from .separation import farthest_direction
 from .tree import Tree, Vertex
 
 
@@ -133,11 +134,20 @@ def _draw(
     return float(rng.uniform(-c, c))
 
 
-def _null_input(problem: Problem, q: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """A null-space input pointing towards a random configuration (the cap in the scheme bounds its effect)."""
-    target = rng.uniform(problem.robot.limits.lower, problem.robot.limits.upper)
-    direction = target - q
-    return direction / max(np.linalg.norm(direction), 1e-12) * float(rng.uniform(0.0, 50.0))
+def _null_input(problem: Problem, vertex: Vertex, rng: np.random.Generator) -> np.ndarray:
+    """A null-space input pointing towards a random configuration (the cap in the scheme bounds its effect); with
+    people in the scene, towards the one of two that keeps farther from them (`separation.farthest_direction`)."""
+    q = vertex.q
+    draws = 2 if problem.scene.people else 1
+    directions = []
+    for _ in range(draws):
+        direction = rng.uniform(problem.robot.limits.lower, problem.robot.limits.upper) - q
+        directions.append(direction / max(np.linalg.norm(direction), 1e-12))
+    chosen = 0
+    if draws > 1:
+        segment = int(problem.segment[min(int(problem.leaf_index[vertex.leaf]), len(problem.segment) - 1)])
+        chosen = farthest_direction(problem, q, segment, vertex.t, directions)
+    return directions[chosen] * float(rng.uniform(0.0, 50.0))
 
 
 def _dynamic_path(edges: list[SecondOrderEdge], t_start: float) -> PlannedPath:
@@ -300,7 +310,7 @@ class DynamicSearch:
     def _self_motion(self, leaf: int, parent: int, vertex: Vertex) -> Step:
         """Reconfigure the arm in the null space at a vertex at rest, timed from rest to rest."""
         problem, kin, checker, rng = self.problem, self.kin, self.checker, self.rng
-        direction = _null_input(problem, vertex.q, rng)
+        direction = _null_input(problem, vertex, rng)
         length = float(rng.uniform(*SELF_MOTION_LENGTH))
         geometric = self_motion_edge(problem, kin, checker, vertex.q, vertex.t, leaf, direction, length)
         timed = geometric if isinstance(geometric, Rejection) else timed_self_motion(problem, kin, checker, geometric)
@@ -328,7 +338,7 @@ class DynamicSearch:
             # time law need not stop here.
             return q_prime, True
         # At rest q' is free (q-dot = 0 whatever it is): start along the task, random null-space part.
-        w = _null_input(problem, vertex.q, rng) * 0.02
+        w = _null_input(problem, vertex, rng) * 0.02
         return rest_velocity(kin, vertex.q, problem.dy[g], w), False
 
     def _along_the_path(self, leaf: int, parent: int, vertex: Vertex) -> Step:
@@ -341,7 +351,7 @@ class DynamicSearch:
             return self._reject(leaf, rejection.key, rejection)
         q_prime, continues = self._start_velocity(vertex, g, sddot)
         start = DynamicState(vertex.q, q_prime, float(problem.leaves[leaf]), vertex.sdot, vertex.t)
-        a, a_after = _null_input(problem, vertex.q, rng), _null_input(problem, vertex.q, rng)
+        a, a_after = _null_input(problem, vertex, rng), _null_input(problem, vertex, rng)
         result = second_order_edge(problem, self.kin, self.checker, start, leaf, sddot, a, a_after)
         if isinstance(result, Rejection):
             return self._reject(leaf, result.key, result)

@@ -23,27 +23,44 @@ SEPARATION_WEIGHT = 5.0
 SEPARATION_HORIZON = 1.5
 
 
+#: How far along a candidate null-space direction the configuration is probed for its separation [rad].
+PROBE = 0.05
+
+
+def configuration_separation(problem: Problem, q: np.ndarray, segment: int, t: float) -> dict[str, float]:
+    """Per person of the scene, the smallest distance [m] of any robot body at q (active joints) and time t [s]."""
+    world = problem.world
+    owner = {world.obstacle_index[part.name]: person.name for person in problem.scene.people for part in person.parts}
+    out = {person.name: float("inf") for person in problem.scene.people}
+    profile = world.distance_profile(segment)
+    distances = world.free_distances(q, segment, t) + world.required[profile.indices]
+    for k, index in enumerate(profile.indices):
+        name = owner.get(world.pairs[int(index)].second)
+        if name is not None and distances[k] < out[name]:
+            out[name] = float(distances[k])
+    return out
+
+
 def path_separation(problem: Problem, path: PlannedPath) -> dict[str, float]:
     """Per person of the scene, the smallest distance [m] from any robot body along the path (at its times)."""
-    people = problem.scene.people
-    if not people:
+    if not problem.scene.people:
         return {}
-    world = problem.world
-    owner = {world.obstacle_index[part.name]: person.name for person in people for part in person.parts}
-    out = {person.name: float("inf") for person in people}
-    data = world.model.createData()
+    out = {person.name: float("inf") for person in problem.scene.people}
     at = np.searchsorted(problem.grid, path.s, side="right") - 1
     segments = problem.segment[np.clip(at, 0, len(problem.segment) - 1)]
     for q, t, segment in zip(path.q, path.t, segments):
-        profile = world.distance_profile(int(segment))
-        distances = world.free_distances(q, int(segment), float(t), data) + world.required[profile.indices]
-        for k, index in enumerate(profile.indices):
-            name = owner.get(world.pairs[int(index)].second)
-            if name is not None and distances[k] < out[name]:
-                out[name] = float(distances[k])
+        for name, d in configuration_separation(problem, q, int(segment), float(t)).items():
+            out[name] = min(out[name], d)
     return out
 
 
 def separation_cost(separation: dict[str, float]) -> float:
     """The part of a branch's cost its separations from the people make [rad] (0 without people)."""
     return -SEPARATION_WEIGHT * sum(min(d, SEPARATION_HORIZON) for d in separation.values())
+
+
+def farthest_direction(problem: Problem, q: np.ndarray, segment: int, t: float, directions: list[np.ndarray]) -> int:
+    """Which of the unit joint-space directions leads, PROBE along it, to the configuration of lowest separation
+    cost (the first of equals)."""
+    costs = [separation_cost(configuration_separation(problem, q + PROBE * d, segment, t)) for d in directions]
+    return int(np.argmin(costs))
