@@ -40,7 +40,7 @@ scene:
       normal: [-1, 0, 0]
   humans:
     - name: colleague                   # a standing adult of 1.75 m (the default figure), facing the board
-      pose: {xyz: [0.45, 1.35, -0.75], rpy: [0, 0, -90]}
+      pose: {xyz: [0.45, 1.55, -0.75], rpy: [0, 0, -90]}
     - name: visitor                     # walks along y behind the robot at 1.2 m/s, behind its base at t = 0.75 s
       motion:
         - {t: 0.0, xyz: [-1.1, -0.9, -0.75], rpy: [0, 0, 90]}

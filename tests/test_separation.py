@@ -7,12 +7,15 @@ the plan made without people.
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 from conftest import EXAMPLES, task_variant
 
 from tcmpc.backends.separation import fastest_approach
 from tcmpc.build import build
 from tcmpc.model.workcell import build_workcell
+from tcmpc.task import model as tm
 from tcmpc.task.loader import load_task
 from tcmpc.verify.context import check_context
 from tcmpc.verify.separation import check_separation
@@ -20,9 +23,9 @@ from tcmpc.verify.separation import check_separation
 pytestmark = pytest.mark.slow
 
 EXAMPLE = EXAMPLES / "whiteboard_with_person.yaml"
-COLLEAGUE = "pose: {xyz: [0.45, 1.35, -0.75], rpy: [0, 0, -90]}"
-#: The colleague 20 cm closer to the board's end of the path.
-CLOSER = "pose: {xyz: [0.45, 1.15, -0.75], rpy: [0, 0, -90]}"
+COLLEAGUE = "pose: {xyz: [0.45, 1.55, -0.75], rpy: [0, 0, -90]}"
+#: The colleague 20 cm closer to the path's end.
+CLOSER = "pose: {xyz: [0.45, 1.35, -0.75], rpy: [0, 0, -90]}"
 
 
 @pytest.fixture(scope="module")
@@ -78,3 +81,21 @@ def test_the_robot_approaches_the_visitor_slower_than_without_people(built, buil
     with_people = fastest_approach(built.cell, built.trajectory, "visitor", 1.5)
     without = fastest_approach(built.cell, smooth.trajectory, "visitor", 1.5)
     assert 0 < with_people < without
+
+
+def test_a_person_far_away_passes_the_check_and_one_near_fails_it_naming_the_worst_case(built_smooth):
+    smooth, _ = built_smooth
+    task = smooth.cell.task
+    results = {}
+    for name, y in (("far", 4.0), ("near", 1.3)):
+        human = tm.Human(name, tm.Pose((0.45, y, -0.75)))
+        cell = build_workcell(dataclasses.replace(task, scene=dataclasses.replace(task.scene, humans=(human,))))
+        results[name] = check_separation(check_context(cell, smooth.trajectory))
+    far, near = results["far"], results["near"]
+    assert far is not None and far.passed and far.worst > 0
+    assert near is not None and not near.passed and near.worst < 0
+    figures = near.details["near"]
+    # The worst case: where, which body, the distance and S_p, and S_p above its value at rest there.
+    assert figures["margin_min"] == pytest.approx(figures["distance"] - figures["protective_distance"])
+    assert figures["protective_distance"] > 0.63 and figures["body"] in near.where.subject
+    assert near.where.time == figures["time"]
