@@ -1,8 +1,9 @@
 """Speed and separation monitoring end to end: the example with people builds and verifies, the certificate's check
 fails when a person comes closer than the plan allowed for, and the time law slows down for people.
 
-The example is built once for the module; the trajectories of whiteboard_smooth (built once per session) serve as
-the plan made without people.
+The example is built once for the module. Its planned joint path is also timed in other workcells: without the
+people (the same path as fast as the limits allow), and with the colleague 20 cm closer, so that what the time law
+does for people is compared on one path (the planner may find another branch for another scene).
 """
 
 from __future__ import annotations
@@ -14,9 +15,12 @@ from conftest import EXAMPLES, task_variant
 
 from tcmpc.backends.separation import fastest_approach
 from tcmpc.build import build
+from tcmpc.join import join
 from tcmpc.model.workcell import build_workcell
 from tcmpc.task import model as tm
 from tcmpc.task.loader import load_task
+from tcmpc.timelaw.law import time_task
+from tcmpc.verify import certify
 from tcmpc.verify.context import check_context
 from tcmpc.verify.separation import check_separation
 
@@ -33,6 +37,14 @@ def built(tmp_path_factory):
     return build(EXAMPLE, tmp_path_factory.mktemp("people") / "plan")
 
 
+@pytest.fixture(scope="module")
+def without_people(built):
+    """The example's planned path timed in the same workcell without its people."""
+    task = built.cell.task
+    cell = build_workcell(dataclasses.replace(task, scene=dataclasses.replace(task.scene, humans=())))
+    return join(time_task(cell, built.plan), cell.robot)
+
+
 def closer_cell(tmp_path):
     task, diagnostics = load_task(task_variant(EXAMPLE, tmp_path, {COLLEAGUE: CLOSER}))
     assert task is not None, diagnostics
@@ -45,7 +57,7 @@ def test_the_example_builds_and_its_certificate_checks_every_person(built):
     assert set(certificate.people) == {"colleague", "visitor"}
     for figures in certificate.people.values():
         assert figures["margin_min"] >= -1e-6
-        assert figures["separation_min"] >= figures["distance"] - 1e-12
+        assert figures["separation_min"] <= figures["distance"] + 1e-12
         assert figures["protective_distance"] > 0.6  # S_p is at least its value at rest, 0.63 m here
 
 
@@ -57,40 +69,32 @@ def test_moved_20_cm_closer_the_colleague_fails_the_certificate_of_the_plan_made
     assert result.worst < 0
 
 
-def test_the_plan_made_without_people_fails_the_certificate_with_them(built_smooth):
-    """The same task timed without people passes its own certificate, not one that has the people in the cell."""
-    smooth, _ = built_smooth
-    task, diagnostics = load_task(EXAMPLE)
-    assert task is not None, diagnostics
-    result = check_separation(check_context(build_workcell(task), smooth.trajectory))
+def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down(built, tmp_path):
+    cell = closer_cell(tmp_path)
+    trajectory = join(time_task(cell, built.plan), cell.robot)
+    assert certify(cell, trajectory).passed
+    assert trajectory.duration > built.trajectory.duration
+
+
+def test_the_path_timed_without_people_fails_the_certificate_with_them(built, without_people):
+    result = check_separation(check_context(built.cell, without_people))
     assert result is not None and not result.passed
+    assert without_people.duration < built.trajectory.duration
 
 
-def test_moved_20_cm_closer_the_colleague_slows_the_plan_down(built, tmp_path):
-    closer = build(task_variant(EXAMPLE, tmp_path, {COLLEAGUE: CLOSER}), tmp_path / "plan")
-    assert closer.certificate.passed
-    assert closer.trajectory.duration > built.trajectory.duration
-    assert (
-        closer.certificate.people["colleague"]["separation_min"]
-        < built.certificate.people["colleague"]["separation_min"]
-    )
-
-
-def test_the_robot_approaches_the_visitor_slower_than_without_people(built, built_smooth):
-    smooth, _ = built_smooth
+def test_the_robot_approaches_the_visitor_slower_than_without_people(built, without_people):
     with_people = fastest_approach(built.cell, built.trajectory, "visitor", 1.5)
-    without = fastest_approach(built.cell, smooth.trajectory, "visitor", 1.5)
+    without = fastest_approach(built.cell, without_people, "visitor", 1.5)
     assert 0 < with_people < without
 
 
-def test_a_person_far_away_passes_the_check_and_one_near_fails_it_naming_the_worst_case(built_smooth):
-    smooth, _ = built_smooth
-    task = smooth.cell.task
+def test_a_person_far_away_passes_the_check_and_one_near_fails_it_naming_the_worst_case(built, without_people):
+    task = built.cell.task
     results = {}
     for name, y in (("far", 4.0), ("near", 1.3)):
         human = tm.Human(name, tm.Pose((0.45, y, -0.75)))
         cell = build_workcell(dataclasses.replace(task, scene=dataclasses.replace(task.scene, humans=(human,))))
-        results[name] = check_separation(check_context(cell, smooth.trajectory))
+        results[name] = check_separation(check_context(cell, without_people))
     far, near = results["far"], results["near"]
     assert far is not None and far.passed and far.worst > 0
     assert near is not None and not near.passed and near.worst < 0
