@@ -531,8 +531,11 @@ def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[
     for attempt in range(TIGHTEN_TRIES):
         if attempt in REFINE_AT:
             # Still over a limit: the grid does not resolve the path dynamics there; refine it and keep the
-            # corrections made so far.
-            grid = _refined(cell, request, grid, x)
+            # corrections made so far (and the moving obstacles' windows, found again on the finer grid).
+            refined = _refined(cell, request, grid, x)
+            if moving and refined is not grid:
+                windows = _moving_windows(cell, request, refined.lam, width)
+            grid = refined
         solved = _solve(cell, request, law, grid, windows, torque_rate, solved)
         x = solved.x
         sampled = _sample_widened(cell, request, law, grid.lam, solved, width, moving)
