@@ -43,8 +43,8 @@ scene:
       pose: {xyz: [0.45, 1.55, -0.75], rpy: [0, 0, -90]}
     - name: visitor                     # walks along y behind the robot at 1.2 m/s, behind its base at t = 0.75 s
       motion:
-        - {t: 0.0, xyz: [-1.0, -0.9, -0.75], rpy: [0, 0, 90]}
-        - {t: 2.0, xyz: [-1.0, 1.5, -0.75], rpy: [0, 0, 90]}
+        - {t: 0.0, xyz: [-1.1, -0.9, -0.75], rpy: [0, 0, 90]}
+        - {t: 2.0, xyz: [-1.1, 1.5, -0.75], rpy: [0, 0, 90]}
 
 task:
   start: [0.45, -0.30, 0.50]

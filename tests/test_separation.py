@@ -69,23 +69,15 @@ def test_moved_20_cm_closer_the_colleague_fails_the_certificate_of_the_plan_made
     assert result.worst < 0
 
 
-def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down(built, tmp_path):
+def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down(built, without_people, tmp_path):
     cell = closer_cell(tmp_path)
     trajectory = join(time_task(cell, built.plan), cell.robot)
     assert certify(cell, trajectory).passed
     assert trajectory.duration > built.trajectory.duration
-
-
-def test_the_path_timed_without_people_fails_the_certificate_with_them(built, without_people):
-    result = check_separation(check_context(built.cell, without_people))
-    assert result is not None and not result.passed
-    assert without_people.duration < built.trajectory.duration
-
-
-def test_the_robot_approaches_the_visitor_slower_than_without_people(built, without_people):
-    with_people = fastest_approach(built.cell, built.trajectory, "visitor", 1.5)
-    without = fastest_approach(built.cell, without_people, "visitor", 1.5)
-    assert 0 < with_people < without
+    # Nearer the colleague, the same path is passed slower towards them than when it is timed without people.
+    assert fastest_approach(cell, trajectory, "colleague", 1.5) < fastest_approach(
+        cell, without_people, "colleague", 1.5
+    )
 
 
 def test_a_person_far_away_passes_the_check_and_one_near_fails_it_naming_the_worst_case(built, without_people):

@@ -434,7 +434,7 @@ def _stretched(
             return part, _timing(grid, solved, ends, solved.law + f", slowed by {stretch:.3f}"), 0.0
     raise TimeLawInfeasible(
         f"{request.label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
-        f"{_violation(cell, part)}"
+        f"{_violation(cell, part) or 'a speed towards a person above what its separation allows'}"
     )
 
 
