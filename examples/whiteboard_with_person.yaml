@@ -2,9 +2,11 @@
 #
 # The smooth whiteboard task (whiteboard_smooth.yaml) with people in the cell. A colleague stands beside the
 # board, facing it; a visitor walks past behind the robot from t = 0 to 2 s. The robot keeps ISO/TS 15066's
-# protective separation distance S_p from both at every sample: its speed towards each person is bounded by the
-# distance left above S_p at rest (0.63 m here with the default parameters: v_h = 1.6 m/s, T_r = 0.1 s, T_s from
-# the robot's limits, Z_d = 0.05 m, Z_r = 0.01 m), so the plan slows down where the visitor passes.
+# protective separation distance S_p from both at every sample: every robot body stays 0.63 m (S_p at rest, with
+# the default parameters: v_h = 1.6 m/s, T_r = 0.1 s, T_s from the robot's limits, Z_d = 0.05 m, Z_r = 0.01 m)
+# from each person, and its speed towards a person is bounded by the distance left above that, divided by
+# T_r + T_s / 2. Here both people stay far enough that the bound holds at full speed; 20 cm closer, the colleague
+# slows the same path down (tests/test_separation.py).
 # The people stand on the floor, 0.75 m below the table top (the world frame is on the table).
 tcmpc: 1
 name: whiteboard-with-person
