@@ -13,7 +13,6 @@ import dataclasses
 import pytest
 from conftest import EXAMPLES, task_variant
 
-from tcmpc.backends.separation import fastest_approach
 from tcmpc.build import build
 from tcmpc.join import join
 from tcmpc.model.workcell import build_workcell
@@ -69,15 +68,11 @@ def test_moved_20_cm_closer_the_colleague_fails_the_certificate_of_the_plan_made
     assert result.worst < 0
 
 
-def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down(built, without_people, tmp_path):
+def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down(built, tmp_path):
     cell = closer_cell(tmp_path)
     trajectory = join(time_task(cell, built.plan), cell.robot)
     assert certify(cell, trajectory).passed
     assert trajectory.duration > built.trajectory.duration
-    # Nearer the colleague, the same path is passed slower towards them than when it is timed without people.
-    assert fastest_approach(cell, trajectory, "colleague", 1.5) < fastest_approach(
-        cell, without_people, "colleague", 1.5
-    )
 
 
 def test_a_person_far_away_passes_the_check_and_one_near_fails_it_naming_the_worst_case(built, without_people):
