@@ -1,4 +1,8 @@
-"""The scene: obstacles (static or moving on known waypoints), their poses at time t, and contact surfaces."""
+"""The scene: obstacles (static or moving on known waypoints), their poses at time t, and contact surfaces.
+
+People are in the scene as obstacles too, one per capsule of their bodies, each with its own clearance (the
+person's protective separation distance at rest, see `Person`; `tcmpc.model.people` builds them).
+"""
 
 from __future__ import annotations
 
@@ -57,13 +61,15 @@ class Shape:
 
 @dataclass(frozen=True)
 class SceneObstacle:
-    """An obstacle with its shape and placement; a moving one interpolates its waypoints."""
+    """An obstacle with its shape and placement; a moving one interpolates its waypoints. `clearance` [m] is its
+    own (a person's part), None: the scene's."""
 
     name: str
     shape: Shape
     pose: pin.SE3
     waypoint_times: tuple[float, ...] = ()
     waypoint_poses: tuple[pin.SE3, ...] = ()
+    clearance: float | None = None
 
     @property
     def moving(self) -> bool:
@@ -110,6 +116,48 @@ class SceneObstacle:
 
 
 @dataclass(frozen=True)
+class Person:
+    """A person with the parts of its body as obstacles (named `person/part`) and its separation parameters:
+    approach speed v_h [m/s], reaction time T_r [s], stopping time T_s [s], intrusion distance C [m] and the
+    uncertainties Z_d, Z_r [m]."""
+
+    name: str
+    parts: tuple[SceneObstacle, ...]
+    approach_speed: float
+    reaction_time: float
+    stopping_time: float
+    intrusion: float
+    sensor_uncertainty: float
+    robot_uncertainty: float
+
+    @property
+    def moving(self) -> bool:
+        return any(p.moving for p in self.parts)
+
+    @property
+    def rest_distance(self) -> float:
+        """S_p with the robot at rest [m]: S_h + C + Z_d + Z_r."""
+        s_h = self.approach_speed * (self.reaction_time + self.stopping_time)
+        return s_h + self.intrusion + self.sensor_uncertainty + self.robot_uncertainty
+
+    @property
+    def speed_lever(self) -> float:
+        """How much S_p grows per m/s of the robot's speed towards the person [s]: T_r + T_s / 2."""
+        return self.reaction_time + 0.5 * self.stopping_time
+
+    def protective_distance(self, speed: np.ndarray | float) -> np.ndarray:
+        """S_p [m] at the robot's speed towards the person [m/s] (a speed away from it counts as 0)."""
+        distance: np.ndarray = self.rest_distance + self.speed_lever * np.maximum(np.asarray(speed, dtype=float), 0.0)
+        return distance
+
+    def speed_bound(self, distance: np.ndarray | float) -> np.ndarray:
+        """The largest speed towards the person [m/s] at which `distance` [m] is still at least S_p (negative: the
+        robot must be at rest, and farther away)."""
+        bound: np.ndarray = (np.asarray(distance, dtype=float) - self.rest_distance) / max(self.speed_lever, 1e-9)
+        return bound
+
+
+@dataclass(frozen=True)
 class ContactSurface:
     """A plane on an obstacle's boundary: a point on it and its outward unit normal."""
 
@@ -121,22 +169,33 @@ class ContactSurface:
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything around the robot, in SI units."""
+    """Everything around the robot, in SI units; `obstacles` holds the task's obstacles, then the people's parts."""
 
     clearance: float
     obstacles: tuple[SceneObstacle, ...]
     surfaces: dict[str, ContactSurface]
+    people: tuple[Person, ...] = ()
 
     def obstacle(self, name: str) -> SceneObstacle:
         return next(o for o in self.obstacles if o.name == name)
+
+    def clearance_of(self, obstacle: SceneObstacle) -> float:
+        """The distance every robot body keeps from an obstacle [m]: its own, else the scene's."""
+        return self.clearance if obstacle.clearance is None else obstacle.clearance
+
+    @property
+    def smallest_clearance(self) -> float:
+        """The smallest clearance any obstacle asks for [m] (the scene's when there are no people)."""
+        return min([self.clearance, *(o.clearance for o in self.obstacles if o.clearance is not None)])
 
     @property
     def moving(self) -> bool:
         return any(o.moving for o in self.obstacles)
 
 
-def build_scene(scene: tm.Scene) -> Scene:
-    """The scene of a task (names must be unique and shapes valid: lint checks that first)."""
+def build_scene(scene: tm.Scene, people: tuple[Person, ...] = ()) -> Scene:
+    """The scene of a task (names must be unique and shapes valid: lint checks that first), with its `people`
+    (`tcmpc.model.people.build_people`) as obstacles after the task's."""
     obstacles = []
     for o in scene.obstacles:
         times = tuple(w.t for w in o.motion) if o.motion else ()
@@ -150,4 +209,5 @@ def build_scene(scene: tm.Scene) -> Scene:
         s.name: ContactSurface(s.name, s.obstacle, np.asarray(s.point, dtype=float), unit(s.normal))
         for s in scene.surfaces
     }
-    return Scene(scene.clearance, tuple(obstacles), surfaces)
+    obstacles += [part for person in people for part in person.parts]
+    return Scene(scene.clearance, tuple(obstacles), surfaces, people)

@@ -22,6 +22,7 @@ from .geometric import JointPath
 from .rated import rate_limited_law
 from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
 from .sampling import node_times, periods, sample_at, sample_law
+from .separation import separation_ratios
 from .smoothing import SmoothLaw, TimeWindows, smooth_law
 from .speed import speed_ratio
 from .windows import free_windows
@@ -153,15 +154,15 @@ def _speed_ratio(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
     return speed_ratio(cell.task, cell.robot, part.q, part.qd, part.segment)
 
 
-def _ratios(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
-    """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints, and the tool speed over its
-    bound."""
+def _ratios(cell: Workcell, part: TrajectoryPart, start: float = 0.0) -> np.ndarray:
+    """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints, the tool speed over its bound and
+    the speeds towards the people over their bounds (`separation`; the part starts at absolute time `start` [s])."""
     velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
     active = cell.robot.active_index
     joints = np.maximum(
         np.max(np.abs(part.tau) / torque, axis=1), np.max(np.abs(part.qd[:, active]) / velocity, axis=1)
     )
-    return np.maximum(joints, _speed_ratio(cell, part))
+    return np.maximum.reduce([joints, _speed_ratio(cell, part), separation_ratios(cell, part, start)])
 
 
 def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
@@ -433,7 +434,7 @@ def _stretched(
         stretch *= STRETCH_STEP
         times, lam_t, lamd, lamdd = sample_law(lam, x / stretch**2, period, width)
         part = _sample(cell, request.sub, request.joint_path, lam_t, lamd, lamdd, request.label, times)
-        if np.all(_ratios(cell, part) <= 1.0 + CHECK_SLACK):
+        if np.all(_ratios(cell, part, request.start_time + solved.smooth.delay) <= 1.0 + CHECK_SLACK):
             duration = float(node_times(lam, x / stretch**2)[-1])
             if moving:
                 break  # slowing down would move the grid points out of their windows
@@ -443,7 +444,7 @@ def _stretched(
             return part, _timing(grid, solved, ends, solved.law + f", slowed by {stretch:.3f}"), 0.0
     raise TimeLawInfeasible(
         f"{request.label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
-        f"{_violation(cell, part)}"
+        f"{_violation(cell, part) or 'a speed towards a person above what its separation allows'}"
     )
 
 
@@ -540,13 +541,16 @@ def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[
     for attempt in range(TIGHTEN_TRIES):
         if attempt in REFINE_AT:
             # Still over a limit: the grid does not resolve the path dynamics there; refine it and keep the
-            # corrections made so far.
-            grid = _refined(cell, request, grid, x)
+            # corrections made so far (and the moving obstacles' windows, found again on the finer grid).
+            refined = _refined(cell, request, grid, x)
+            if moving and refined is not grid:
+                windows = _moving_windows(cell, request, refined.lam, width)
+            grid = refined
         solved = _solve(cell, request, law, grid, windows, torque_rate, solved)
         x = solved.x
         sampled = _sample_widened(cell, request, law, grid.lam, solved, width, moving)
         width = sampled.width
-        ratio = _ratios(cell, sampled.part)
+        ratio = _ratios(cell, sampled.part, request.start_time + solved.smooth.delay)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
         if not len(over):
             return (

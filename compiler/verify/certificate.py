@@ -31,6 +31,8 @@ from .joint_limits import check_joint_limits
 from .rest import check_rest
 from .rests import Rest, rests_inside
 from .result import CertificateUnsupported, CheckResult, Failure
+from .separation import NAME as SEPARATION
+from .separation import check_separation
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
@@ -71,6 +73,7 @@ CHECKS: tuple[Check, ...] = (
     check_task_error,
     check_tool_speed,
     check_clearance,
+    check_separation,
     check_rest,
     check_transition_force,
     check_closure,
@@ -115,6 +118,8 @@ class Certificate:
     tool_tilt_max: Extreme | None = None
     #: The rests inside the trajectory (between its first and last samples), from the joint velocities.
     rests: tuple[Rest, ...] = ()
+    #: Per person: the smallest distance to the robot [m], the smallest margin d - S_p [m] and where it is.
+    people: dict[str, dict] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -139,6 +144,8 @@ class Certificate:
         )
         out["tool_tilt_max"] = None if self.tool_tilt_max is None else self.tool_tilt_max.as_dict()
         out["rests"] = [r.as_dict() for r in self.rests]
+        if self.people:
+            out["people"] = self.people
         return out
 
 
@@ -189,6 +196,7 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
         _largest(by_check.get(TORQUE_RATE)),
         _largest_tilt(ctx),
         rests_inside(trajectory),
+        dict(by_check[SEPARATION].details) if SEPARATION in by_check else {},
     )
 
 

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
+from typing import Any
 
 from tcmpc.errors import TcmpcError
 
@@ -63,6 +64,8 @@ class CheckResult:
     bound: Bound = Bound.AT_MOST
     #: The worst value per subject where a check reports them (the clearance: per obstacle, with its nearest body).
     by_subject: tuple[tuple[str, float, Where], ...] = ()
+    #: Figures of the check for plan.json besides its worst value (the separation check's, per person).
+    details: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
     def passed(self) -> bool:
