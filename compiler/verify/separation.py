@@ -132,4 +132,6 @@ def check_separation(ctx: CheckContext) -> CheckResult | None:
                 " m short",
             )
         )
-    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures), Bound.AT_LEAST, details=figures)
+    return CheckResult(
+        NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures), Bound.AT_LEAST, details=figures
+    )

@@ -66,8 +66,10 @@ def swept(context: LintContext) -> Iterator[tuple[int, RestPoint, float, float]]
     if scene is None or context.path is None:
         return
     for k, obstacle in enumerate(scene.obstacles):
-        if not obstacle.moving or not motion_ordered(obstacle):
-            continue  # static obstacles near the path are TC305's, disordered motions TC203's
+        if not obstacle.moving or not motion_ordered(obstacle) or obstacle.clearance is not None:
+            # static obstacles near the path are TC305's, disordered motions TC203's, people's parts (their own
+            # clearance) TC221's
+            continue
         for rest in rest_points(context):
             for first, last in covering_windows(obstacle, rest.point, scene.clearance):
                 yield k, rest, first, last
