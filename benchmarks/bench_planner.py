@@ -1,9 +1,11 @@
-"""Planning benchmark: both whiteboard examples, each planner, seeds 0..N-1.
+"""Planning benchmark: every example, each planner, seeds 0..N-1.
 
 Reports, per example and method, the success count and the median / p90 / max planning time over the seeds, the
 median number of collision queries (`CollisionWorld` calls that run coal: yes/no and distance queries) and of
-integration steps (Newton projections onto a leaf), and the naive baseline's outcome for comparison (it is
-deterministic: one run). `--per-run` prints every run.
+integration steps (Newton projections onto a leaf), the stops the plans add (rests the task does not ask for,
+`tcmpc.plan.stops`: median and max over the seeds, waits for moving obstacles counted apart), how many plans run
+backwards along the path somewhere (s decreases), and the naive baseline's outcome for comparison (it is
+deterministic: one run). `--per-run` prints every run, with the reasons of its added stops.
 
     python benchmarks/bench_planner.py [--seeds 20] [--methods kinematic dynamic] [--time-limit S] [--json out.json]
 
@@ -26,6 +28,7 @@ from tcmpc.lint.driver import lint_file
 from tcmpc.model.workcell import build_workcell
 from tcmpc.plan.driver import plan, plan_options
 from tcmpc.plan.registry import METHODS
+from tcmpc.plan.stops import StopKind, runs_backwards
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -71,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--methods", nargs="+", default=["kinematic", "dynamic"], choices=METHODS)
     parser.add_argument("--time-limit", type=float, default=None, help="planning time limit per task [s]")
-    parser.add_argument("--examples", nargs="+", default=["whiteboard_smooth", "whiteboard_nonsmooth"])
+    parser.add_argument("--examples", nargs="+", default=sorted(p.stem for p in EXAMPLES.glob("*.yaml")))
     parser.add_argument("--json", type=Path)
     parser.add_argument("--per-run", action="store_true", help="print every run")
     args = parser.parse_args(argv)
@@ -86,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         report[name] = {"naive": naive.ok, "naive_message": naive.failed.message if naive.failed else ""}
         for method in args.methods:
             times, cpu, vertices, failures, n_queries, n_steps = [], [], [], [], [], []
+            added, waits, backwards = [], [], []
             queries.take(), steps.take()
             for seed in range(args.seeds):
                 started = time.process_time()
@@ -95,10 +99,17 @@ def main(argv: list[str] | None = None) -> int:
                 vertices.append(planned.vertices)
                 n_queries.append(queries.take())
                 n_steps.append(steps.take())
+                if planned.ok:
+                    added.append(sum(stop.kind is not StopKind.WAIT for stop in planned.stops))
+                    waits.append(sum(stop.kind is StopKind.WAIT for stop in planned.stops))
+                    backwards.append(any(runs_backwards(r.path) for r in planned.results))
                 if args.per_run:
+                    stops = "; ".join(stop.describe() for stop in planned.stops) if planned.ok else ""
                     print(
                         f"    {method} seed {seed}: {'ok' if planned.ok else 'failed'}, {times[-1]:.2f} s, "
                         f"{n_queries[-1]} collision queries, {n_steps[-1]} steps"
+                        + (f", {len(planned.stops)} added stop(s): {stops}" if planned.ok and stops else "")
+                        + (", runs backwards" if planned.ok and backwards[-1] else "")
                     )
                 if not planned.ok:
                     failures.append((seed, planned.failed.message))
@@ -110,6 +121,12 @@ def main(argv: list[str] | None = None) -> int:
                 f"vertices median {statistics.median(vertices):.0f}, collision queries median "
                 f"{statistics.median(n_queries):.0f}, steps median {statistics.median(n_steps):.0f}"
             )
+            if added:
+                print(
+                    f"            added stops median {statistics.median(added):g}, max {max(added)}; waits median "
+                    f"{statistics.median(waits):g}, max {max(waits)}; plans that run backwards: "
+                    f"{sum(backwards)} of {len(backwards)}"
+                )
             for seed, message in failures:
                 print(f"    seed {seed}: {message}")
             report[name][method] = {
@@ -122,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
                 "cpu_s": cpu,
                 "collision_queries": n_queries,
                 "steps": n_steps,
+                "added_stops": added,
+                "waits": waits,
+                "runs_backwards": backwards,
             }
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))

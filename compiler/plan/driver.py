@@ -22,6 +22,7 @@ from .refine import refine, refine_across
 from .registry import METHODS, PlanRequest, cannot_close_cycle, default_method, planner, subproblem_planner
 from .result import PlanResult
 from .search import Progress
+from .stops import AddedStop, added_stops
 
 __all__ = ["METHODS", "PlanOptions", "TaskPlan", "TaskProgress", "plan", "plan_options", "plan_task"]
 
@@ -31,13 +32,15 @@ TaskProgress = Callable[[int, int, int, float, int, int], None]
 
 @dataclass(frozen=True)
 class TaskPlan:
-    """The planning results of a task's subproblems (stops at the first that failed)."""
+    """The planning results of a task's subproblems (stops at the first that failed), and the rests the plan adds
+    to those the task asks for, each with what keeps it (`stops`, empty unless every subproblem was planned)."""
 
     method: str
     seed: int
     q_start: np.ndarray
     results: tuple[PlanResult, ...]
     planning_time: float
+    stops: tuple[AddedStop, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -106,7 +109,8 @@ def plan(cell: Workcell, options: PlanOptions) -> TaskPlan:
         if options.progress is not None:
             options.progress(0, options.planner.samples, 0, 0.0, sub.index, count)
         problem = build_problem(cell, sub, q, t, options.planner)
-        chosen = subproblem_planner(options.method, cell.task.task.cyclic and sub is cell.subproblems[-1])
+        closes_cycle = cell.task.task.cyclic and sub is cell.subproblems[-1]
+        chosen = subproblem_planner(options.method, closes_cycle)
         if chosen is None:
             result = cannot_close_cycle(options.method, options.seed)
         else:
@@ -118,7 +122,8 @@ def plan(cell: Workcell, options: PlanOptions) -> TaskPlan:
                 q_start,
                 _subproblem_progress(options.progress, sub.index, count),
             )
-            result = refine(problem, chosen.search(request, rng), chosen.refinements, deadline)
+            q_end = q_start if closes_cycle else None
+            result = refine(problem, chosen.search(request, rng), chosen.refinements, deadline, q_end)
         results.append(result)
         problems.append(problem)
         if not result.ok:
@@ -127,7 +132,16 @@ def plan(cell: Workcell, options: PlanOptions) -> TaskPlan:
     if not cell.task.task.cyclic:
         refinements = planner(options.method).refinements
         results = refine_across(problems, results, refinements, Deadline(started + limit, limit))
-    return TaskPlan(options.method, options.seed, q_start, tuple(results), time.perf_counter() - started)
+    stops = _added_stops(problems, results) if results and all(r.ok for r in results) else ()
+    return TaskPlan(options.method, options.seed, q_start, tuple(results), time.perf_counter() - started, stops)
+
+
+def _added_stops(problems: list[Problem], results: list[PlanResult]) -> tuple[AddedStop, ...]:
+    out: list[AddedStop] = []
+    for k, (problem, result) in enumerate(zip(problems, results)):
+        assert result.path is not None  # every result is ok here
+        out += added_stops(result.path, k, problem.segment, problem.grid, result.blocked, problem.scene.moving)
+    return tuple(out)
 
 
 def _subproblem_progress(progress: TaskProgress | None, index: int, count: int) -> Progress | None:

@@ -1,10 +1,14 @@
-"""The refine step: a found plan made better without searching again (static scenes only).
+"""The refine step: a found plan made better without searching again.
 
-A search returns a branch of its tree; among static obstacles the time law re-times the path anyway, so its
-stops are worth removing. Per subproblem: the stops a forward motion can replace are shortcut (`shortcut`), and a
-first-order path is relaxed in the null space (`relax`). Across subproblems: a reconfiguration a subproblem starts
-with is made on the way there (`shortcut.across_subproblems`). Each step takes the results in and gives new ones
-out; a refinement the deadline cuts short leaves the result as the search found it.
+A search returns a branch of its tree, with its stops: every reconfiguration at rest, every turn between forward
+and backward motion. Per subproblem, the branch is first made to run forwards only (`forward.forward_only`: a
+run back along the path is cut into a reconfiguration at rest), then the stops a forward motion can replace are
+shortcut (`shortcut`; a cyclic task's last subproblem must still end at its start configuration), and a
+first-order path is relaxed in the null space (`relax`). With moving obstacles every motion is checked against
+the obstacles at the planner's times, so a wait can be shortcut too where the obstacle is gone by then. Across
+subproblems (static scenes, tasks that are not cyclic): a reconfiguration a subproblem starts with is made on the
+way there (`shortcut.across_subproblems`). Each step takes the results in and gives new ones out; a refinement
+the deadline cuts short fails the subproblem (an unrefined path would depend on the machine's speed).
 """
 
 from __future__ import annotations
@@ -13,10 +17,13 @@ import time
 from dataclasses import replace
 from enum import Enum
 
+import numpy as np
+
 from tcmpc.model.kinematics import Kinematics
 
 from .budget import Deadline, TimeLimitReached
 from .checks import SampleChecker
+from .forward import forward_only
 from .problem import Problem
 from .relax import relax
 from .result import PlanResult, PlanStatus
@@ -26,24 +33,44 @@ from .shortcut import across_subproblems, shortcut
 class Refinement(Enum):
     """What a planner's paths are refined by."""
 
-    #: Stops replaced by a first-order forward motion (per subproblem, and across subproblems).
+    #: Runs back along the path cut out, stops replaced by a first-order forward motion (per subproblem, and
+    #: across subproblems).
     SHORTCUT = "shortcut"
     #: The joint path smoothed in the null space between its rest points (first-order paths).
     RELAX = "relax"
 
 
-def refine(problem: Problem, result: PlanResult, refinements: tuple[Refinement, ...], deadline: Deadline) -> PlanResult:
-    """The result of a subproblem's search with its path refined; `state_time` keeps the branch as found."""
-    if not result.ok or not refinements or problem.scene.moving:
-        # With moving obstacles the stops may be waits, and the timing matters.
+def refine(
+    problem: Problem,
+    result: PlanResult,
+    refinements: tuple[Refinement, ...],
+    deadline: Deadline,
+    q_end: np.ndarray | None = None,
+) -> PlanResult:
+    """The result of a subproblem's search with its path refined; `state_time` keeps the branch as found.
+
+    `q_end` [rad]: the configuration the path must end at (a cyclic task's last subproblem), kept by every step.
+    """
+    if not result.ok or not refinements:
         return result
     started = time.perf_counter()
     kin, checker = Kinematics(problem.robot), SampleChecker(problem, deadline)
     found = result.path
     assert found is not None  # a result that is ok has its path
+    message = result.message
     try:
-        path = shortcut(problem, kin, checker, found) if Refinement.SHORTCUT in refinements else found
-        shortcut_path = path
+        path, blocked = found, {}
+        if Refinement.SHORTCUT in refinements:
+            path, stuck = forward_only(problem, kin, checker, found)
+            if stuck is not None:
+                message += f"; it runs back along the path at s = {stuck.s:.4f} m (no cut: {stuck.cause} {stuck.subject})"
+            cut = path
+            path, blocked = shortcut(problem, kin, checker, path, q_end)
+            if cut is not found:
+                message += "; its runs back along the path cut out"
+            if path is not cut:
+                removed = int(cut.rest.sum() - path.rest.sum())
+                message += f"; {removed} of its stops replaced by a first-order forward motion"
         if Refinement.RELAX in refinements:
             path = relax(problem, kin, checker, path)
     except TimeLimitReached:
@@ -54,11 +81,10 @@ def refine(problem: Problem, result: PlanResult, refinements: tuple[Refinement, 
             message=result.message + "; the time limit passed while its path was being refined: raise "
             "planner.time_limit",
         )
-    message = result.message
-    if shortcut_path is not found:
-        message += f"; {int(found.rest.sum() - path.rest.sum())} of its stops replaced by a first-order forward motion"
     elapsed = time.perf_counter() - started
-    return replace(result, path=path, message=message, planning_time=result.planning_time + elapsed)
+    return replace(
+        result, path=path, message=message, planning_time=result.planning_time + elapsed, blocked=blocked
+    )
 
 
 def refine_across(

@@ -105,7 +105,7 @@ def _naive(request: PlanRequest, rng: np.random.Generator) -> PlanResult:
 PLANNERS: dict[str, Planner] = {
     "kinematic": RegisteredPlanner("kinematic", _kinematic, (Refinement.SHORTCUT, Refinement.RELAX), "cyclic"),
     "dynamic": RegisteredPlanner("dynamic", _dynamic, (Refinement.SHORTCUT,), None),
-    "cyclic": RegisteredPlanner("cyclic", _cyclic, (), "cyclic"),
+    "cyclic": RegisteredPlanner("cyclic", _cyclic, (Refinement.SHORTCUT, Refinement.RELAX), "cyclic"),
     "naive": RegisteredPlanner("naive", _naive, (), "naive"),
 }
 #: The methods a task or the command line may ask for (the cyclic planner is chosen through `cycle_end`).

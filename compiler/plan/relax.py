@@ -25,7 +25,7 @@ STEP = 0.7
 
 
 def relax(problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath) -> PlannedPath:
-    """The path with its joint path smoothed between rest points (static scenes: the timing is not kept)."""
+    """The path with its joint path smoothed between rest points (moving obstacles are checked at its times)."""
     q = path.q.copy()
     grid_of = np.clip(np.searchsorted(problem.grid, path.s - 1e-12), 0, len(problem.grid) - 1)
     movable = ~path.rest.copy()
@@ -52,11 +52,12 @@ def relax(problem: Problem, kin: Kinematics, checker: SampleChecker, path: Plann
             g = int(grid_of[k])
             segment = int(problem.segment[g])
             s = float(problem.grid[g])
-            if check_step(problem, kin, checker, moved[k - 1], states[k], g, 0.0, 0.0, segment, s) is not None:
+            t_before, t_at, t_after = path.t[k - 1], path.t[k], path.t[k + 1]
+            if check_step(problem, kin, checker, moved[k - 1], states[k], g, t_before, t_at, segment, s) is not None:
                 ok[k] = False
                 continue
             # the step to the next sample must be free too
-            if checker.collision(moved[k], moved[k + 1], 0.0, 0.0, segment, s) is not None:
+            if checker.collision(moved[k], moved[k + 1], t_at, t_after, segment, s) is not None:
                 ok[k] = False
         q = np.where(ok[:, None], moved, q)
     return PlannedPath(path.s.copy(), q, path.t.copy(), path.rest.copy())

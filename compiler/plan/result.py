@@ -8,6 +8,8 @@ from enum import Enum
 
 import numpy as np
 
+from .checks import Rejection
+
 
 class PlanStatus(str, Enum):
     """How a planning run ended; only EXACT carries a path."""
@@ -62,6 +64,8 @@ class PlanResult:
     #: unless the path's stops were shortcut afterwards by a first-order motion (static scenes), whose timing the
     #: time law sets.
     state_time: PlannedPath | None = None
+    #: For each stop of `path` the refinement tried to remove (by its s [m]), the rejection that kept it.
+    blocked: dict[float, Rejection] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

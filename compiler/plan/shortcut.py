@@ -28,9 +28,10 @@ from tcmpc.model.forces import smoothstep
 from tcmpc.model.geometry import turn_cosines
 from tcmpc.model.kinematics import Kinematics
 
-from .checks import SampleChecker
+from .budget import CHECK_EVERY
+from .checks import Rejection, SampleChecker
 from .edges import Edge
-from .motion import Steering, first_order_edge, reference_rate
+from .motion import Steering, check_step, evaluate, first_order_edge, project, reference_rate
 from .problem import Problem
 from .result import PlannedPath
 
@@ -47,6 +48,12 @@ RETURN = 0.1
 #: Width (standard deviation) of the Gaussian the reference is smoothed with along s [m]: the branch's corners at
 #: its stops become curves the forward motion can follow at speed without a kink in its curvature (a torque step).
 SMOOTHING = 0.05
+#: Path length over which a cyclic task's followed path is pulled onto the configuration it must end at [m], the
+#: largest number of null-space sweeps that takes, and how close its end must come [rad] (then it is snapped: the
+#: sweeps stall at the Newton correction's round-off, ~1e-10 rad).
+CLOSING = 0.1
+CLOSING_ITERATIONS = 30
+CLOSING_TOLERANCE = 1e-8
 
 
 def _largest_turn(q: np.ndarray) -> float:
@@ -100,24 +107,79 @@ def _anticipating(
     return out
 
 
-def shortcut(problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath) -> PlannedPath:
-    """The branch with as many of its stops replaced by one forward motion as the checks allow."""
+def shortcut(
+    problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath, q_end: np.ndarray | None = None
+) -> tuple[PlannedPath, dict[float, Rejection]]:
+    """The branch with as many of its stops replaced by one forward motion as the checks allow, and for each stop
+    tried in vain (by its s [m]) the rejection of the attempt that got furthest.
+
+    With `q_end` [rad] (a cyclic task's last subproblem) the forward motion must end exactly there: its end is
+    pulled onto q_end in the null space (`closed_at`).
+    """
+    blocked: dict[float, Rejection] = {}
     stops = np.flatnonzero(path.rest)[:-1]
     if len(stops) <= 1:
-        return path
+        return path, blocked
     base = _reference(problem, path)
     reconfigurations = _reconfigurations(path)
     leaf_of = {float(s): k for k, s in enumerate(problem.leaves)}
     for stop in stops:
-        leaf = leaf_of.get(float(path.s[stop]))
+        s_stop = float(path.s[stop])
+        leaf = leaf_of.get(s_stop)
         if leaf is None or leaf >= problem.n_leaves - 1:
             continue
+        furthest: Rejection | None = None
         for lead in LEADS:
-            reference = _smoothed(problem, _anticipating(problem, base, reconfigurations, lead, float(path.s[stop])))
-            edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf, reference)
-            if edges is not None:
-                return _joined(path, stop, edges)
-    return path
+            reference = _smoothed(problem, _anticipating(problem, base, reconfigurations, lead, s_stop))
+            followed = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf, reference)
+            if not isinstance(followed, Rejection):
+                joined = _joined(path, stop, followed)
+                followed = joined if q_end is None else closed_at(problem, kin, checker, joined, stop, q_end)
+            if not isinstance(followed, Rejection):
+                return followed, blocked
+            if furthest is None or followed.s > furthest.s:
+                furthest = followed
+        if furthest is not None and s_stop not in blocked:
+            blocked[s_stop] = furthest
+    return path, blocked
+
+
+def closed_at(
+    problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath, first: int, q_end: np.ndarray
+) -> PlannedPath | Rejection:
+    """The path (followed from its sample `first` on) with its end pulled onto q_end [rad], on the last leaf.
+
+    The samples over the last CLOSING of path before the end move by smoothstep-weighted null-space steps
+    towards q_end - q(end), each corrected back onto its leaf, until the end is there; the moved samples are
+    checked like any planned motion.
+    """
+    s, q = path.s, path.q.copy()
+    s0 = max(float(s[first]), float(s[-1]) - CLOSING)
+    tail = np.flatnonzero((np.arange(len(s)) > first) & (s >= s0))
+    grid_of = np.clip(np.searchsorted(problem.grid, s - 1e-12), 0, len(problem.grid) - 1)
+    weight = smoothstep((s[tail] - s0) / max(float(s[-1]) - s0, 1e-12))
+    segment, s_end = int(problem.segment[-1]), float(s[-1])
+    for _ in range(CLOSING_ITERATIONS):
+        d = q_end - q[-1]
+        if float(np.linalg.norm(d)) <= CLOSING_TOLERANCE:
+            break
+        for k, w in zip(tail, weight):
+            state = evaluate(kin, q[k])
+            q[k] = project(kin, q[k] + w * (d - state.J_pinv @ (state.J @ d)), problem.y[grid_of[k]]).q
+    else:
+        return Rejection("closure does not converge", "", segment, s_end)
+    q[-1] = q_end
+    for i, k in enumerate(tail):
+        if i % CHECK_EVERY == 0:
+            checker.deadline.check()
+        g = int(grid_of[k])
+        seg = int(problem.segment[min(g, len(problem.segment) - 1)])
+        rejection = check_step(problem, kin, checker, q[k - 1], evaluate(kin, q[k]), g, path.t[k - 1], path.t[k], seg, s[k])
+        if rejection is not None:
+            return rejection
+    if _largest_turn(q[first:]) > MAX_TURN:
+        return Rejection("sharp turn", "", segment, s_end)
+    return PlannedPath(s.copy(), q, path.t.copy(), path.rest.copy())
 
 
 def _joined(path: PlannedPath, stop: int, edges: list[Edge]) -> PlannedPath:
@@ -197,7 +259,7 @@ def _follow_on(
         reference = _smoothed(problem, base)
         if k == first:
             edges = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf_of[s_from], reference)
-            followed = None if edges is None else _joined(path, stop, edges)
+            followed = None if isinstance(edges, Rejection) else _joined(path, stop, edges)
         else:
             q, t = out[-1].q[-1], float(out[-1].t[-1])
             # The subproblem before ends near, not at, this one's configuration after its self-motion (the
@@ -215,7 +277,7 @@ def _follow_on(
                 return None
             edges = _follow(problem, kin, checker, q, t, 0, reference)
             start = PlannedPath(path.s[:1], q[None, :], np.array([t]), np.ones(1, dtype=bool))
-            followed = None if edges is None else _joined(start, 0, edges)
+            followed = None if isinstance(edges, Rejection) else _joined(start, 0, edges)
         if followed is None:
             return None
         out.append(followed)
@@ -232,9 +294,9 @@ def _smoothed(problem: Problem, reference: np.ndarray) -> np.ndarray:
 
 def _follow(
     problem: Problem, kin: Kinematics, checker: SampleChecker, q: np.ndarray, t: float, leaf: int, reference: np.ndarray
-) -> list[Edge] | None:
-    """Forward edges from q at time t [s] (at rest on `leaf`) to the last leaf, following `reference`; None where
-    one is rejected or the joint path turns too sharply."""
+) -> list[Edge] | Rejection:
+    """Forward edges from q at time t [s] (at rest on `leaf`) to the last leaf, following `reference`; the
+    rejection where one is rejected or the joint path turns too sharply."""
     # The filter starts from the reference's own rate (unless the reference jumps there): starting from zero,
     # the null-space part would build up over the first steps and the joint path turn there.
     g0 = int(problem.leaf_index[leaf])
@@ -244,8 +306,10 @@ def _follow(
         steering = Steering(w, w, reference=reference, gain=GAIN, null_space_ratio=math.inf)
         edge = first_order_edge(problem, kin, checker, q, t, k, 1, steering)
         if not isinstance(edge, Edge):
-            return None
+            return edge
         edges.append(edge)
         q, t, w = edge.end, float(edge.t[-1]), edge.w_end
     chain = np.concatenate([edges[0].q] + [e.q[1:] for e in edges[1:]])
-    return None if _largest_turn(chain) > MAX_TURN else edges
+    if _largest_turn(chain) > MAX_TURN:
+        return Rejection("sharp turn", "", int(problem.segment[-1]), float(problem.grid[-1]))
+    return edges

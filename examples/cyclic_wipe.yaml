@@ -1,0 +1,48 @@
+# yaml-language-server: $schema=../schemas/task.schema.json
+#
+# A repetitive wipe: the LWR-IV wipes a circle of 0.5 m diameter on the whiteboard, pressing 8 N, over and over.
+# The start configuration is left to inverse kinematics at task.start; cyclic: true asks for a plan that brings
+# the joints back exactly to it, so that the wipe can be repeated without drifting. A process engineer expects the
+# tool to go round without stopping: the plan should come to rest only at its start and end.
+tcmpc: 1
+name: cyclic-wipe
+
+robot:
+  model: kuka_lwr4
+  tool:
+    tip: [0, 0, 0.10]
+    shape: {cylinder: {radius: 0.01, length: 0.10}}
+  frozen: {A6: 0}
+
+scene:
+  clearance: 0.01
+  obstacles:
+    - name: table
+      box: [1.6, 1.2, 0.05]
+      pose: {xyz: [0.3, 0, -0.025]}
+    - name: wall
+      box: [0.05, 2.0, 1.6]
+      pose: {xyz: [0.745, 0, 0.8]}
+    - name: whiteboard
+      box: [0.02, 1.0, 0.8]
+      pose: {xyz: [0.71, 0, 0.5]}
+  surfaces:
+    - name: board
+      obstacle: whiteboard
+      point: [0.70, 0, 0.5]
+      normal: [-1, 0, 0]
+
+task:
+  start: [0.70, -0.25, 0.50]
+  cyclic: true
+  path:
+    - circle: {center: [0.70, 0.0, 0.50], normal: [1, 0, 0]}
+      contact: board
+      force: {normal: 8, ramp: 0.05}
+
+planner:
+  method: kinematic
+  seed: 0
+
+output:
+  rate: 1000
