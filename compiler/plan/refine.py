@@ -22,7 +22,7 @@ import numpy as np
 from tcmpc.model.kinematics import Kinematics
 
 from .budget import Deadline, TimeLimitReached
-from .checks import SampleChecker
+from .checks import Rejection, SampleChecker
 from .forward import forward_only
 from .problem import Problem
 from .relax import relax
@@ -59,11 +59,13 @@ def refine(
     assert found is not None  # a result that is ok has its path
     message = result.message
     try:
-        path, blocked = found, {}
+        path, blocked = found, dict[float, Rejection]()
         if Refinement.SHORTCUT in refinements:
             path, stuck = forward_only(problem, kin, checker, found)
             if stuck is not None:
-                message += f"; it runs back along the path at s = {stuck.s:.4f} m (no cut: {stuck.cause} {stuck.subject})"
+                message += (
+                    f"; it runs back along the path at s = {stuck.s:.4f} m (no cut: {stuck.cause} {stuck.subject})"
+                )
             cut = path
             path, blocked = shortcut(problem, kin, checker, path, q_end)
             if cut is not found:
@@ -82,9 +84,7 @@ def refine(
             "planner.time_limit",
         )
     elapsed = time.perf_counter() - started
-    return replace(
-        result, path=path, message=message, planning_time=result.planning_time + elapsed, blocked=blocked
-    )
+    return replace(result, path=path, message=message, planning_time=result.planning_time + elapsed, blocked=blocked)
 
 
 def refine_across(

@@ -43,6 +43,9 @@ MAX_TURN = 0.1
 #: Path lengths over which a reconfiguration at rest is spread ahead of where the branch made it [m]; 0 follows the
 #: branch as it is (the jump smoothed by the feedback's filter only), math.inf spreads it from the stop on.
 LEADS = (0.0, 0.05, 0.1, 0.2, math.inf)
+#: Fractions of the joint velocity limits a forward motion among moving obstacles is timed at by the planner, in
+#: the order tried (the time law times it again, around the obstacles' windows).
+SPEEDS = (1.0, 0.5, 0.25)
 #: Path length over which a subproblem followed from where the one before it ended returns to its own path [m].
 RETURN = 0.1
 #: Width (standard deviation) of the Gaussian the reference is smoothed with along s [m]: the branch's corners at
@@ -56,9 +59,13 @@ CLOSING_ITERATIONS = 30
 CLOSING_TOLERANCE = 1e-8
 
 
-def _largest_turn(q: np.ndarray) -> float:
+def _largest_turn(q: np.ndarray) -> tuple[float, int]:
+    """The largest turn of the joint path between two steps [rad] and the sample where it turns."""
     cos, _ = turn_cosines(q)
-    return float(np.max(np.arccos(np.clip(cos, -1.0, 1.0)))) if len(cos) else 0.0
+    if not len(cos):
+        return 0.0, 0
+    k = int(np.argmin(cos))
+    return float(np.arccos(np.clip(cos[k], -1.0, 1.0))), k + 1
 
 
 def _reference(problem: Problem, path: PlannedPath) -> np.ndarray:
@@ -111,10 +118,13 @@ def shortcut(
     problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath, q_end: np.ndarray | None = None
 ) -> tuple[PlannedPath, dict[float, Rejection]]:
     """The branch with as many of its stops replaced by one forward motion as the checks allow, and for each stop
-    tried in vain (by its s [m]) the rejection of the attempt that got furthest.
+    kept (by its s [m]) the rejection of the attempt through it that got furthest.
 
-    With `q_end` [rad] (a cyclic task's last subproblem) the forward motion must end exactly there: its end is
-    pulled onto q_end in the null space (`closed_at`).
+    The forward motion starts from a stop at rest, with the configuration the branch has there before any
+    reconfiguration it makes at that s: the reference blends from it to the branch over the lead. With moving
+    obstacles it is tried at each speed of SPEEDS (when it passes an obstacle matters). With `q_end` [rad] (a
+    cyclic task's last subproblem) it must end exactly there: its end is pulled onto q_end in the null space
+    (`closed_at`).
     """
     blocked: dict[float, Rejection] = {}
     stops = np.flatnonzero(path.rest)[:-1]
@@ -123,25 +133,60 @@ def shortcut(
     base = _reference(problem, path)
     reconfigurations = _reconfigurations(path)
     leaf_of = {float(s): k for k, s in enumerate(problem.leaves)}
+    speeds = SPEEDS if problem.scene.moving else SPEEDS[:1]
+    furthest: Rejection | None = None
     for stop in stops:
         s_stop = float(path.s[stop])
         leaf = leaf_of.get(s_stop)
         if leaf is None or leaf >= problem.n_leaves - 1:
             continue
-        furthest: Rejection | None = None
+        own: Rejection | None = None
         for lead in LEADS:
-            reference = _smoothed(problem, _anticipating(problem, base, reconfigurations, lead, s_stop))
-            followed = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf, reference)
-            if not isinstance(followed, Rejection):
-                joined = _joined(path, stop, followed)
-                followed = joined if q_end is None else closed_at(problem, kin, checker, joined, stop, q_end)
-            if not isinstance(followed, Rejection):
-                return followed, blocked
-            if furthest is None or followed.s > furthest.s:
-                furthest = followed
-        if furthest is not None and s_stop not in blocked:
-            blocked[s_stop] = furthest
+            anticipated = _anticipating(problem, base, reconfigurations, lead, s_stop)
+            reference = _smoothed(problem, _from_start(problem, anticipated, path.q[stop], s_stop, lead))
+            for speed in speeds:
+                followed = _follow(problem, kin, checker, path.q[stop], float(path.t[stop]), leaf, reference, speed)
+                if not isinstance(followed, Rejection):
+                    joined = _joined(path, stop, followed)
+                    followed = joined if q_end is None else closed_at(problem, kin, checker, joined, stop, q_end)
+                if not isinstance(followed, Rejection):
+                    if furthest is not None:
+                        # The stop it starts from is kept because the motions through the stops before it fail.
+                        blocked.setdefault(s_stop, furthest)
+                    return _without_corner(followed, stop), blocked
+                if own is None or followed.s >= own.s:
+                    own = followed
+        if own is not None:
+            blocked.setdefault(s_stop, own)
+            furthest = own if furthest is None or own.s >= furthest.s else furthest
     return path, blocked
+
+
+def _from_start(problem: Problem, reference: np.ndarray, q: np.ndarray, s_from: float, lead: float) -> np.ndarray:
+    """The reference blended from q [rad] at s_from [m] to itself over `lead` [m] of path after s_from (no blend
+    with lead 0): a reconfiguration the branch made at rest at s_from is spread over the path after it."""
+    if lead <= 0.0:
+        return reference
+    grid = problem.grid
+    length = min(lead, float(grid[-1]) - s_from)
+    g = int(np.clip(np.searchsorted(grid, s_from - 1e-12), 0, len(grid) - 1))
+    after = grid >= s_from - 1e-12
+    back = 1.0 - smoothstep(np.clip((grid[after] - s_from) / max(length, 1e-12), 0.0, 1.0))
+    out = reference.copy()
+    out[after] += back[:, None] * (q - reference[g])
+    return out
+
+
+def _without_corner(path: PlannedPath, stop: int) -> PlannedPath:
+    """The path with its rest at sample `stop` (where a forward motion replaced the rest of it) dropped when the
+    motion only goes on there: forwards before and after it, turning by no more than the motions' own steps."""
+    if stop == 0 or stop >= len(path) - 1 or not path.s[stop - 1] < path.s[stop] < path.s[stop + 1]:
+        return path
+    if _largest_turn(path.q[stop - 1 : stop + 2])[0] > MAX_TURN:
+        return path
+    rest = path.rest.copy()
+    rest[stop] = False
+    return PlannedPath(path.s, path.q, path.t, rest)
 
 
 def closed_at(
@@ -174,11 +219,14 @@ def closed_at(
             checker.deadline.check()
         g = int(grid_of[k])
         seg = int(problem.segment[min(g, len(problem.segment) - 1)])
-        rejection = check_step(problem, kin, checker, q[k - 1], evaluate(kin, q[k]), g, path.t[k - 1], path.t[k], seg, s[k])
+        rejection = check_step(
+            problem, kin, checker, q[k - 1], evaluate(kin, q[k]), g, path.t[k - 1], path.t[k], seg, s[k]
+        )
         if rejection is not None:
             return rejection
-    if _largest_turn(q[first:]) > MAX_TURN:
-        return Rejection("sharp turn", "", segment, s_end)
+    turn, k = _largest_turn(q[first:])
+    if turn > MAX_TURN:
+        return Rejection("sharp turn", "", segment, float(s[first + k]))
     return PlannedPath(s.copy(), q, path.t.copy(), path.rest.copy())
 
 
@@ -293,7 +341,14 @@ def _smoothed(problem: Problem, reference: np.ndarray) -> np.ndarray:
 
 
 def _follow(
-    problem: Problem, kin: Kinematics, checker: SampleChecker, q: np.ndarray, t: float, leaf: int, reference: np.ndarray
+    problem: Problem,
+    kin: Kinematics,
+    checker: SampleChecker,
+    q: np.ndarray,
+    t: float,
+    leaf: int,
+    reference: np.ndarray,
+    speed: float = 1.0,
 ) -> list[Edge] | Rejection:
     """Forward edges from q at time t [s] (at rest on `leaf`) to the last leaf, following `reference`; the
     rejection where one is rejected or the joint path turns too sharply."""
@@ -303,13 +358,16 @@ def _follow(
     w = reference_rate(problem, reference, g0, g0 + 1)
     edges: list[Edge] = []
     for k in range(leaf, problem.n_leaves - 1):
-        steering = Steering(w, w, reference=reference, gain=GAIN, null_space_ratio=math.inf)
+        steering = Steering(w, w, speed, reference=reference, gain=GAIN, null_space_ratio=math.inf)
         edge = first_order_edge(problem, kin, checker, q, t, k, 1, steering)
         if not isinstance(edge, Edge):
             return edge
         edges.append(edge)
         q, t, w = edge.end, float(edge.t[-1]), edge.w_end
     chain = np.concatenate([edges[0].q] + [e.q[1:] for e in edges[1:]])
-    if _largest_turn(chain) > MAX_TURN:
-        return Rejection("sharp turn", "", int(problem.segment[-1]), float(problem.grid[-1]))
+    turn, k = _largest_turn(chain)
+    if turn > MAX_TURN:
+        s_turn = float(np.concatenate([edges[0].s] + [e.s[1:] for e in edges[1:]])[k])
+        g = int(np.clip(np.searchsorted(problem.grid, s_turn - 1e-12), 0, len(problem.segment) - 1))
+        return Rejection("sharp turn", "", int(problem.segment[g]), s_turn)
     return edges
