@@ -635,13 +635,15 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
         if not r.ok:
             click.echo(f"  {r.message}")
         else:
-            stops = int(r.path.rest[1:-1].sum())
+            added = [stop for stop in result.stops if stop.subproblem == sub.index]
             found = (
                 ""
                 if r.state_time is None or r.state_time is r.path
                 else (f" (the branch found had {int(r.state_time.rest[1:-1].sum())}; the path follows it forward)")
             )
-            click.echo(f"  {stops} stop(s) on the way{found}")
+            click.echo(f"  {len(added)} stop(s) on the way{found}")
+            for stop in added:
+                click.echo(f"    {stop.describe()}")
     found = result.ok
     if loaded.task.cyclic and result.ok:
         closure = result.closure

@@ -33,7 +33,7 @@ TaskProgress = Callable[[int, int, int, float, int, int], None]
 @dataclass(frozen=True)
 class TaskPlan:
     """The planning results of a task's subproblems (stops at the first that failed), and the rests the plan adds
-    to those the task asks for, each with what keeps it (`stops`, empty unless every subproblem was planned)."""
+    to those the task asks for, each with what keeps it (`stops`, of the subproblems planned)."""
 
     method: str
     seed: int
@@ -132,14 +132,15 @@ def plan(cell: Workcell, options: PlanOptions) -> TaskPlan:
     if not cell.task.task.cyclic:
         refinements = planner(options.method).refinements
         results = refine_across(problems, results, refinements, Deadline(started + limit, limit))
-    stops = _added_stops(problems, results) if results and all(r.ok for r in results) else ()
+    stops = _added_stops(problems, results)
     return TaskPlan(options.method, options.seed, q_start, tuple(results), time.perf_counter() - started, stops)
 
 
 def _added_stops(problems: list[Problem], results: list[PlanResult]) -> tuple[AddedStop, ...]:
     out: list[AddedStop] = []
     for k, (problem, result) in enumerate(zip(problems, results)):
-        assert result.path is not None  # every result is ok here
+        if result.path is None:
+            break
         out += added_stops(result.path, k, problem.segment, problem.grid, result.blocked, problem.scene.moving)
     return tuple(out)
 
