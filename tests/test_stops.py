@@ -133,3 +133,16 @@ def test_a_cyclic_wipe_goes_round_forwards_with_its_stops_accounted_for(wipe_cel
     counted = sum(len(interior_stops(r.path)) for r in planned.results)
     assert len(planned.stops) == counted
     assert all(stop.cause is not StopCause.NOT_REFINED for stop in planned.stops)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["kinematic", "dynamic"])
+def test_among_moving_obstacles_the_plan_runs_forwards_and_each_stop_says_why(method):
+    task, diagnostics = lint_file(str(EXAMPLES / "moving_obstacle.yaml"))
+    assert task is not None and not diagnostics
+    planned = plan_task(build_workcell(task), 0, method=method, time_limit=UNHURRIED)
+    assert planned.ok, planned.failed.message
+    assert not any(runs_backwards(r.path) for r in planned.results)
+    for stop in planned.stops:
+        assert stop.cause is not StopCause.NOT_REFINED
+        assert stop.describe().startswith(stop.kind.value)
