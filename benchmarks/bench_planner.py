@@ -72,6 +72,7 @@ def install_counters() -> tuple[Counter, Counter]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     parser.add_argument("--methods", nargs="+", default=["kinematic", "dynamic"], choices=METHODS)
     parser.add_argument("--time-limit", type=float, default=None, help="planning time limit per task [s]")
     parser.add_argument("--examples", nargs="+", default=sorted(p.stem for p in EXAMPLES.glob("*.yaml")))
@@ -91,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
             times, cpu, vertices, failures, n_queries, n_steps = [], [], [], [], [], []
             added, waits, backwards = [], [], []
             queries.take(), steps.take()
-            for seed in range(args.seeds):
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
                 started = time.process_time()
                 planned = plan(cell, plan_options(cell, seed, method=method, time_limit=args.time_limit))
                 cpu.append(time.process_time() - started)

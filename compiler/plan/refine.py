@@ -27,7 +27,7 @@ from .forward import forward_only
 from .problem import Problem
 from .relax import relax
 from .result import PlanResult, PlanStatus
-from .shortcut import across_subproblems, shortcut
+from .shortcut import across_subproblems, between_stops, shortcut
 
 
 class Refinement(Enum):
@@ -68,6 +68,7 @@ def refine(
                 )
             cut = path
             path, blocked = shortcut(problem, kin, checker, path, q_end)
+            path = between_stops(problem, kin, checker, path)
             if cut is not found:
                 message += "; its runs back along the path cut out"
             if path is not cut:

@@ -162,6 +162,82 @@ def shortcut(
     return path, blocked
 
 
+def between_stops(problem: Problem, kin: Kinematics, checker: SampleChecker, path: PlannedPath) -> PlannedPath:
+    """The path with the stops between two of its stops replaced by one forward motion, where no forward motion
+    from a stop reaches the end (`shortcut` kept them): from each stop in turn, the furthest later stop that a
+    forward motion reaches, ending on the branch in the configuration the branch leaves that stop with (its end
+    pulled onto it in the null space, `closed_at`); the stops between the two go, the later one stays. Static
+    scenes only: among moving obstacles the branch after that stop was checked at its own times.
+    """
+    if problem.scene.moving:
+        return path
+    leaf_of = {float(s): k for k, s in enumerate(problem.leaves)}
+    i = 0
+    while True:
+        runs = _rest_runs(path)
+        if i >= len(runs) - 3:
+            return path
+        joined = _bridged(problem, kin, checker, path, runs, i, leaf_of)
+        if joined is None:
+            i += 1
+            continue
+        path, i = joined
+
+
+def _rest_runs(path: PlannedPath) -> list[tuple[int, int]]:
+    """The runs of rest samples at one s (first, last index), the path's ends included."""
+    runs: list[list[int]] = []
+    for k in np.flatnonzero(path.rest):
+        if runs and np.abs(np.diff(path.s[runs[-1][1] : k + 1])).max(initial=0.0) == 0.0:
+            runs[-1][1] = int(k)
+        else:
+            runs.append([int(k), int(k)])
+    return [(a, b) for a, b in runs]
+
+
+def _bridged(
+    problem: Problem,
+    kin: Kinematics,
+    checker: SampleChecker,
+    path: PlannedPath,
+    runs: list[tuple[int, int]],
+    i: int,
+    leaf_of: dict[float, int],
+) -> tuple[PlannedPath, int] | None:
+    """The path with a forward motion from rest run i to the furthest later run it reaches (not the next, not the
+    path's end), and the index that run then has; None when none is reached."""
+    start = runs[i][0]
+    leaf = leaf_of.get(float(path.s[start]))
+    if leaf is None:
+        return None
+    base = _reference(problem, path)
+    reconfigurations = _reconfigurations(path)
+    for j in range(len(runs) - 2, i + 1, -1):
+        target = runs[j][1]
+        to_leaf = leaf_of.get(float(path.s[target]))
+        if to_leaf is None or to_leaf <= leaf:
+            continue
+        for lead in LEADS[1:]:
+            anticipated = _anticipating(problem, base, reconfigurations, lead, float(path.s[start]))
+            reference = _smoothed(problem, _from_start(problem, anticipated, path.q[start], float(path.s[start]), lead))
+            edges = _follow(problem, kin, checker, path.q[start], float(path.t[start]), leaf, reference, 1.0, to_leaf)
+            if isinstance(edges, Rejection):
+                continue
+            closed = closed_at(problem, kin, checker, _joined(path, start, edges), start, path.q[target])
+            if isinstance(closed, Rejection):
+                continue
+            shift = float(closed.t[-1]) - float(path.t[target])
+            rest = path.rest[target + 1 :]
+            joined = PlannedPath(
+                np.concatenate([closed.s, path.s[target + 1 :]]),
+                np.concatenate([closed.q, path.q[target + 1 :]]),
+                np.concatenate([closed.t, path.t[target + 1 :] + shift]),
+                np.concatenate([closed.rest, rest]),
+            )
+            return _without_corner(joined, len(closed.s) - 1), i + 1
+    return None
+
+
 def _from_start(problem: Problem, reference: np.ndarray, q: np.ndarray, s_from: float, lead: float) -> np.ndarray:
     """The reference blended from q [rad] at s_from [m] to itself over `lead` [m] of path after s_from (no blend
     with lead 0): a reconfiguration the branch made at rest at s_from is spread over the path after it."""
@@ -349,15 +425,16 @@ def _follow(
     leaf: int,
     reference: np.ndarray,
     speed: float = 1.0,
+    last_leaf: int | None = None,
 ) -> list[Edge] | Rejection:
-    """Forward edges from q at time t [s] (at rest on `leaf`) to the last leaf, following `reference`; the
-    rejection where one is rejected or the joint path turns too sharply."""
+    """Forward edges from q at time t [s] (at rest on `leaf`) to the last leaf (or to `last_leaf`), following
+    `reference`; the rejection where one is rejected or the joint path turns too sharply."""
     # The filter starts from the reference's own rate (unless the reference jumps there): starting from zero,
     # the null-space part would build up over the first steps and the joint path turn there.
     g0 = int(problem.leaf_index[leaf])
     w = reference_rate(problem, reference, g0, g0 + 1)
     edges: list[Edge] = []
-    for k in range(leaf, problem.n_leaves - 1):
+    for k in range(leaf, problem.n_leaves - 1 if last_leaf is None else last_leaf):
         steering = Steering(w, w, speed, reference=reference, gain=GAIN, null_space_ratio=math.inf)
         edge = first_order_edge(problem, kin, checker, q, t, k, 1, steering)
         if not isinstance(edge, Edge):
