@@ -27,11 +27,13 @@ from tcmpc.model.workcell import NoStartConfiguration, Workcell, build_workcell
 from tcmpc.options import RATE, SEED, TIME_LIMIT, check_option
 from tcmpc.plan.driver import TaskPlan, plan_task
 from tcmpc.plan.registry import default_method
+from tcmpc.summary import summary_lines
 from tcmpc.task.diagnostics import Diagnostic, has_errors
 from tcmpc.task.model import OUTPUT_FORMATS, Task
 from tcmpc.timelaw.law import TimedTask, time_task
 from tcmpc.timelaw.piece import MAX_FILTER_WIDTH
 from tcmpc.timelaw.reference import TimeLawInfeasible
+from tcmpc.timelaw.speed import held_targets
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
 from tcmpc.verify.folder import verify_folder
@@ -105,11 +107,7 @@ def export(
 
     written: list[str] = []
     (folder / TASK_COPY).write_bytes(task_text)
-    if cell.task.robot.urdf is not None:
-        robot_dir = folder / "robot"
-        robot_dir.mkdir()
-        shutil.copyfile(cell.robot.urdf, robot_dir / Path(cell.robot.urdf).name)
-        written.append(f"robot/{Path(cell.robot.urdf).name}")
+    written += _copy_robot(cell, folder / "robot")
     if "csv" in formats:
         written += write_csv(tr, folder)
     if "modelica" in formats:
@@ -127,6 +125,33 @@ def export(
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
     content = manifest(cell, plan, timed, tr, certificate, columns(tr), files, sha256_text(task_text), planning_time)
     write_manifest(folder, content)
+    return written
+
+
+def _copy_robot(cell: Workcell, robot_dir: Path) -> list[str]:
+    """The task's own robot files in robot/: its URDF (with its collision meshes in robot/meshes/, the URDF's
+    copy naming them there) and its SRDF, so that the folder verifies wherever it is moved. Built-in models' files
+    are not copied."""
+    from tcmpc.model.meshes import self_contained_urdf
+
+    written: list[str] = []
+    robot = cell.task.robot
+    if robot.urdf is None and robot.srdf is None:
+        return written
+    robot_dir.mkdir()
+    if robot.urdf is not None:
+        urdf = Path(cell.robot.urdf)
+        text, meshes = self_contained_urdf(urdf, cell.robot.package_dirs)
+        (robot_dir / urdf.name).write_bytes(text)
+        written.append(f"robot/{urdf.name}")
+        if meshes:
+            (robot_dir / "meshes").mkdir()
+        for name, source in meshes.items():
+            shutil.copyfile(source, robot_dir / name)
+            written.append(f"robot/{name}")
+    if robot.srdf is not None and cell.robot.srdf is not None:
+        shutil.copyfile(cell.robot.srdf, robot_dir / Path(robot.srdf).name)
+        written.append(f"robot/{Path(robot.srdf).name}")
     return written
 
 
@@ -266,10 +291,13 @@ def replace_folder(built: Path, target: Path) -> None:
 # --- the stages --------------------------------------------------------------------------------------------------
 
 
-def _linted(task_path: str | Path) -> Task:
+def _linted(task_path: str | Path, log: Log) -> Task:
+    """The task of a file without lint errors; its warnings are logged."""
     task, diagnostics = lint_file(str(task_path))
     if task is None or has_errors(diagnostics):
         raise LintFailed(diagnostics, task.source.text if task is not None else _read_text(Path(task_path)))
+    for d in diagnostics:
+        log(str(d))
     return task
 
 
@@ -369,7 +397,7 @@ def build(
     check_option("--time-limit", time_limit, TIME_LIMIT)
     check_option("--rate", rate, RATE)
     check_target(out, force)
-    task = _linted(task_path)
+    task = _linted(task_path, log)
     formats = _chosen_formats(formats, task)
     check_rate(rate or task.output.rate, "--rate" if rate else "output.rate")
     _check_writable(out)
@@ -407,6 +435,13 @@ def build(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
+    for line in summary_lines(timed, certificate, cell.scene.clearance):
+        log(line)
+    for held in held_targets(cell.task, cell.robot, trajectory.s, trajectory.segment, trajectory.q, trajectory.qd):
+        log(
+            f"speed target {held.target:g} m/s held within 1 % over {100 * held.fraction:.1f} % of segment "
+            f"{held.segment + 1}"
+        )
     written = _write_folder(
         cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )

@@ -35,12 +35,30 @@ _ALL = [
     Code(
         "TC204", "unknown-obstacle", "a surface names an obstacle that does not exist, or a segment an unknown surface"
     ),
+    Code(
+        "TC205",
+        "rest-point-swept",
+        "a moving obstacle passes within the clearance of a point where the robot rests, in a time window",
+        "warning",
+    ),
+    Code(
+        "TC206",
+        "rest-point-blocked",
+        "a moving obstacle covers the task's start at t = 0, or its end or a stop when its motion ends",
+    ),
+    Code("TC207", "base-in-obstacle", "the robot's base is inside an obstacle"),
     Code("TC301", "degenerate-segment", "zero-length segment, arc whose end is not on its circle, ambiguous arc"),
     Code("TC302", "corner-needs-stop", "tangent discontinuity at a junction that has no stop"),
     Code("TC303", "unreachable", "a path point the robot cannot reach"),
     Code("TC304", "off-surface", "a contact segment that does not lie on its surface"),
     Code("TC305", "path-in-obstacle", "the free-space part of the path passes through an obstacle"),
     Code("TC306", "open-cycle", "`cyclic: true` but the path does not end at its start"),
+    Code(
+        "TC307",
+        "curvature-jump",
+        "the path's curvature jumps at a junction crossed faster than the torque-rate limits allow",
+        "warning",
+    ),
     Code("TC401", "force-without-contact", "`force` on a segment without `contact`"),
     Code("TC402", "pulling-force", "a negative force (the tool can only press)"),
     Code("TC403", "force-jump", "the desired force jumps at a junction crossed at nonzero speed"),

@@ -21,6 +21,7 @@ from tcmpc.model.scene import Scene, SceneObstacle
 from tcmpc.task import model as tm
 
 from .context import CheckContext
+from .meshes import mesh_shape
 from .result import Bound, CertificateUnsupported, CheckResult, Failure, Where
 from .tolerances import DISTANCE_TOLERANCE
 from .worst import exceeds
@@ -53,7 +54,7 @@ def _robot_shape(geometry):
     if name == "Box":
         return _fcl_shape("box", half_extents=geometry.halfSide)
     raise CertificateUnsupported(
-        f"the certificate checks collision bodies that are boxes, spheres, cylinders or "
+        f"the certificate checks collision bodies that are meshes, boxes, spheres, cylinders or "
         f"capsules; this robot has a {name}: describe its collision geometry with those"
     )
 
@@ -72,7 +73,13 @@ class Clearance:
         self.data = robot.model.createData()
         objects = robot.geometry.geometryObjects
         self.labels = body_labels(robot)
-        self.bodies = [(o.parentJoint, o.placement, fcl.CollisionObject(_robot_shape(o.geometry))) for o in objects]
+        meshes = [mesh_shape(o) for o in objects]
+        #: Triangles of the robot's collision meshes, read from their files (0 for a robot of primitives).
+        self.triangles = sum(m[1] for m in meshes if m is not None)
+        self.bodies = [
+            (o.parentJoint, o.placement, fcl.CollisionObject(m[0] if m is not None else _robot_shape(o.geometry)))
+            for o, m in zip(objects, meshes)
+        ]
         self.tool = self.labels.index(TOOL_BODY) if TOOL_BODY in self.labels else None
         self.shaft = None
         if self.tool is not None:
@@ -107,8 +114,11 @@ class Clearance:
     def _place(obj, M: pin.SE3) -> None:
         obj.setTransform(fcl.Transform(M.rotation, M.translation))
 
-    def worst(self, q: np.ndarray, t: float, segment: int) -> tuple[float, str]:
-        """The smallest margin (distance minus the distance required) at q and time t [m], and its pair."""
+    def worst(
+        self, q: np.ndarray, t: float, segment: int, per_obstacle: dict[str, tuple[float, str]] | None = None
+    ) -> tuple[float, str]:
+        """The smallest margin (distance minus the distance required) at q and time t [m], and its pair; with
+        `per_obstacle`, each obstacle's smallest margin and body so far are updated in it as well."""
         pin.forwardKinematics(self.model, self.data, q)
         for joint, placement, obj in self.bodies:
             self._place(obj, self.data.oMi[joint] * placement)
@@ -133,6 +143,8 @@ class Clearance:
                     )
                 if d - required < best:
                     best, where = d - required, label
+                if per_obstacle is not None and d - required < per_obstacle.get(obstacle.name, (math.inf, ""))[0]:
+                    per_obstacle[obstacle.name] = (d - required, label.split(" / ")[0])
         for i, j in self.self_pairs:
             d = self._distance(self.bodies[i][2], self.bodies[j][2])
             if d < best:
@@ -161,6 +173,8 @@ def check_clearance(ctx: CheckContext) -> CheckResult:
     max_speed = max((o.max_speed(o.bounding_radius()) for o in scene.obstacles), default=0.0)
     step = min(scene.clearance, 0.01) if scene.clearance > 0 else 0.005
     failures = []
+    per_obstacle: dict[str, tuple[float, str]] = {}
+    nearest: dict[str, Where] = {}
     for k in range(n):
         subdivide = 1
         if k + 1 < n:
@@ -177,9 +191,14 @@ def check_clearance(ctx: CheckContext) -> CheckResult:
             a = i / subdivide
             q = q_active[k] if i == 0 else q_active[k] + a * (q_active[k + 1] - q_active[k])
             t = tr.t[k] + a * tr.period
-            margin, pair = clearance.worst(q, float(t), int(tr.segment[k]))
+            before = dict(per_obstacle)
+            margin, pair = clearance.worst(q, float(t), int(tr.segment[k]), per_obstacle)
             if margin < best:
                 best, where = margin, Where(float(t), float(tr.s[k]), pair)
+            for name, (value, body) in per_obstacle.items():
+                if before.get(name) != (value, body):
+                    nearest[name] = Where(float(t), float(tr.s[k]), body)
     if exceeds(-best, DISTANCE_TOLERANCE):
         failures.insert(0, Failure("clearance", where.time, where.s, where.subject, -best, 0.0, " m short"))
-    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures), Bound.AT_LEAST)
+    by_obstacle = tuple((name, per_obstacle[name][0] + 0.0, nearest[name]) for name in sorted(per_obstacle))
+    return CheckResult(NAME, best + 0.0, where, -DISTANCE_TOLERANCE, " m", tuple(failures), Bound.AT_LEAST, by_obstacle)

@@ -27,6 +27,7 @@ from .context import tip_positions
 from .exports_check import C_HEADER, C_SOURCE, EXPORT_CHECKS
 from .gate import FolderRejected, Gate, GateFailure
 from .manifest_check import Declared, read_declared
+from .meshes import mesh_triangles
 from .plan_file import FILE, TASK_COPY, expand_runs, read_manifest, sha256
 from .result import CertificateUnsupported
 from .table_check import CSV, read_table
@@ -119,7 +120,7 @@ def check_described(cell: Workcell, content: dict) -> list[GateFailure]:
 
 
 def load_cell(folder: Path, declared: Declared) -> Workcell:
-    """The workcell of the task copy (its URDF, if any, from the folder's robot/)."""
+    """The workcell of the task copy (its URDF with its meshes and its SRDF, if any, from the folder's robot/)."""
     try:
         text = (folder / TASK_COPY).read_text()
     except (OSError, UnicodeDecodeError) as exc:
@@ -131,8 +132,12 @@ def load_cell(folder: Path, declared: Declared) -> Workcell:
     if task is None:
         first = diagnostics[0] if diagnostics else "no task"
         _fail(TASK_COPY, Gate.TASK_LOADS, "task", f"does not load ({first})")
-    if task.robot.urdf is not None:
-        task = replace(task, robot=replace(task.robot, urdf=str(folder / "robot" / Path(task.robot.urdf).name)))
+    robot = task.robot
+    if robot.urdf is not None:  # the build copied it, with its meshes beside it
+        robot = replace(robot, urdf=str(folder / "robot" / Path(robot.urdf).name), package_path=())
+    if robot.srdf is not None:
+        robot = replace(robot, srdf=str(folder / "robot" / Path(robot.srdf).name))
+    task = replace(task, robot=robot)
     try:
         cell = build_workcell(task)
     except (TcmpcError, *_ESCAPES) as exc:
@@ -295,7 +300,8 @@ def first_difference(recorded: object, recomputed: object, key: str = "certifica
 def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
     """Check an exported plan folder, then re-run its certificate from the task copy and the table.
 
-    Returns the certificate and notes (none at present: every finding is a failure).
+    Returns the certificate and notes (every finding is a failure; a note says how many mesh triangles the
+    clearance check read, for a robot with collision meshes).
 
     Raises:
         UsageError: the folder is not a plan folder (no plan.json).
@@ -329,4 +335,8 @@ def verify_folder(folder: str | Path) -> tuple[Certificate, list[str]]:
         key = first_difference(declared.certificate, certificate.as_dict())
         if key is not None:
             _fail(FILE, Gate.FIGURES, key, "differs from the recomputed certificate")
-    return certificate, []
+    triangles = mesh_triangles(cell.robot.geometry.geometryObjects)
+    notes = (
+        [f"the clearance check read the robot's collision meshes itself: {triangles} triangles"] if triangles else []
+    )
+    return certificate, notes

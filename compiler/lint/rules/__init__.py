@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from . import (
     bad_geometry,
+    base_in_obstacle,
     corner_needs_stop,
+    curvature_jump,
     degenerate_segment,
     duplicate_name,
     force_jump,
@@ -21,6 +23,8 @@ from . import (
     pulling_force,
     q_init_limits,
     q_init_mismatch,
+    rest_point_blocked,
+    rest_point_swept,
     transition_force,
     transition_tangent,
     unknown_joint,
@@ -44,12 +48,16 @@ _MODULES = [
     unreachable,
     off_surface,
     path_in_obstacle,
+    rest_point_swept,
+    rest_point_blocked,
+    base_in_obstacle,
     open_cycle,
     force_without_contact,
     pulling_force,
     force_jump,
     transition_force,
     transition_tangent,
+    curvature_jump,
 ]
 
 RULES = [m.check for m in _MODULES]
