@@ -8,6 +8,8 @@ from enum import Enum
 
 import numpy as np
 
+from .checks import Rejection
+
 
 class PlanStatus(str, Enum):
     """How a planning run ended; only EXACT carries a path."""
@@ -64,6 +66,8 @@ class PlanResult:
     state_time: PlannedPath | None = None
     #: Per person of the scene, the smallest distance of any robot body from it along the path found [m].
     separation: dict[str, float] = field(default_factory=dict)
+    #: For each stop of `path` the refinement tried to remove (by its s [m]), the rejection that kept it.
+    blocked: dict[float, Rejection] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
