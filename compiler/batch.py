@@ -3,7 +3,9 @@
 Each task's build is the single-task build of tcmpc.build (atomic, refusing what it refuses), run as a pure function
 of the task file and the options: a pool gives the same bytes as a sequential build. One failing task does not stop
 the others; the batch's status is the worst of its tasks' (`Status.severity`). A Ctrl-C stops the workers; a task
-whose folder was not complete leaves no folder behind (an older plan stays).
+whose folder was not complete leaves no folder behind (an older plan stays). With a seed portfolio (`Options.seeds`,
+tcmpc.portfolio) each seed of a task is a build of its own, into a staging folder beside the task's folder; once
+all of a task's seeds have ended, the best plan is moved into place with its portfolio record.
 
 This module imports the build pipeline only where a task is built: collecting and naming tasks (what `tcmpc lint`
 uses for folders) stays quick to import.
@@ -18,9 +20,11 @@ import os
 import re
 import shutil
 import signal
-from collections.abc import Callable, Iterable, Sequence
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import asdict, dataclass
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -122,10 +126,11 @@ class Options:
     rate: float | None = None
     record_times: bool = False
     force: bool = False
+    seeds: tuple[int, ...] | None = None  # a seed portfolio: each seed is built, the best kept (tcmpc.portfolio)
 
     def keywords(self) -> dict[str, Any]:
         """The options as `tcmpc.build.build`'s keyword arguments (the fields are named as its parameters)."""
-        return asdict(self)
+        return {k: v for k, v in asdict(self).items() if k != "seeds"}
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,7 @@ class Outcome:
     time_optimal: float | None = None  # [s]
     stops: int | None = None  # rests inside the trajectory the task does not ask for (plan.json's stops.added)
     planning_time: float | None = None  # [s], wall clock
+    build_time: float | None = None  # [s], wall clock of the whole build (to schedule the next batch; not in plans)
 
 
 def plan_jobs(tasks: Sequence[Path], out: Path) -> list[Job]:
@@ -180,6 +186,7 @@ def build_job(job: Job, options: Options) -> Outcome:
     from tcmpc.build import CertificateFailed, LintFailed, NoCertificate
     from tcmpc.build import build as build_task
 
+    started = time.perf_counter()
     try:
         result = build_task(job.task, job.folder, **options.keywords())
     except LintFailed as exc:
@@ -203,6 +210,7 @@ def build_job(job: Job, options: Options) -> Outcome:
         time_optimal=result.timed.time_optimal_duration,
         stops=stops,
         planning_time=result.planning_time,
+        build_time=time.perf_counter() - started,
     )
 
 
@@ -229,23 +237,182 @@ Done = Callable[[Outcome], None]
 #: Builds jobs somewhere, telling each outcome to `done` as it ends; the outcomes in the jobs' order.
 Runner = Callable[[Sequence[Job], Done], list[Outcome]]
 
+#: The thread pools of the numerical libraries a pool worker loads (OpenBLAS, in numpy and in CasADi's IPOPT, and
+#: OpenMP) get one thread each. A build keeps one core busy by itself; with a worker per core, the libraries' own
+#: threads only take cores from the other workers, and spin on them while they wait.
+WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One build of a batch: a task's job with the options of one seed, built into `folder` (the job's folder, or
+    with a portfolio, the seed's folder inside the task's staging folder)."""
+
+    job: Job
+    options: Options
+    folder: Path
+
+
+def seeds_folder(job: Job) -> Path:
+    """The staging folder the seeds of a task's portfolio are built in, beside its folder (see remove_staging)."""
+    return job.folder.parent / f".{job.name}.tmp-seeds-{os.getpid()}"
+
+
+def trials(job: Job, options: Options) -> list[Trial]:
+    """The builds of a job: one, or one per seed of the portfolio."""
+    if options.seeds is None:
+        return [Trial(job, options, job.folder)]
+    return [
+        Trial(job, replace(options, seed=seed, seeds=None), seeds_folder(job) / f"seed-{seed}")
+        for seed in options.seeds
+    ]
+
+
+def build_trial(trial: Trial) -> Outcome:
+    """Build one trial (in a pool worker)."""
+    return build_job(Job(trial.job.task, trial.job.name, trial.folder), trial.options)
+
+
+def longest_first(jobs: Sequence[Job], seconds: Mapping[str, float]) -> list[Job]:
+    """The jobs in the order a pool should start them: those of unknown build time [s] first (as given), then the
+    others from the longest to the shortest, so that no long build starts last while the other workers idle."""
+    unknown = [job for job in jobs if job.name not in seconds]
+    known = sorted((job for job in jobs if job.name in seconds), key=lambda job: -seconds[job.name])
+    return unknown + known
+
+
+#: Installs the plan of the kept seed (the seed, plan.json's portfolio record) into its task's folder.
+Install = Callable[[int, dict[str, Any]], None]
+
+
+def settle(job: Job, options: Options, by_seed: Mapping[int, Outcome], install: Install) -> Outcome:
+    """A task's outcome once every seed of its portfolio has ended: the kept seed's plan installed (`install`),
+    or, when no seed gave a plan, the least severe failure (of the lowest seed)."""
+    from tcmpc import portfolio
+
+    results = [_seed_result(seed, by_seed[seed], options, job) for seed in sorted(by_seed)]
+    choice = portfolio.choose(results)
+    if choice.kept is None:
+        seed, failed = min(by_seed.items(), key=lambda item: (item[1].status.severity, item[0]))
+        return Outcome(job, failed.status, f"{choice.why}; seed {seed}: {_first_line(failed, job)}")
+    try:
+        install(choice.kept, portfolio.record(results, choice))
+    except TcmpcError as exc:
+        return Outcome(job, Status.USAGE, str(exc))
+    except OSError as exc:
+        return Outcome(job, Status.USAGE, f"{job.folder}: writing the plan folder failed ({exc}); nothing was changed")
+    kept = by_seed[choice.kept]
+    spent = sum(o.build_time for o in by_seed.values() if o.build_time is not None)
+    return replace(kept, job=job, message=choice.why, build_time=spent)
+
+
+def _first_line(outcome: Outcome, job: Job) -> str:
+    """A seed's message as its task's: its first line, naming the task's folder rather than the seed's."""
+    lines = outcome.message.splitlines()
+    return (lines[0] if lines else "").replace(str(outcome.job.folder), str(job.folder))
+
+
+def _seed_result(seed: int, outcome: Outcome, options: Options, job: Job):
+    from tcmpc.portfolio import SeedResult
+
+    ok = outcome.status is Status.OK
+    return SeedResult(
+        seed,
+        ok,
+        outcome.status.value,
+        duration=outcome.duration,
+        time_optimal=outcome.time_optimal,
+        stops=outcome.stops,
+        planning_time=outcome.planning_time if options.record_times else None,
+        message="" if ok else _first_line(outcome, job),
+    )
+
+
+def write_record(folder: Path, record: dict[str, Any]) -> None:
+    """Add the portfolio record to the plan.json of a plan folder (its last key; the others keep their bytes)."""
+    from tcmpc.manifest import read_manifest, write_manifest
+
+    content = read_manifest(folder)
+    content["portfolio"] = record
+    write_manifest(folder, content)
+
+
+def check_targets(jobs: Sequence[Job], options: Options, done: Done) -> tuple[list[Job], dict[str, Outcome]]:
+    """The jobs whose folders may be written, and the refused ones' outcomes (told to `done`), before any build."""
+    from tcmpc.build import check_target
+
+    allowed: list[Job] = []
+    refused: dict[str, Outcome] = {}
+    for job in jobs:
+        try:
+            check_target(job.folder, options.force)
+            allowed.append(job)
+        except UsageError as exc:
+            refused[job.name] = Outcome(job, Status.USAGE, str(exc))
+            done(refused[job.name])
+    return allowed, refused
+
+
+def _install_here(job: Job, options: Options) -> Install:
+    """Move the kept seed's folder from the staging folder into the task's folder, with its portfolio record."""
+
+    def install(seed: int, record: dict[str, Any]) -> None:
+        from tcmpc.build import check_target, replace_folder
+
+        built = seeds_folder(job) / f"seed-{seed}"
+        write_record(built, record)
+        check_target(job.folder, options.force)
+        replace_folder(built, job.folder)
+
+    return install
+
 
 def run(jobs: Sequence[Job], options: Options, workers: int, done: Done = lambda _: None) -> list[Outcome]:
-    """Build every job, `workers` at a time; the outcomes in the jobs' order. `done` is told each as it ends.
+    """Build every job (every seed of each, with a portfolio), `workers` at a time; the outcomes in the jobs' order.
+    `done` is told each task's outcome as it ends (with a portfolio: once all its seeds have).
 
-    With one worker (or one job) the builds run in this process; else on a pool of processes started with
+    With one worker (or one build) the builds run in this process; else on a pool of processes started with
     'spawn' (Pinocchio and CasADi hold threads and native state a fork would copy half-way).
 
     Raises:
         KeyboardInterrupt: after the workers were stopped and their unfinished folders removed.
     """
-    if workers <= 1 or len(jobs) <= 1:
-        outcomes = []
+    outcomes: dict[str, Outcome] = {}
+    if options.seeds is not None:
+        jobs_left, outcomes = check_targets(jobs, options, done)
+    else:
+        jobs_left = list(jobs)
+    by_seed: dict[str, dict[int, Outcome]] = {}
+
+    def ended(trial: Trial, outcome: Outcome) -> None:
+        job = trial.job
+        if options.seeds is None:
+            outcomes[job.name] = outcome
+        else:
+            seed = trial.options.seed
+            assert seed is not None  # every trial of a portfolio has its seed
+            group = by_seed.setdefault(job.name, {})
+            group[seed] = outcome
+            if len(group) < len(options.seeds):
+                return
+            try:
+                outcomes[job.name] = settle(job, options, group, _install_here(job, options))
+            finally:
+                shutil.rmtree(seeds_folder(job), ignore_errors=True)
+        done(outcomes[job.name])
+
+    work = [trial for job in jobs_left for trial in trials(job, options)]
+    try:
+        if workers <= 1 or len(work) <= 1:
+            for trial in work:
+                ended(trial, build_trial(trial))
+        else:
+            _run_pool(work, workers, ended)
+    except KeyboardInterrupt:
         for job in jobs:
-            outcomes.append(build_job(job, options))
-            done(outcomes[-1])
-        return outcomes
-    return _run_pool(jobs, options, workers, done)
+            remove_staging(job.folder)
+        raise
+    return [outcomes[job.name] for job in jobs]
 
 
 def build_all(
@@ -258,9 +425,9 @@ def build_all(
     runner: Runner | None = None,
 ) -> list[Outcome]:
     """`run` (or `runner`, e.g. tcmpc.cluster's), but for the tasks whose plan folders are up to date by `out`'s
-    cache (tcmpc.cache): those are told as cached and not built. The cache is brought up to date once every build
-    has ended (`use_cache` False: every task is built, and still recorded); after a Ctrl-C
-    it is left as it was."""
+    cache (tcmpc.cache): those are told as cached and not built. The others start longest first, by the build
+    times the cache recorded. The cache is brought up to date once every build has ended (`use_cache` False:
+    every task is built, and still recorded); after a Ctrl-C it is left as it was."""
     from tcmpc import cache
 
     entries = cache.read(out)
@@ -270,7 +437,7 @@ def build_all(
         if use_cache and cache.is_fresh(entries, job.name, keys[job.name], job.folder):
             outcomes[job.name] = _cached(job)
             done(outcomes[job.name])
-    remaining = [job for job in jobs if job.name not in outcomes]
+    remaining = longest_first([job for job in jobs if job.name not in outcomes], cache.build_times(entries))
     if runner is None:
         built = run(remaining, options, workers, done)
     else:
@@ -278,7 +445,7 @@ def build_all(
     for outcome in built:
         outcomes[outcome.job.name] = outcome
         if outcome.status is Status.OK:
-            cache.record(entries, outcome.job.name, keys[outcome.job.name], outcome.job.folder)
+            cache.record(entries, outcome.job.name, keys[outcome.job.name], outcome.job.folder, outcome.build_time)
         else:
             entries.pop(outcome.job.name, None)
     cache.write(out, entries)
@@ -301,27 +468,40 @@ def _cached(job: Job) -> Outcome:
     )
 
 
-def _run_pool(jobs: Sequence[Job], options: Options, workers: int, done: Done) -> list[Outcome]:
-    context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context, initializer=_worker_start)
-    futures: dict[Future, int] = {}
-    outcomes: dict[int, Outcome] = {}
+@contextmanager
+def _worker_environment() -> Iterator[None]:
+    """WORKER_ENVIRONMENT in os.environ while the pool's workers are started (a value the user set is kept): a
+    spawned process inherits its environment when it starts, and its libraries read their thread counts when they
+    load, which is before any code of ours runs there."""
+    saved = {name: os.environ.get(name) for name in WORKER_ENVIRONMENT}
+    for name, value in WORKER_ENVIRONMENT.items():
+        os.environ.setdefault(name, value)
     try:
-        futures = {pool.submit(build_job, job, options): k for k, job in enumerate(jobs)}
+        yield
+    finally:
+        for name, before in saved.items():
+            if before is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = before
+
+
+def _run_pool(work: Sequence[Trial], workers: int, ended: Callable[[Trial, Outcome], None]) -> None:
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(min(workers, len(work)), mp_context=context, initializer=_worker_start)
+    try:
+        with _worker_environment():  # a 'spawn' pool starts its workers as the builds are submitted
+            futures = {pool.submit(build_trial, trial): k for k, trial in enumerate(work)}
         pending = set(futures)
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                k = futures[future]
-                outcomes[k] = _outcome(future, jobs[k])
-                done(outcomes[k])
+            for future in sorted(finished, key=futures.__getitem__):
+                trial = work[futures[future]]
+                ended(trial, _outcome(future, Job(trial.job.task, trial.job.name, trial.folder)))
     except KeyboardInterrupt:
         _stop(pool)
-        for job in jobs:
-            remove_staging(job.folder)
         raise
     pool.shutdown()
-    return [outcomes[k] for k in range(len(jobs))]
 
 
 def _outcome(future: Future, job: Job) -> Outcome:
@@ -348,7 +528,8 @@ def _stop(pool: ProcessPoolExecutor) -> None:
 
 
 def remove_staging(folder: Path) -> None:
-    """Remove staging folders a stopped build of `folder` may have left (`.NAME.tmp-PID` beside it)."""
+    """Remove staging folders a stopped build of `folder` may have left beside it (`.NAME.tmp-PID`, and a
+    portfolio's `.NAME.tmp-seeds-PID`)."""
     parent = folder.parent
     if not parent.is_dir():
         return

@@ -1,9 +1,10 @@
 """The build cache of a folder of plans: which plan folders are up to date, so a batch build need not rebuild them.
 
 `DIR/.tcmpc-cache` is a JSON object with one entry per task name: the sha256 of what the build depended on (the
-task file's bytes, the options, the robot's URDF, the tcmpc version) and the sha256 of the plan.json it wrote. A
-task is up to date when both still hold and every file plan.json lists still has its sha256: a plan folder that
-was changed or deleted since is never served.
+task file's bytes, the options, the robot's URDF, the tcmpc version), the sha256 of the plan.json it wrote and how
+long the build took (the next batch starts its longest builds first). A task is up to date when both sha256 still
+hold and every file plan.json lists still has its sha256: a plan folder that was changed or deleted since is never
+served.
 """
 
 from __future__ import annotations
@@ -66,7 +67,10 @@ def plan_fingerprint(folder: Path) -> str | None:
         return None
 
 
-def read(out: Path) -> dict[str, dict[str, str]]:
+Entries = dict[str, dict[str, Any]]
+
+
+def read(out: Path) -> Entries:
     """The entries of `out/.tcmpc-cache` by task name (none if it is missing, unreadable or of another format)."""
     try:
         content = json.loads((out / FILE).read_text(encoding="utf-8"))
@@ -77,7 +81,7 @@ def read(out: Path) -> dict[str, dict[str, str]]:
     return content["tasks"]
 
 
-def is_fresh(entries: dict[str, dict[str, str]], name: str, key: str | None, folder: Path) -> bool:
+def is_fresh(entries: Entries, name: str, key: str | None, folder: Path) -> bool:
     """Whether task `name`'s plan folder is up to date: same key as its last successful build, folder unchanged."""
     entry = entries.get(name)
     if key is None or not isinstance(entry, dict) or entry.get("key") != key:
@@ -85,16 +89,25 @@ def is_fresh(entries: dict[str, dict[str, str]], name: str, key: str | None, fol
     return plan_fingerprint(folder) == entry.get("plan")
 
 
-def record(entries: dict[str, dict[str, str]], name: str, key: str | None, folder: Path) -> None:
-    """Note task `name`'s successful build (`key` as computed before it ran) in `entries`."""
+def record(entries: Entries, name: str, key: str | None, folder: Path, seconds: float | None = None) -> None:
+    """Note task `name`'s successful build (`key` as computed before it ran; `seconds` [s] it took, wall clock)."""
     fingerprint = plan_fingerprint(folder)
     if key is None or fingerprint is None:
         entries.pop(name, None)
     else:
-        entries[name] = {"key": key, "plan": fingerprint}
+        entries[name] = {"key": key, "plan": fingerprint} | ({} if seconds is None else {"seconds": round(seconds, 3)})
 
 
-def write(out: Path, entries: dict[str, dict[str, str]]) -> None:
+def build_times(entries: Entries) -> dict[str, float]:
+    """How long each task's last recorded build took [s], wall clock (tasks the cache knows no time of: none)."""
+    return {
+        name: float(entry["seconds"])
+        for name, entry in entries.items()
+        if isinstance(entry, dict) and isinstance(entry.get("seconds"), int | float)
+    }
+
+
+def write(out: Path, entries: Entries) -> None:
     """Write `out/.tcmpc-cache` whole (a temporary file moved into place); a folder that cannot take it is left."""
     temporary = out / f"{FILE}.tmp-{os.getpid()}"
     text = json.dumps({"format": FORMAT, "tcmpc": __version__, "tasks": dict(sorted(entries.items()))}, indent=1)

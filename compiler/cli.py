@@ -156,6 +156,22 @@ class _InRange(click.ParamType):
         return number
 
 
+class _Seeds(click.ParamType):
+    """Seeds of a portfolio: a range, a comma-separated list, or both (tcmpc.portfolio.parse_seeds)."""
+
+    name = "seeds"
+
+    def convert(self, value, param, ctx):
+        from tcmpc.portfolio import parse_seeds
+
+        if isinstance(value, tuple):
+            return value
+        try:
+            return parse_seeds(str(value))
+        except UsageError as exc:
+            self.fail(str(exc), param, ctx)
+
+
 class _Formats(click.ParamType):
     """A comma-separated list of the output formats."""
 
@@ -419,6 +435,7 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     epilog=_epilog(
         "tcmpc build examples/whiteboard_smooth.yaml -o plan/",
         "tcmpc build task.yaml -o plan/ --formats csv,c --rate 500 --seed 3",
+        "tcmpc build tasks/ -o plans/ --jobs 2 --seeds 0-7",
     )
 )
 @click.argument("tasks", nargs=-1, required=True, metavar="TASK...", type=click.Path())
@@ -437,6 +454,14 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     "--force", is_flag=True, help="Replace the output folder whatever it holds (a file, a folder of other files)."
 )
 @_seed_option()
+@click.option(
+    "--seeds",
+    type=_Seeds(),
+    default=None,
+    metavar="LIST",
+    help="Build each task with each of these seeds (0-7, 0,3,5 or 0-3,8) and keep the best plan: the fewest stops "
+    "added, then the shortest duration, then the lowest seed; plan.json records every seed's figures.",
+)
 @_time_limit_option()
 @click.option(
     "--formats",
@@ -485,6 +510,7 @@ def build(
     out: str,
     force: bool,
     seed: int | None,
+    seeds: tuple[int, ...] | None,
     time_limit: float | None,
     formats: tuple[str, ...] | None,
     rate: float | None,
@@ -500,15 +526,19 @@ def build(
     Lint, plan, time law, certificate, export: the folder appears whole, and only for a trajectory that passed its
     certificate; a failure or a Ctrl-C leaves the output folder as it was. Several task files, or folders of them,
     are each built into DIR/<task name>/; a table of their results ends the output, and the exit code is the
-    worst task's.
+    worst task's. With --seeds, each task is built with each seed and the best plan is kept.
     """
     from tcmpc.batch import Options
 
-    options = Options(seed, time_limit, formats, rate, record_times, force)
+    if seed is not None and seeds is not None:
+        raise UsageError("--seed and --seeds both given: --seed N builds with one seed, --seeds LIST keeps the best")
+    options = Options(seed, time_limit, formats, rate, record_times, force, seeds)
     if len(tasks) > 1 or Path(tasks[0]).is_dir():
         _build_many(tasks, Path(out), options, jobs, not no_cache, quiet, scheduler)
-        return
-    _build_one(tasks[0], out, options, quiet, _show_progress(progress) and not quiet)
+    elif seeds is not None:
+        _build_portfolio(tasks[0], Path(out), options, jobs, quiet, scheduler)
+    else:
+        _build_one(tasks[0], out, options, quiet, _show_progress(progress) and not quiet)
 
 
 def _build_one(task: str, out: str, options, quiet: bool, show_progress: bool) -> None:
@@ -567,12 +597,33 @@ def _build_many(
     """Each task into out/<task name>/, `jobs` at a time, but those up to date by the cache; one line per task as it
     ends, then the summary table."""
     from tcmpc import batch
-    from tcmpc.batch import Status
 
     if out.exists() and not out.is_dir():
         raise UsageError(f"{out}: is a file; with several tasks -o names the folder their plan folders go into")
     planned = batch.plan_jobs(batch.collect_tasks(tasks), out)
     workers = batch.default_jobs() if jobs is None else jobs
+    started = time.perf_counter()
+    runner = _cluster_runner(scheduler, options)
+    outcomes = batch.build_all(planned, options, workers, out, use_cache, _batch_done(quiet), runner)
+    _batch_end(outcomes, started, quiet)
+
+
+def _build_portfolio(task: str, out: Path, options, jobs: int | None, quiet: bool, scheduler: str | None) -> None:
+    """One task's seed portfolio into the plan folder `out` (no cache: `out` is the plan folder itself)."""
+    from tcmpc import batch
+
+    planned = [batch.Job(Path(task), batch.task_name(Path(task)), out)]
+    workers = batch.default_jobs() if jobs is None else jobs
+    started = time.perf_counter()
+    runner = _cluster_runner(scheduler, options)
+    done = _batch_done(quiet)
+    outcomes = batch.run(planned, options, workers, done) if runner is None else runner(planned, done)
+    _batch_end(outcomes, started, quiet)
+
+
+def _batch_done(quiet: bool):
+    """What a batch tells of each task as it ends."""
+    from tcmpc.batch import Status
 
     def done(outcome) -> None:
         if outcome.status is Status.INTERNAL:
@@ -582,17 +633,28 @@ def _build_many(
         elif outcome.status not in (Status.OK, Status.CACHED):
             click.echo(f"tcmpc: {outcome.job.task}: {outcome.status.value}: {outcome.message}", err=True)
         elif not quiet:
-            click.echo(f"{outcome.job.name}: {outcome.status.value} -> {outcome.job.folder}/")
+            why = f" ({outcome.message})" if outcome.message else ""
+            click.echo(f"{outcome.job.name}: {outcome.status.value} -> {outcome.job.folder}/{why}")
 
-    started = time.perf_counter()
-    runner = None
-    if scheduler is not None:
-        from tcmpc.cluster import run_on_cluster
+    return done
 
-        def runner(jobs, done):
-            return run_on_cluster(scheduler, jobs, options, done)
 
-    outcomes = batch.build_all(planned, options, workers, out, use_cache, done, runner)
+def _cluster_runner(scheduler: str | None, options):
+    """The batch runner of --scheduler's Dask cluster (None: this machine)."""
+    if scheduler is None:
+        return None
+    from tcmpc.cluster import run_on_cluster
+
+    def runner(jobs, done):
+        return run_on_cluster(scheduler, jobs, options, done)
+
+    return runner
+
+
+def _batch_end(outcomes, started: float, quiet: bool) -> None:
+    """The summary table, and the exit code of the worst task."""
+    from tcmpc import batch
+
     if not quiet:
         click.echo(batch.summary(outcomes, time.perf_counter() - started))
     click.get_current_context().exit(_batch_exit(batch.worst(outcomes)))

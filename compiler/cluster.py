@@ -14,10 +14,11 @@ import os
 import tarfile
 import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
+from typing import Any
 
-from tcmpc.batch import Done, Job, Options, Outcome, Status, build_job
+from tcmpc.batch import Done, Job, Options, Outcome, Status, build_job, check_targets, settle, trials, write_record
 from tcmpc.errors import TcmpcError, UsageError
 
 
@@ -62,14 +63,10 @@ def build_parcel(item: Parcel, options: Options) -> tuple[Outcome, bytes | None]
             target.write_bytes(data)
         folder = Path(scratch, "plans", item.job.name)
         local = Job(task_dir / item.task_file, item.job.name, folder)
-        outcome = build_job(local, Options(**{**options.__dict__, "force": False}))
+        outcome = build_job(local, replace(options, force=False))
         archive = _pack(folder) if outcome.status is Status.OK else None
     message = outcome.message.replace(str(task_dir / item.task_file), str(item.job.task))
-    return Outcome(item.job, outcome.status, message, *_figures(outcome)), archive
-
-
-def _figures(outcome: Outcome) -> tuple:
-    return outcome.duration, outcome.time_optimal, outcome.stops, outcome.planning_time
+    return replace(outcome, job=item.job, message=message.replace(str(folder), str(item.job.folder))), archive
 
 
 def _pack(folder: Path) -> bytes:
@@ -79,8 +76,9 @@ def _pack(folder: Path) -> bytes:
     return buffer.getvalue()
 
 
-def install(archive: bytes, target: Path, force: bool) -> None:
-    """Unpack a plan folder beside `target` and move it into place (as a local build does; nothing half-written)."""
+def install(archive: bytes, target: Path, force: bool, record: dict[str, Any] | None = None) -> None:
+    """Unpack a plan folder beside `target` and move it into place (as a local build does; nothing half-written),
+    with a portfolio's `record` added to its plan.json."""
     from tcmpc.build import _remove, _signals_deferred, check_target, replace_folder
 
     check_target(target, force)
@@ -92,6 +90,8 @@ def install(archive: bytes, target: Path, force: bool) -> None:
         staging.mkdir()
         with tarfile.open(fileobj=io.BytesIO(archive), mode="r") as tar:
             tar.extractall(staging, filter="data")
+        if record is not None:
+            write_record(staging, record)
         replace_folder(staging, target)
     except BaseException:
         with _signals_deferred():
@@ -100,7 +100,8 @@ def install(archive: bytes, target: Path, force: bool) -> None:
 
 
 def run_on_cluster(scheduler: str, jobs: Sequence[Job], options: Options, done: Done) -> list[Outcome]:
-    """Build every job on the Dask cluster at `scheduler` and write their plan folders here.
+    """Build every job (every seed of each, with a portfolio) on the Dask cluster at `scheduler`, in the jobs'
+    order, and write their plan folders here.
 
     Raises:
         UsageError: Dask is not installed, or the scheduler cannot be reached (exit 2).
@@ -109,30 +110,34 @@ def run_on_cluster(scheduler: str, jobs: Sequence[Job], options: Options, done: 
         from distributed import Client, as_completed
     except ImportError:
         raise UsageError("--scheduler needs Dask distributed: pip install 'tcmpc[dask]'") from None
-    from tcmpc.build import check_target
 
-    outcomes: dict[str, Outcome] = {}
-    to_send: list[Job] = []
-    for job in jobs:  # a refused target is told before anything is sent
-        try:
-            check_target(job.folder, options.force)
-            to_send.append(job)
-        except UsageError as exc:
-            outcomes[job.name] = Outcome(job, Status.USAGE, str(exc))
-            done(outcomes[job.name])
+    to_send, outcomes = check_targets(jobs, options, done)  # a refused target is told before anything is sent
     try:
         client = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError) as exc:
         raise UsageError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})") from None
+    received: dict[str, dict[int, tuple[Outcome, bytes | None]]] = {}
     with client:
-        futures = {
-            client.submit(build_parcel, parcel(job), options, pure=False, key=f"tcmpc-build-{job.name}-{k}"): job
-            for k, job in enumerate(to_send)
-        }
+        futures = {}
+        for k, job in enumerate(to_send):
+            item = parcel(job)
+            for trial in trials(job, options):
+                key = f"tcmpc-build-{job.name}-{k}" + ("" if options.seeds is None else f"-seed-{trial.options.seed}")
+                futures[client.submit(build_parcel, item, trial.options, pure=False, key=key)] = trial
         try:
             for future in as_completed(futures):
-                job = futures[future]
-                outcomes[job.name] = _received(future, job, options)
+                trial = futures[future]
+                job = trial.job
+                if options.seeds is None:
+                    outcomes[job.name] = _received(future, job, options)
+                else:
+                    seed = trial.options.seed
+                    assert seed is not None  # every trial of a portfolio has its seed
+                    group = received.setdefault(job.name, {})
+                    group[seed] = _result(future, job)
+                    if len(group) < len(options.seeds):
+                        continue
+                    outcomes[job.name] = _settled(job, options, group)
                 done(outcomes[job.name])
         except BaseException:
             client.cancel(list(futures))
@@ -140,16 +145,36 @@ def run_on_cluster(scheduler: str, jobs: Sequence[Job], options: Options, done: 
     return [outcomes[job.name] for job in jobs]
 
 
+def _result(future, job: Job) -> tuple[Outcome, bytes | None]:
+    """A future's outcome and plan folder archive; a failed future (KilledWorker) is a failed task."""
+    try:
+        return future.result()
+    except Exception as exc:  # the worker died (KilledWorker) or the job could not run there
+        return Outcome(job, Status.INTERNAL, f"its build on the cluster failed: {type(exc).__name__}: {exc}"), None
+
+
 def _received(future, job: Job, options: Options) -> Outcome:
     """The outcome of a job's future, its plan folder written here."""
-    try:
-        outcome, archive = future.result()
-    except Exception as exc:  # the worker died (KilledWorker) or the job could not run there
-        return Outcome(job, Status.INTERNAL, f"its build on the cluster failed: {type(exc).__name__}: {exc}")
+    outcome, archive = _result(future, job)
     if archive is None:
         return outcome
+    return _installed(outcome, job, lambda: install(archive, job.folder, options.force))
+
+
+def _settled(job: Job, options: Options, group: dict[int, tuple[Outcome, bytes | None]]) -> Outcome:
+    """A portfolio's outcome once all its seeds came back, the kept seed's plan folder written here."""
+
+    def install_kept(seed: int, record: dict[str, Any]) -> None:
+        archive = group[seed][1]
+        assert archive is not None  # a kept seed built a plan
+        install(archive, job.folder, options.force, record)
+
+    return settle(job, options, {seed: outcome for seed, (outcome, _) in group.items()}, install_kept)
+
+
+def _installed(outcome: Outcome, job: Job, write) -> Outcome:
     try:
-        install(archive, job.folder, options.force)
+        write()
     except TcmpcError as exc:
         return Outcome(job, Status.USAGE, str(exc))
     except OSError as exc:

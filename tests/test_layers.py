@@ -46,6 +46,7 @@ LAYER_OF = {
     "tcmpc.batch": "build",
     "tcmpc.cache": "build",
     "tcmpc.cluster": "build",
+    "tcmpc.portfolio": "build",
     "tcmpc.manifest": "build",
     "tcmpc.summary": "build",
     "tcmpc.cli": "cli",

@@ -1,0 +1,99 @@
+"""Batch build benchmark: 8 tasks built sequentially (`--jobs 1`) and on a pool (`--jobs N`), interleaved.
+
+    python benchmarks/bench_batch.py [--rounds 3] [--jobs 2] [--formats csv,c] [--keep DIR]
+
+The tasks are the four examples and four variants of them (benchmarks/tasks/: other paths, forces and seeds). Each
+round runs both builds, alternating which goes first, as `python -m tcmpc build ... --no-cache` in a process of its
+own, and measures its wall clock and its CPU time (its own and its workers'). Each build mode writes into the same
+folder every round, so from the second round on the pool starts the tasks longest first by the build times the
+first round recorded in the cache. After each round the two folders of every task must be byte-identical.
+
+Prints one row per round (wall times, their ratio, CPU times, the load average at the start) and the median ratio;
+exits 1 when a folder differs or a build fails. On a shared machine the wall-clock ratio depends on the others'
+load: compare ratios of the same run, and read them with the load printed beside them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TASKS = sorted((ROOT / "examples").glob("*.yaml")) + sorted((ROOT / "benchmarks" / "tasks").glob("*.yaml"))
+
+
+def hashes(folder: Path) -> dict[str, str]:
+    """sha256 of every file under `folder`, by relative path."""
+    return {
+        p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+def build(out: Path, jobs: int, formats: str | None) -> tuple[float, float]:
+    """Build every task into `out` with `jobs` workers; (wall clock [s], CPU time of the build's processes [s])."""
+    command = [sys.executable, "-m", "tcmpc", "build", *map(str, TASKS), "-o", str(out), "--jobs", str(jobs)]
+    command += ["--no-cache", "-q"] + (["--formats", formats] if formats else [])
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    started = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True)
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        sys.exit(f"tcmpc build --jobs {jobs} failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def identical(a: Path, b: Path) -> list[str]:
+    """The plan folders (by task) whose files differ between the two outputs."""
+    names = sorted(p.name for p in a.iterdir() if p.is_dir() and not p.name.startswith("."))
+    return [name for name in names if hashes(a / name) != hashes(b / name)]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--formats", default=None, help="--formats of the builds (default: the tasks' own)")
+    parser.add_argument("--keep", type=Path, default=None, help="build into this folder and keep it")
+    args = parser.parse_args()
+    assert len(TASKS) == 8, TASKS
+    work = args.keep or Path(tempfile.mkdtemp(prefix="tcmpc-bench-batch-"))
+    sequential, pooled = work / "sequential", work / f"jobs{args.jobs}"
+    print(f"{len(TASKS)} tasks, --jobs 1 against --jobs {args.jobs}, {os.cpu_count()} cores, into {work}")
+    print(f"{'round':>5}  {'load':>5}  {'seq wall':>9}  {'pool wall':>9}  {'ratio':>6}  {'seq cpu':>8}  {'pool cpu':>8}")
+    ratios: list[float] = []
+    differing: set[str] = set()
+    for k in range(args.rounds):
+        load = os.getloadavg()[0]
+        modes = [(sequential, 1), (pooled, args.jobs)]
+        times = {}
+        for out, jobs in modes if k % 2 == 0 else modes[::-1]:
+            times[jobs] = build(out, jobs, args.formats)
+        (seq_wall, seq_cpu), (pool_wall, pool_cpu) = times[1], times[args.jobs]
+        ratios.append(pool_wall / seq_wall)
+        differing |= set(identical(sequential, pooled))
+        print(
+            f"{k + 1:>5}  {load:>5.2f}  {seq_wall:>8.1f}s  {pool_wall:>8.1f}s  {ratios[-1]:>6.3f}  "
+            f"{seq_cpu:>7.1f}s  {pool_cpu:>7.1f}s",
+            flush=True,
+        )
+    print(f"median wall ratio --jobs {args.jobs} / --jobs 1: {statistics.median(ratios):.3f} over {args.rounds} rounds")
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    if differing:
+        sys.exit(f"plan folders differ between the builds: {', '.join(sorted(differing))}")
+    print("every plan folder is byte-identical between the sequential and the pooled builds")
+
+
+if __name__ == "__main__":
+    main()
