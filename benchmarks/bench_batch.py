@@ -71,7 +71,8 @@ def main() -> None:
     work = args.keep or Path(tempfile.mkdtemp(prefix="tcmpc-bench-batch-"))
     sequential, pooled = work / "sequential", work / f"jobs{args.jobs}"
     print(f"{len(TASKS)} tasks, --jobs 1 against --jobs {args.jobs}, {os.cpu_count()} cores, into {work}")
-    print(f"{'round':>5}  {'load':>5}  {'seq wall':>9}  {'pool wall':>9}  {'ratio':>6}  {'seq cpu':>8}  {'pool cpu':>8}")
+    header = ("round", "load", "seq wall", "pool wall", "ratio", "seq cpu", "pool cpu")
+    print("  ".join(f"{h:>{w}}" for h, w in zip(header, (5, 5, 9, 9, 6, 8, 8))))
     ratios: list[float] = []
     differing: set[str] = set()
     for k in range(args.rounds):
