@@ -33,14 +33,14 @@ def parse_seeds(text: str) -> tuple[int, ...]:
     for part in text.split(","):
         match = _PART.match(part)
         if match is None:
-            raise UsageError(f"--seeds {text}: {part.strip()!r} is not a seed or a range of seeds; {_USAGE}")
+            raise UsageError(f"{text!r}: {part.strip()!r} is not a seed or a range of seeds; {_USAGE}")
         first = int(match.group(1))
         last = first if match.group(2) is None else int(match.group(2))
         if last < first:
-            raise UsageError(f"--seeds {text}: the range {first}-{last} goes down; write it {last}-{first}")
+            raise UsageError(f"{text!r}: the range {first}-{last} goes down; write it {last}-{first}")
         for seed in (first, last):
             if not SEED.admits(seed):
-                raise UsageError(f"--seeds {text}: seed {seed} is out of range: a seed {SEED.describe()}")
+                raise UsageError(f"{text!r}: seed {seed} is out of range: a seed {SEED.describe()}")
         seeds.update(range(first, last + 1))
     return tuple(sorted(seeds))
 

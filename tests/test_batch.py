@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -361,3 +362,157 @@ def test_a_worker_killed_mid_build_fails_its_task_and_the_others_finish(tmp_path
     for o in outcomes:  # a finished task has its whole folder, a failed one none
         assert (o.job.folder / "plan.json").is_file() == (o.status is Status.OK)
     assert not list((tmp_path / "plans").glob(".*.tmp-*"))
+
+
+# --- seed portfolios -----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "seeds"),
+    [("0-7", tuple(range(8))), ("0,3,5", (0, 3, 5)), ("5, 0-2 ,1", (0, 1, 2, 5)), ("4", (4,)), ("3-3", (3,))],
+)
+def test_seeds_are_a_range_a_list_or_both(text, seeds):
+    from tcmpc.portfolio import describe_seeds, parse_seeds
+
+    assert parse_seeds(text) == seeds
+    assert parse_seeds(describe_seeds(seeds)) == seeds
+
+
+@pytest.mark.parametrize(
+    ("text", "fix"),
+    [
+        ("7-0", "write it 0-7"),
+        ("0..7", "e.g. --seeds 0-7, --seeds 0,3,5"),
+        ("", "e.g. --seeds 0-7"),
+        ("0,,3", "e.g. --seeds 0-7"),
+        ("-1", "e.g. --seeds 0-7"),
+        ("a-b", "e.g. --seeds 0-7"),
+        ("0-99999999999", "out of range"),
+    ],
+)
+def test_a_malformed_seed_list_is_a_usage_error_that_names_the_fix(tmp_path, text, fix):
+    from tcmpc.portfolio import parse_seeds
+
+    with pytest.raises(UsageError, match=re.escape(fix)):
+        parse_seeds(text)
+    result = run_cli("build", str(variant(tmp_path, "a")), "-o", str(tmp_path / "p"), "--seeds", text)
+    assert result.exit_code == ExitCode.USAGE
+    assert "--seeds" in result.output and fix in result.output
+    assert not (tmp_path / "p").exists()
+
+
+def test_seed_and_seeds_together_are_a_usage_error(tmp_path):
+    result = run_cli("build", str(variant(tmp_path, "a")), "-o", str(tmp_path / "p"), "--seed", "1", "--seeds", "0-3")
+    assert result.exit_code == ExitCode.USAGE
+    assert "--seed" in result.output and "--seeds" in result.output
+
+
+def seed_result(seed, stops=None, duration=None, status="ok"):
+    from tcmpc.portfolio import SeedResult
+
+    return SeedResult(seed, status == "ok", status, duration, None, stops, None, "" if status == "ok" else "failed")
+
+
+def by_criterion(results):
+    """The seed the stated criterion keeps, computed here from its words: fewest stops, shortest, lowest seed."""
+    built = [r for r in results if r.ok]
+    fewest = min(r.stops for r in built)
+    shortest = min(r.duration for r in built if r.stops == fewest)
+    return min(r.seed for r in built if r.stops == fewest and r.duration == shortest)
+
+
+@pytest.mark.parametrize(
+    "results",
+    [
+        [seed_result(0, 2, 0.5), seed_result(1, 1, 0.9), seed_result(2, 3, 0.4)],  # fewer stops beat a shorter plan
+        [seed_result(0, 1, 0.9), seed_result(1, 1, 0.6), seed_result(2, 1, 0.7)],  # then the shorter plan
+        [seed_result(4, 1, 0.6), seed_result(2, 1, 0.6), seed_result(3, 2, 0.1)],  # then the lowest seed
+        [seed_result(0, status="no plan"), seed_result(1, 5, 2.0), seed_result(2, status="certificate failed")],
+    ],
+)
+def test_the_kept_seed_is_the_best_by_the_criterion_whatever_order_the_seeds_ended_in(results):
+    import itertools
+
+    from tcmpc.portfolio import choose, record
+
+    expected = by_criterion(results)
+    for order in itertools.permutations(results):
+        choice = choose(order)
+        assert choice.kept == expected
+        assert f"seed {expected}" in choice.why
+        assert record(order, choice) == record(results, choose(results))
+    entries = record(results, choose(results))["seeds"]
+    assert [e["seed"] for e in entries] == sorted(r.seed for r in results)
+    assert all(("stops_added" in e) == (e["status"] == "ok") for e in entries)
+
+
+def test_no_seed_with_a_plan_keeps_none_and_the_task_fails_with_its_least_severe_failure():
+    from tcmpc.batch import Options, settle
+    from tcmpc.portfolio import choose
+
+    assert choose([seed_result(0, status="no plan"), seed_result(1, status="no plan")]).kept is None
+    job = Job(Path("t.yaml"), "t", Path("p/t"))
+    failed = {
+        0: Outcome(job, Status.CERTIFICATE, "certificate failed"),
+        1: Outcome(job, Status.NO_PLAN, "no plan for subproblem 1"),
+        2: Outcome(job, Status.NO_PLAN, "no plan for subproblem 2"),
+    }
+
+    def install(seed, record):
+        raise AssertionError("nothing is installed")
+
+    outcome = settle(job, Options(seeds=(0, 1, 2)), failed, install)
+    assert outcome.status is Status.NO_PLAN
+    assert "no seed of 0-2 gave a plan" in outcome.message and "seed 1: no plan for subproblem 1" in outcome.message
+
+
+@pytest.mark.slow
+def test_a_portfolio_keeps_the_best_seed_whose_folder_is_that_seeds_single_build_but_for_the_record(tmp_path):
+    import json
+
+    from tcmpc.batch import Options, build_job
+
+    seeds = (0, 1, 2)
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    task = variant(tasks, "c")
+    singles = {
+        k: build_job(Job(task, "c", tmp_path / f"seed{k}"), Options(seed=k, formats=("csv", "c"))) for k in seeds
+    }
+    assert all(o.status is Status.OK for o in singles.values())
+    best = min(seeds, key=lambda k: (singles[k].stops, singles[k].duration, k))
+    plans = tmp_path / "plans"
+    result = run_cli("build", str(tasks), "-o", str(plans), "--seeds", "0-2", "--jobs", "2", "--formats", "csv,c")
+    assert result.exit_code == ExitCode.OK, result.output
+    assert sorted(p.name for p in plans.iterdir()) == [".tcmpc-cache", "c"]  # no staging folder left
+    kept, single = hashes(plans / "c"), hashes(tmp_path / f"seed{best}")
+    assert {f: h for f, h in kept.items() if f != "plan.json"} == {f: h for f, h in single.items() if f != "plan.json"}
+    content = json.loads((plans / "c" / "plan.json").read_text())
+    record = content.pop("portfolio")
+    assert (json.dumps(content, indent=2) + "\n").encode() == (tmp_path / f"seed{best}" / "plan.json").read_bytes()
+    assert record["kept"] == best and content["seed"] == best
+    assert [e["seed"] for e in record["seeds"]] == list(seeds)
+    for entry in record["seeds"]:
+        assert (entry["stops_added"], entry["duration"]) == (
+            singles[entry["seed"]].stops,
+            singles[entry["seed"]].duration,
+        )
+    assert "planning_time" not in record["seeds"][0]
+    again = run_cli("build", str(tasks), "-o", str(plans), "--seeds", "0-2", "--formats", "csv,c")
+    assert "c: cached" in again.output
+
+
+@pytest.mark.slow
+def test_a_portfolio_on_a_dask_cluster_keeps_the_same_seed_and_bytes_as_on_the_pool(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    variant(tasks, "c")
+    args = ("build", str(tasks), "--seeds", "1,2", "--formats", "csv")
+    pooled = run_cli(*args, "-o", str(tmp_path / "pool"), "--jobs", "2")
+    assert pooled.exit_code == ExitCode.OK, pooled.output
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
+        remote = run_cli(*args, "-o", str(tmp_path / "remote"), "--scheduler", lc.scheduler_address)
+    assert remote.exit_code == ExitCode.OK, remote.output
+    assert hashes(tmp_path / "remote" / "c") == hashes(tmp_path / "pool" / "c")
+    assert sorted(p.name for p in (tmp_path / "remote").iterdir()) == [".tcmpc-cache", "c"]
