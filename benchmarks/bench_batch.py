@@ -10,13 +10,19 @@ first round recorded in the cache. After each round the two folders of every tas
 
 Prints one row per round (wall times, their ratio, CPU times, the load average at the start) and the median ratio;
 exits 1 when a folder differs or a build fails. On a shared machine the wall-clock ratio depends on the others'
-load: compare ratios of the same run, and read them with the load printed beside them.
+load, and on Linux with autogroup scheduling (/proc/sys/kernel/sched_autogroup_enabled) the processes of one session
+share one session's part of the cores: while other sessions keep every core busy, two workers get no more CPU
+than one process would. So each round also gives the ratio the same builds would reach on free cores, from their
+CPU times: each task's build CPU time (the pool's cache records it) scheduled on the workers in the order the pool
+started them, each task on the first worker free, plus all the rest of the pool's CPU time (starting the workers,
+reading the tasks, the cache) as if it were spent before any build, over the sequential build's CPU time.
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
+import heapq
 import os
 import resource
 import statistics
@@ -54,6 +60,26 @@ def build(out: Path, jobs: int, formats: str | None) -> tuple[float, float]:
     return wall, cpu
 
 
+def makespan(seconds: list[float], workers: int) -> float:
+    """When the last of these builds [s] ends, each started in this order on the first of `workers` free."""
+    free = [0.0] * workers
+    for length in seconds:
+        heapq.heappush(free, heapq.heappop(free) + length)
+    return max(free)
+
+
+def free_core_ratio(pooled: Path, before: dict[str, float], pool_cpu: float, seq_cpu: float, workers: int) -> float:
+    """The wall ratio on free cores, from CPU times (see the module's docstring); `before`: the cache's CPU times
+    before the pool's build, by which it ordered the tasks."""
+    from tcmpc import cache
+    from tcmpc.batch import longest_first, plan_jobs
+
+    spent = cache.cpu_times(cache.read(pooled))
+    order = longest_first(plan_jobs(TASKS, pooled), before)
+    builds = [spent[job.name] for job in order]
+    return (makespan(builds, workers) + pool_cpu - sum(builds)) / seq_cpu
+
+
 def identical(a: Path, b: Path) -> list[str]:
     """The plan folders (by task) whose files differ between the two outputs."""
     names = sorted(p.name for p in a.iterdir() if p.is_dir() and not p.name.startswith("."))
@@ -71,25 +97,31 @@ def main() -> None:
     work = args.keep or Path(tempfile.mkdtemp(prefix="tcmpc-bench-batch-"))
     sequential, pooled = work / "sequential", work / f"jobs{args.jobs}"
     print(f"{len(TASKS)} tasks, --jobs 1 against --jobs {args.jobs}, {os.cpu_count()} cores, into {work}")
-    header = ("round", "load", "seq wall", "pool wall", "ratio", "seq cpu", "pool cpu")
-    print("  ".join(f"{h:>{w}}" for h, w in zip(header, (5, 5, 9, 9, 6, 8, 8))))
+    header = ("round", "load", "seq wall", "pool wall", "ratio", "seq cpu", "pool cpu", "free-core ratio")
+    print("  ".join(f"{h:>{w}}" for h, w in zip(header, (5, 5, 9, 9, 6, 8, 8, 15))))
     ratios: list[float] = []
+    estimates: list[float] = []
     differing: set[str] = set()
     for k in range(args.rounds):
         load = os.getloadavg()[0]
         modes = [(sequential, 1), (pooled, args.jobs)]
+        from tcmpc import cache
+
+        before = cache.cpu_times(cache.read(pooled))
         times = {}
         for out, jobs in modes if k % 2 == 0 else modes[::-1]:
             times[jobs] = build(out, jobs, args.formats)
         (seq_wall, seq_cpu), (pool_wall, pool_cpu) = times[1], times[args.jobs]
         ratios.append(pool_wall / seq_wall)
+        estimates.append(free_core_ratio(pooled, before, pool_cpu, seq_cpu, args.jobs))
         differing |= set(identical(sequential, pooled))
         print(
             f"{k + 1:>5}  {load:>5.2f}  {seq_wall:>8.1f}s  {pool_wall:>8.1f}s  {ratios[-1]:>6.3f}  "
-            f"{seq_cpu:>7.1f}s  {pool_cpu:>7.1f}s",
+            f"{seq_cpu:>7.1f}s  {pool_cpu:>7.1f}s  {estimates[-1]:>15.3f}",
             flush=True,
         )
     print(f"median wall ratio --jobs {args.jobs} / --jobs 1: {statistics.median(ratios):.3f} over {args.rounds} rounds")
+    print(f"median ratio on free cores, from the CPU times: {statistics.median(estimates):.3f}")
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if differing:
         sys.exit(f"plan folders differ between the builds: {', '.join(sorted(differing))}")

@@ -153,7 +153,7 @@ class Outcome:
     time_optimal: float | None = None  # [s]
     stops: int | None = None  # rests inside the trajectory the task does not ask for (plan.json's stops.added)
     planning_time: float | None = None  # [s], wall clock
-    build_time: float | None = None  # [s], wall clock of the whole build (to schedule the next batch; not in plans)
+    cpu_time: float | None = None  # [s], CPU time of the whole build (to schedule the next batch; not in plans)
 
 
 def plan_jobs(tasks: Sequence[Path], out: Path) -> list[Job]:
@@ -186,7 +186,7 @@ def build_job(job: Job, options: Options) -> Outcome:
     from tcmpc.build import CertificateFailed, LintFailed, NoCertificate
     from tcmpc.build import build as build_task
 
-    started = time.perf_counter()
+    started = time.process_time()
     try:
         result = build_task(job.task, job.folder, **options.keywords())
     except LintFailed as exc:
@@ -210,7 +210,7 @@ def build_job(job: Job, options: Options) -> Outcome:
         time_optimal=result.timed.time_optimal_duration,
         stops=stops,
         planning_time=result.planning_time,
-        build_time=time.perf_counter() - started,
+        cpu_time=time.process_time() - started,
     )
 
 
@@ -274,8 +274,9 @@ def build_trial(trial: Trial) -> Outcome:
 
 
 def longest_first(jobs: Sequence[Job], seconds: Mapping[str, float]) -> list[Job]:
-    """The jobs in the order a pool should start them: those of unknown build time [s] first (as given), then the
-    others from the longest to the shortest, so that no long build starts last while the other workers idle."""
+    """The jobs in the order a pool should start them: those of unknown build time [s of CPU] first (as given),
+    then the others from the longest to the shortest, so that no long build starts last while the other workers
+    idle."""
     unknown = [job for job in jobs if job.name not in seconds]
     known = sorted((job for job in jobs if job.name in seconds), key=lambda job: -seconds[job.name])
     return unknown + known
@@ -302,8 +303,8 @@ def settle(job: Job, options: Options, by_seed: Mapping[int, Outcome], install: 
     except OSError as exc:
         return Outcome(job, Status.USAGE, f"{job.folder}: writing the plan folder failed ({exc}); nothing was changed")
     kept = by_seed[choice.kept]
-    spent = sum(o.build_time for o in by_seed.values() if o.build_time is not None)
-    return replace(kept, job=job, message=choice.why, build_time=spent)
+    spent = sum(o.cpu_time for o in by_seed.values() if o.cpu_time is not None)
+    return replace(kept, job=job, message=choice.why, cpu_time=spent)
 
 
 def _first_line(outcome: Outcome, job: Job) -> str:
@@ -425,9 +426,9 @@ def build_all(
     runner: Runner | None = None,
 ) -> list[Outcome]:
     """`run` (or `runner`, e.g. tcmpc.cluster's), but for the tasks whose plan folders are up to date by `out`'s
-    cache (tcmpc.cache): those are told as cached and not built. The others start longest first, by the build
-    times the cache recorded. The cache is brought up to date once every build has ended (`use_cache` False:
-    every task is built, and still recorded); after a Ctrl-C it is left as it was."""
+    cache (tcmpc.cache): those are told as cached and not built. The others start longest first, by the CPU
+    times of their builds the cache recorded. The cache is brought up to date once every build has ended
+    (`use_cache` False: every task is built, and still recorded); after a Ctrl-C it is left as it was."""
     from tcmpc import cache
 
     entries = cache.read(out)
@@ -437,7 +438,7 @@ def build_all(
         if use_cache and cache.is_fresh(entries, job.name, keys[job.name], job.folder):
             outcomes[job.name] = _cached(job)
             done(outcomes[job.name])
-    remaining = longest_first([job for job in jobs if job.name not in outcomes], cache.build_times(entries))
+    remaining = longest_first([job for job in jobs if job.name not in outcomes], cache.cpu_times(entries))
     if runner is None:
         built = run(remaining, options, workers, done)
     else:
@@ -445,7 +446,7 @@ def build_all(
     for outcome in built:
         outcomes[outcome.job.name] = outcome
         if outcome.status is Status.OK:
-            cache.record(entries, outcome.job.name, keys[outcome.job.name], outcome.job.folder, outcome.build_time)
+            cache.record(entries, outcome.job.name, keys[outcome.job.name], outcome.job.folder, outcome.cpu_time)
         else:
             entries.pop(outcome.job.name, None)
     cache.write(out, entries)

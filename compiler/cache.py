@@ -1,8 +1,8 @@
 """The build cache of a folder of plans: which plan folders are up to date, so a batch build need not rebuild them.
 
 `DIR/.tcmpc-cache` is a JSON object with one entry per task name: the sha256 of what the build depended on (the
-task file's bytes, the options, the robot's URDF, the tcmpc version), the sha256 of the plan.json it wrote and how
-long the build took (the next batch starts its longest builds first). A task is up to date when both sha256 still
+task file's bytes, the options, the robot's URDF, the tcmpc version), the sha256 of the plan.json it wrote and the CPU
+time the build took (the next batch starts its longest builds first). A task is up to date when both sha256 still
 hold and every file plan.json lists still has its sha256: a plan folder that was changed or deleted since is never
 served.
 """
@@ -90,20 +90,22 @@ def is_fresh(entries: Entries, name: str, key: str | None, folder: Path) -> bool
 
 
 def record(entries: Entries, name: str, key: str | None, folder: Path, seconds: float | None = None) -> None:
-    """Note task `name`'s successful build (`key` as computed before it ran; `seconds` [s] it took, wall clock)."""
+    """Note task `name`'s successful build (`key` as computed before it ran; `seconds` [s] of CPU it took)."""
     fingerprint = plan_fingerprint(folder)
     if key is None or fingerprint is None:
         entries.pop(name, None)
     else:
-        entries[name] = {"key": key, "plan": fingerprint} | ({} if seconds is None else {"seconds": round(seconds, 3)})
+        entries[name] = {"key": key, "plan": fingerprint}
+        if seconds is not None:
+            entries[name]["cpu_seconds"] = round(seconds, 3)
 
 
-def build_times(entries: Entries) -> dict[str, float]:
-    """How long each task's last recorded build took [s], wall clock (tasks the cache knows no time of: none)."""
+def cpu_times(entries: Entries) -> dict[str, float]:
+    """The CPU time each task's last recorded build took [s] (a task the cache knows no time of is left out)."""
     return {
-        name: float(entry["seconds"])
+        name: float(entry["cpu_seconds"])
         for name, entry in entries.items()
-        if isinstance(entry, dict) and isinstance(entry.get("seconds"), int | float)
+        if isinstance(entry, dict) and isinstance(entry.get("cpu_seconds"), int | float)
     }
 
 

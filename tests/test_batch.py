@@ -129,6 +129,34 @@ def test_lint_takes_a_folder_and_checks_each_task_file_in_it(tmp_path):
 # --- builds --------------------------------------------------------------------------------------------------------
 
 
+def test_a_pool_starts_the_tasks_of_unknown_time_first_then_the_longest():
+    from tcmpc.batch import longest_first
+
+    jobs = [Job(Path(f"{n}.yaml"), n, Path(f"p/{n}")) for n in "abcde"]
+    order = longest_first(jobs, {"a": 1.0, "c": 5.0, "d": 3.0})
+    assert [j.name for j in order] == ["b", "e", "c", "d", "a"]
+
+
+def test_pool_workers_start_with_one_thread_per_numerical_library_unless_the_user_set_one(monkeypatch):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from tcmpc.batch import WORKER_ENVIRONMENT, _worker_environment
+
+    for name in WORKER_ENVIRONMENT:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("MKL_NUM_THREADS", "3")
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with _worker_environment():
+            futures = {name: pool.submit(os.getenv, name) for name in WORKER_ENVIRONMENT}
+        seen = {name: future.result() for name, future in futures.items()}
+    assert seen == {**WORKER_ENVIRONMENT, "MKL_NUM_THREADS": "3"}
+    assert {name: os.environ.get(name) for name in WORKER_ENVIRONMENT} == {  # this process's own are left as they were
+        **dict.fromkeys(WORKER_ENVIRONMENT),
+        "MKL_NUM_THREADS": "3",
+    }
+
+
 @pytest.mark.slow
 def test_a_pool_writes_the_same_bytes_as_a_sequential_build_and_as_single_builds(tmp_path):
     tasks = tmp_path / "tasks"
@@ -234,10 +262,11 @@ def test_the_cache_never_serves_a_changed_or_deleted_folder(tmp_path):
     out = tmp_path / "plans"
     fake_plan(out / "c")
     entries: dict = {}
-    cache.record(entries, "c", "k", out / "c")
+    cache.record(entries, "c", "k", out / "c", seconds=12.3456)
     cache.write(out, entries)
     entries = cache.read(out)
     assert cache.is_fresh(entries, "c", "k", out / "c")
+    assert cache.cpu_times(entries) == {"c": 12.346}  # [s], what the next batch orders its builds by
     assert not cache.is_fresh(entries, "c", "other key", out / "c")
     assert not cache.is_fresh(entries, "d", "k", out / "d")
     (out / "c" / "trajectory.csv").write_text("t\n1\n")
