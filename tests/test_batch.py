@@ -193,14 +193,15 @@ def test_one_failing_task_does_not_stop_the_others_and_sets_the_exit_code(tmp_pa
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_the_workers_and_leaves_no_partial_folder(tmp_path):
+@pytest.mark.parametrize("portfolio", [(), ("--seeds", "0-1")])
+def test_ctrl_c_stops_the_workers_and_leaves_no_partial_folder(tmp_path, portfolio):
     tasks = tmp_path / "tasks"
     tasks.mkdir()
     variant(tasks, "c0", seed=0)
     variant(tasks, "c1", seed=1)
     plans = tmp_path / "plans"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    command = [sys.executable, "-m", "tcmpc", "build", str(tasks), "-o", str(plans), "--jobs", "2"]
+    command = [sys.executable, "-m", "tcmpc", "build", str(tasks), "-o", str(plans), "--jobs", "2", *portfolio]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.monotonic() + 120
     while not any(plans.glob(".*.tmp-*")) and process.poll() is None and time.monotonic() < deadline:
