@@ -1,12 +1,14 @@
 """Batch build benchmark: 8 tasks built sequentially (`--jobs 1`) and on a pool (`--jobs N`), interleaved.
 
-    python benchmarks/bench_batch.py [--rounds 3] [--jobs 2] [--formats csv,c] [--keep DIR]
+    python benchmarks/bench_batch.py [--rounds 3] [--jobs 2] [--formats csv,c] [--time-limit 900] [--keep DIR]
 
 The tasks are the four examples and four variants of them (benchmarks/tasks/: other paths, forces and seeds). Each
 round runs both builds, alternating which goes first, as `python -m tcmpc build ... --no-cache` in a process of its
 own, and measures its wall clock and its CPU time (its own and its workers'). Each build mode writes into the same
 folder every round, so from the second round on the pool starts the tasks longest first by the build times the
-first round recorded in the cache. After each round the two folders of every task must be byte-identical.
+first round recorded in the cache. After each round the two folders of every task must be byte-identical. The
+planning time limit is raised (a plan does not depend on it unless it passes): on a loaded machine the tasks' own
+limits pass, and a build that fails then says nothing about the pool.
 
 Prints one row per round (wall times, their ratio, CPU times, the load average at the start) and the median ratio;
 exits 1 when a folder differs or a build fails. On a shared machine the wall-clock ratio depends on the others'
@@ -45,10 +47,10 @@ def hashes(folder: Path) -> dict[str, str]:
     }
 
 
-def build(out: Path, jobs: int, formats: str | None) -> tuple[float, float]:
+def build(out: Path, jobs: int, formats: str | None, time_limit: float) -> tuple[float, float]:
     """Build every task into `out` with `jobs` workers; (wall clock [s], CPU time of the build's processes [s])."""
     command = [sys.executable, "-m", "tcmpc", "build", *map(str, TASKS), "-o", str(out), "--jobs", str(jobs)]
-    command += ["--no-cache", "-q"] + (["--formats", formats] if formats else [])
+    command += ["--no-cache", "-q", "--time-limit", f"{time_limit:g}"] + (["--formats", formats] if formats else [])
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True)
@@ -91,6 +93,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--formats", default=None, help="--formats of the builds (default: the tasks' own)")
+    parser.add_argument("--time-limit", type=float, default=900.0, help="--time-limit of the builds [s]")
     parser.add_argument("--keep", type=Path, default=None, help="build into this folder and keep it")
     args = parser.parse_args()
     assert len(TASKS) == 8, TASKS
@@ -110,7 +113,7 @@ def main() -> None:
         before = cache.cpu_times(cache.read(pooled))
         times = {}
         for out, jobs in modes if k % 2 == 0 else modes[::-1]:
-            times[jobs] = build(out, jobs, args.formats)
+            times[jobs] = build(out, jobs, args.formats, args.time_limit)
         (seq_wall, seq_cpu), (pool_wall, pool_cpu) = times[1], times[args.jobs]
         ratios.append(pool_wall / seq_wall)
         estimates.append(free_core_ratio(pooled, before, pool_cpu, seq_cpu, args.jobs))
