@@ -1,7 +1,7 @@
 """Seed portfolios (`tcmpc build --seeds 0-7`): several seeds of one task are built, the best one is kept.
 
-The criterion, in order: the fewest stops the planner added inside subproblems (each is a rest the task did not
-ask for), then the shortest duration, then the lowest seed. It reads the seeds' figures only, never the order in
+The criterion, in order: the fewest stops added (rests inside the trajectory the task does not ask for, plan.json's
+`stops.added`), then the shortest duration, then the lowest seed. It reads the seeds' figures only, never the order in
 which their builds ended, so the kept seed is the same on one process, on a pool or on a cluster. The kept plan's
 plan.json gets a `portfolio` record: every seed's figures and which one was kept, and why.
 """
@@ -67,7 +67,7 @@ class SeedResult:
     status: str
     duration: float | None = None  # [s] of the trajectory
     time_optimal: float | None = None  # [s]
-    stops: int | None = None  # rests the planner added inside subproblems
+    stops: int | None = None  # rests the task does not ask for (plan.json's stops.added)
     planning_time: float | None = None  # [s], wall clock; only when the build records times
     message: str = ""
 
