@@ -21,9 +21,8 @@ import re
 import shutil
 import signal
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -236,11 +235,6 @@ def default_jobs() -> int:
 Done = Callable[[Outcome], None]
 #: Builds jobs somewhere, telling each outcome to `done` as it ends; the outcomes in the jobs' order.
 Runner = Callable[[Sequence[Job], Done], list[Outcome]]
-
-#: The thread pools of the numerical libraries a pool worker loads (OpenBLAS, in numpy and in CasADi's IPOPT, and
-#: OpenMP) get one thread each. A build keeps one core busy by itself; with a worker per core, the libraries' own
-#: threads only take cores from the other workers, and spin on them while they wait.
-WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 @dataclass(frozen=True)
@@ -469,30 +463,11 @@ def _cached(job: Job) -> Outcome:
     )
 
 
-@contextmanager
-def _worker_environment() -> Iterator[None]:
-    """WORKER_ENVIRONMENT in os.environ while the pool's workers are started (a value the user set is kept): a
-    spawned process inherits its environment when it starts, and its libraries read their thread counts when they
-    load, which is before any code of ours runs there."""
-    saved = {name: os.environ.get(name) for name in WORKER_ENVIRONMENT}
-    for name, value in WORKER_ENVIRONMENT.items():
-        os.environ.setdefault(name, value)
-    try:
-        yield
-    finally:
-        for name, before in saved.items():
-            if before is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = before
-
-
 def _run_pool(work: Sequence[Trial], workers: int, ended: Callable[[Trial, Outcome], None]) -> None:
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(min(workers, len(work)), mp_context=context, initializer=_worker_start)
     try:
-        with _worker_environment():  # a 'spawn' pool starts its workers as the builds are submitted
-            futures = {pool.submit(build_trial, trial): k for k, trial in enumerate(work)}
+        futures = {pool.submit(build_trial, trial): k for k, trial in enumerate(work)}
         pending = set(futures)
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)

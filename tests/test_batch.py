@@ -137,26 +137,6 @@ def test_a_pool_starts_the_tasks_of_unknown_time_first_then_the_longest():
     assert [j.name for j in order] == ["b", "e", "c", "d", "a"]
 
 
-def test_pool_workers_start_with_one_thread_per_numerical_library_unless_the_user_set_one(monkeypatch):
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    from tcmpc.batch import WORKER_ENVIRONMENT, _worker_environment
-
-    for name in WORKER_ENVIRONMENT:
-        monkeypatch.delenv(name, raising=False)
-    monkeypatch.setenv("MKL_NUM_THREADS", "3")
-    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
-        with _worker_environment():
-            futures = {name: pool.submit(os.getenv, name) for name in WORKER_ENVIRONMENT}
-        seen = {name: future.result() for name, future in futures.items()}
-    assert seen == {**WORKER_ENVIRONMENT, "MKL_NUM_THREADS": "3"}
-    assert {name: os.environ.get(name) for name in WORKER_ENVIRONMENT} == {  # this process's own are left as they were
-        **dict.fromkeys(WORKER_ENVIRONMENT),
-        "MKL_NUM_THREADS": "3",
-    }
-
-
 @pytest.mark.slow
 def test_a_pool_writes_the_same_bytes_as_a_sequential_build_and_as_single_builds(tmp_path):
     tasks = tmp_path / "tasks"
