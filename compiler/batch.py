@@ -459,6 +459,7 @@ def _cached(job: Job) -> Outcome:
         Status.CACHED,
         duration=content.get("duration"),
         time_optimal=content.get("time_optimal_duration"),
+        stops=content.get("stops", {}).get("added"),
         planning_time=content.get("planner", {}).get("planning_time"),
     )
 
