@@ -31,6 +31,7 @@ from tcmpc.plan.registry import default_method
 from tcmpc.summary import summary_lines
 from tcmpc.task.diagnostics import Diagnostic, has_errors
 from tcmpc.task.model import OUTPUT_FORMATS, Task
+from tcmpc.threads import single_threaded
 from tcmpc.timelaw.law import TimedTask, time_task
 from tcmpc.timelaw.piece import MAX_FILTER_WIDTH
 from tcmpc.timelaw.reference import TimeLawInfeasible
@@ -401,6 +402,7 @@ def build(
         NoPlanFound: no plan or no feasible timing was found (exit 3).
         CertificateFailed: the trajectory failed its certificate (exit 4); nothing is exported.
     """
+    single_threaded()
     out = Path(out)
     check_option("--seed", seed, SEED)
     check_option("--time-limit", time_limit, TIME_LIMIT)

@@ -31,6 +31,7 @@ LAYER_OF = {
     "tcmpc.errors": "base",
     "tcmpc.constants": "base",
     "tcmpc.trajectory": "base",
+    "tcmpc.threads": "base",
     "tcmpc.schemas": "base",
     "tcmpc.task": "task",
     "tcmpc.options": "task",
