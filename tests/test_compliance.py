@@ -81,9 +81,10 @@ def test_certificate_fails_references_not_offset_or_offset_wrongly(built_smooth)
     (board,) = cell.task.scene.surfaces
     on_path = join(result.timed, cell.robot)
     assert TASK_ERROR in _failed(certify(cell, on_path))
-    # The same references against a board twice as stiff (offset twice too deep), or without its damping (offset
-    # f_d / k_s, not trailing it while the force changes).
-    for change in ({"stiffness": 2.0 * board.stiffness}, {"damping": 0.0}):
+    # The same references against a board twice as stiff (offset twice too deep), or twenty times as damped (the
+    # depth trailing the force by 20 b_s / k_s; at the example's writing speed the force ramps over 0.5 s, and the
+    # board's own damping term, about 2 um, is below the certificate's tolerance).
+    for change in ({"stiffness": 2.0 * board.stiffness}, {"damping": 20.0 * board.damping}):
         task = replace(cell.task, scene=replace(cell.task.scene, surfaces=(replace(board, **change),)))
         assert TASK_ERROR in _failed(certify(replace(cell, task=task), result.trajectory)), change
     assert TASK_ERROR not in _failed(certify(cell, result.trajectory))
@@ -110,7 +111,9 @@ def test_feed_forward_holds_the_friction_against_the_tips_sliding(built_nonsmoot
         friction, velocity = _friction_of(robot, tr, k)
         tangential = velocity - inward * (inward @ velocity)
         speed = np.linalg.norm(tangential)
-        if speed > 10 * FRICTION_SPEED:
+        # Fast enough that the regularized friction is within 1 % of Coulomb's (0.994 of it at 9 FRICTION_SPEED;
+        # the board is written on at 0.1 m/s).
+        if speed > 9 * FRICTION_SPEED:
             sliding.append(k)
             assert friction @ tangential / speed == pytest.approx(-mu * np.linalg.norm(tr.force[k]), rel=0.01)
     assert len(sliding) > 10

@@ -14,6 +14,7 @@ import pytest
 from conftest import EXAMPLES, task_variant
 
 from tcmpc.build import build
+from tcmpc.compliance import compliant_references
 from tcmpc.join import join
 from tcmpc.model.workcell import build_workcell
 from tcmpc.task import model as tm
@@ -41,7 +42,7 @@ def without_people(built):
     """The example's planned path timed in the same workcell without its people."""
     task = built.cell.task
     cell = build_workcell(dataclasses.replace(task, scene=dataclasses.replace(task.scene, humans=())))
-    return join(time_task(cell, built.plan), cell.robot)
+    return compliant_references(cell, join(time_task(cell, built.plan), cell.robot))
 
 
 def closer_cell(tmp_path):
@@ -70,7 +71,7 @@ def test_moved_20_cm_closer_the_colleague_fails_the_certificate_of_the_plan_made
 
 def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down(built, tmp_path):
     cell = closer_cell(tmp_path)
-    trajectory = join(time_task(cell, built.plan), cell.robot)
+    trajectory = compliant_references(cell, join(time_task(cell, built.plan), cell.robot))
     assert certify(cell, trajectory).passed
     assert trajectory.duration > built.trajectory.duration
 

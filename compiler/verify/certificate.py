@@ -23,6 +23,7 @@ from .clearance import NAME as CLEARANCE
 from .clearance import Clearance, check_clearance
 from .closure import NAME as CLOSURE
 from .closure import check_closure
+from .contact import pressing_in_place
 from .context import CheckContext, check_context
 from .continuity import check_continuity
 from .frozen_joints import check_frozen_joints
@@ -195,7 +196,7 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
         {name: Extreme(value, where.time, where.s, where.subject) for name, value, where in clearance.by_subject},
         _largest(by_check.get(TORQUE_RATE)),
         _largest_tilt(ctx),
-        rests_inside(trajectory),
+        rests_inside(trajectory, pressing_in_place(ctx.robot, trajectory)),
         dict(by_check[SEPARATION].details) if SEPARATION in by_check else {},
     )
 

@@ -1,6 +1,8 @@
 """The rests inside an exported trajectory, read from its joint velocities alone.
 
-A rest is a run of samples at which every joint stands still (|q-dot| within REST_VELOCITY); the runs that hold
+A rest is a run of samples at which every joint stands still (|q-dot| within REST_VELOCITY), or where a force is
+built up or released with the tip not sliding (`pressing`: the references then move only into the compliant
+surface, as the certificate's rest check allows); the runs that hold
 the first or the last sample are the plan's ends, not rests inside it. The time law says which of these the task
 asks for and why the others are there; this count is the certificate's own, from the exported columns.
 """
@@ -28,10 +30,13 @@ class Rest:
         return {"start": self.start, "end": self.end, "s": self.s}
 
 
-def rests_inside(trajectory: Trajectory) -> tuple[Rest, ...]:
-    """Every rest between the trajectory's first and last samples, in order."""
+def rests_inside(trajectory: Trajectory, pressing: np.ndarray | None = None) -> tuple[Rest, ...]:
+    """Every rest between the trajectory's first and last samples, in order; `pressing`, shape (n,), marks the
+    samples pressing in place that count as still (`contact.pressing_in_place`)."""
     tr = trajectory
     still = np.abs(tr.qd).max(axis=1) <= REST_VELOCITY if len(tr) else np.zeros(0, dtype=bool)
+    if pressing is not None:
+        still = still | pressing
     edges = np.flatnonzero(np.diff(still.astype(int)))
     starts = [0, *(edges + 1)]
     out = []
