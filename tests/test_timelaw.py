@@ -86,9 +86,13 @@ def test_task_is_tracked_at_the_output_rate(smooth_cell, timed):
 
 
 @pytest.mark.slow
-def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed):
+def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed, tmp_path):
     robot = smooth_cell.robot
-    optimal = time_task(smooth_cell, smooth_plan, smoothing=0.0)
+    # Toppra's law under velocity and torque limits alone: the example without its speed target on the board (with
+    # it the sampled check tightens the law where toppra's touches the speed bound between its grid points).
+    text = "      speed: {target: 0.1}               # a writing speed [m/s]; the free arcs run as fast as the limits allow\n"
+    plain, _ = lint_file(str(task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path, {text: ""})))
+    optimal = time_task(build_workcell(plain), smooth_plan, smoothing=0.0)
     reference = time_task(smooth_cell, smooth_plan, reference_only=True)
     period = timed.period
     for smooth, zero in zip(pieces_of(timed), pieces_of(optimal), strict=True):
