@@ -291,8 +291,13 @@ def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmoo
 
 
 @pytest.mark.slow
-def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_plan):
+def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_plan, tmp_path):
     robot = nonsmooth_cell.robot
+    # The example without its speed target on the board: wider averages than the default slow the board's ends below
+    # a target, which the build then refuses (SpeedTargetUnreachable); here the smoothing alone is compared.
+    line = next(x for x in (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text().splitlines(True) if "speed:" in x)
+    plain, _ = lint_file(str(task_variant(EXAMPLES / "whiteboard_nonsmooth.yaml", tmp_path, {line: ""})))
+    nonsmooth_cell = build_workcell(plain)
     toppra_step = largest_step(join(time_task(nonsmooth_cell, nonsmooth_plan, reference_only=True), robot))
     durations, steps = [], []
     for smoothing in (0.0, 0.5, 1.0, 2.0):
