@@ -2,7 +2,7 @@
 
     python benchmarks/bench_batch.py [--rounds 3] [--jobs 2] [--formats csv,c] [--time-limit 900] [--keep DIR]
 
-The tasks are the four examples and four variants of them (benchmarks/tasks/: other paths, forces and seeds). Each
+The tasks are four of the examples and four variants of them (benchmarks/tasks/: other paths, forces and seeds). Each
 round runs both builds, alternating which goes first, as `python -m tcmpc build ... --no-cache` in a process of its
 own, and measures its wall clock and its CPU time (its own and its workers'). Each build mode writes into the same
 folder every round, so from the second round on the pool starts the tasks longest first by the build times the
@@ -35,7 +35,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-TASKS = sorted((ROOT / "examples").glob("*.yaml")) + sorted((ROOT / "benchmarks" / "tasks").glob("*.yaml"))
+#: The four examples of the source document's experiments and four variants of them (other paths, forces, seeds).
+EXAMPLES = ("cyclic_circle", "moving_obstacle", "whiteboard_nonsmooth", "whiteboard_smooth")
+VARIANTS = sorted((ROOT / "benchmarks" / "tasks").glob("*.yaml"))
+TASKS = [ROOT / "examples" / f"{name}.yaml" for name in EXAMPLES] + VARIANTS
 
 
 def hashes(folder: Path) -> dict[str, str]:
