@@ -15,14 +15,12 @@ from __future__ import annotations
 
 import enum
 import glob
-import multiprocessing
 import os
 import re
 import shutil
 import signal
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -366,8 +364,8 @@ def run(jobs: Sequence[Job], options: Options, workers: int, done: Done = lambda
     """Build every job (every seed of each, with a portfolio), `workers` at a time; the outcomes in the jobs' order.
     `done` is told each task's outcome as it ends (with a portfolio: once all its seeds have).
 
-    With one worker (or one build) the builds run in this process; else on a pool of processes started with
-    'spawn' (Pinocchio and CasADi hold threads and native state a fork would copy half-way).
+    With one worker (or one build) the builds run in this process; else on a pool of processes (tcmpc.pool) in
+    which a worker that dies fails only the build it was running.
 
     Raises:
         KeyboardInterrupt: after the workers were stopped and their unfinished folders removed.
@@ -465,43 +463,16 @@ def _cached(job: Job) -> Outcome:
 
 
 def _run_pool(work: Sequence[Trial], workers: int, ended: Callable[[Trial, Outcome], None]) -> None:
-    context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(min(workers, len(work)), mp_context=context, initializer=_worker_start)
-    try:
-        futures = {pool.submit(build_trial, trial): k for k, trial in enumerate(work)}
-        pending = set(futures)
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in sorted(finished, key=futures.__getitem__):
-                trial = work[futures[future]]
-                ended(trial, _outcome(future, Job(trial.job.task, trial.job.name, trial.folder)))
-    except KeyboardInterrupt:
-        _stop(pool)
-        raise
-    pool.shutdown()
+    from tcmpc.pool import WorkerDied, run_pool
 
+    def told(index: int, result: Outcome | WorkerDied) -> None:
+        trial = work[index]
+        if isinstance(result, WorkerDied):  # killed, out of memory: this task failed, the others go on
+            remove_staging(trial.folder)
+            result = Outcome(Job(trial.job.task, trial.job.name, trial.folder), Status.INTERNAL, f"{result}")
+        ended(trial, result)
 
-def _outcome(future: Future, job: Job) -> Outcome:
-    try:
-        return future.result()
-    except KeyboardInterrupt:
-        raise
-    except BaseException as exc:  # the worker died (killed, out of memory): this task failed, the others go on
-        return Outcome(job, Status.INTERNAL, f"its worker process ended: {type(exc).__name__}: {exc}")
-
-
-def _stop(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and stop the workers (SIGTERM: each removes its staging folder), then wait."""
-    processes = list(getattr(pool, "_processes", {}).values())  # the executor keeps no public list of them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
-        if process.is_alive():
-            process.terminate()
-    for process in processes:
-        process.join(timeout=30)
-        if process.is_alive():
-            process.kill()
-            process.join()
+    run_pool(work, workers, build_trial, told, initializer=_worker_start)
 
 
 def remove_staging(folder: Path) -> None:

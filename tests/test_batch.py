@@ -200,6 +200,46 @@ def test_ctrl_c_stops_the_workers_and_leaves_no_partial_folder(tmp_path, portfol
         assert all(hashes(plans / name).get(f) == entry["sha256"] for f, entry in listed.items())
 
 
+@pytest.mark.slow
+def test_a_local_worker_killed_mid_build_fails_only_its_task(tmp_path):
+    import multiprocessing
+    import threading
+
+    from tcmpc.batch import Options, plan_jobs, run
+
+    tasks = tmp_path / "tasks"
+    tasks.mkdir()
+    jobs = plan_jobs([variant(tasks, f"c{k}", seed=k) for k in range(3)], tmp_path / "plans")
+    outcomes: list = []
+    thread = threading.Thread(target=lambda: outcomes.extend(run(jobs, Options(formats=("csv",)), 2)))
+    thread.start()
+    deadline = time.monotonic() + 120
+    while not any((tmp_path / "plans").glob(".*.tmp-*")) and time.monotonic() < deadline:
+        time.sleep(0.05)  # a worker is writing a folder
+    workers = multiprocessing.active_children()
+    assert workers
+    workers[0].kill()
+    thread.join(timeout=600)
+    assert not thread.is_alive()
+    failed = [o for o in outcomes if o.status is not Status.OK]
+    assert len(failed) == 1, [o.message for o in outcomes]
+    assert "killed (SIGKILL)" in failed[0].message
+    for o in outcomes:  # a finished task has its whole folder, the killed one none, and nothing half-written is left
+        assert (o.job.folder / "plan.json").is_file() == (o.status is Status.OK)
+    assert not list((tmp_path / "plans").glob(".*.tmp-*"))
+
+
+def test_a_pool_tells_a_dead_workers_item_and_runs_the_rest_on_a_new_worker():
+    from poolitems import exit_on_negative
+
+    from tcmpc.pool import WorkerDied, run_pool
+
+    told: dict[int, object] = {}
+    run_pool([1, -9, 2, 3], 2, exit_on_negative, lambda k, result: told.__setitem__(k, result))
+    assert told[0] == 1 and told[2] == 2 and told[3] == 3
+    assert told[1] == WorkerDied(-9) and "SIGKILL" in str(told[1])
+
+
 # --- the cache -----------------------------------------------------------------------------------------------------
 
 

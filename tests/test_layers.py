@@ -46,6 +46,7 @@ LAYER_OF = {
     "tcmpc.simulate": "simulate",
     "tcmpc.build": "build",
     "tcmpc.batch": "build",
+    "tcmpc.pool": "build",
     "tcmpc.cache": "build",
     "tcmpc.cluster": "build",
     "tcmpc.portfolio": "build",
