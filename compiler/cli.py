@@ -686,6 +686,10 @@ def verify(folder: str) -> None:
         f"certificate passed: {len(certificate.checks)} checks, task error {certificate.task_error_max.value:.2e} m, "
         f"clearance margin {certificate.clearance_min.value * 1000:.1f} mm, duration {certificate.duration:.3f} s"
     )
+    from tcmpc.summary import clearance_lines
+
+    for line in clearance_lines(certificate):
+        click.echo(line)
 
 
 # --- plan ----------------------------------------------------------------------------------------------------------

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from typing import TYPE_CHECKING
 
-from tcmpc.timelaw.law import TimedTask
-from tcmpc.timelaw.stops import Stop
-from tcmpc.verify import Certificate
-from tcmpc.verify.certificate import Extreme
+from tcmpc.verify.certificate import Certificate, Extreme
+
+if TYPE_CHECKING:  # `tcmpc verify` prints the clearances without loading the time law
+    from tcmpc.timelaw.law import TimedTask
+    from tcmpc.timelaw.stops import Stop
 
 #: Stops listed one by one up to this many per kind; beyond, counted by reason.
 LISTED_STOPS = 3
@@ -48,6 +50,18 @@ def _largest(ratios: dict[str, Extreme]) -> str:
     return f"{worst.value:.2f} ({name}, t = {worst.time:.3f} s)"
 
 
+def clearance_lines(certificate: Certificate, clearance: float | None = None) -> list[str]:
+    """The margin to each obstacle above the clearance required (`clearance` [m], when known), where it is least."""
+    if not certificate.clearance_by_obstacle:
+        return []
+    required = "required" if clearance is None else f"{clearance * 1000:g} mm required"
+    lines = [f"  clearance margin above the {required}, per obstacle:"]
+    width = max(len(name) for name in certificate.clearance_by_obstacle)
+    for name, margin in certificate.clearance_by_obstacle.items():
+        lines.append(f"    {name:<{width}}  {margin.value * 1000:7.1f} mm  ({_at(margin)})")
+    return lines
+
+
 def summary_lines(timed: TimedTask, certificate: Certificate, clearance: float) -> list[str]:
     """The build's quality block: stops asked for and added, the margin to each obstacle above `clearance` [m],
     the largest torque, velocity and torque-rate ratios to their limits and the tool's largest tilt."""
@@ -59,11 +73,7 @@ def summary_lines(timed: TimedTask, certificate: Certificate, clearance: float) 
         f"  stops added: {_stops_text(added)}",
         f"  rests inside the exported trajectory (the certificate's count): {len(certificate.rests)}",
     ]
-    if certificate.clearance_by_obstacle:
-        lines.append(f"  clearance margin above the {clearance * 1000:g} mm required, per obstacle:")
-        width = max(len(name) for name in certificate.clearance_by_obstacle)
-        for name, margin in certificate.clearance_by_obstacle.items():
-            lines.append(f"    {name:<{width}}  {margin.value * 1000:7.1f} mm  ({_at(margin)})")
+    lines += clearance_lines(certificate, clearance)
     rate = certificate.torque_rate_ratio_max
     lines.append(
         f"  largest ratio to the limit: torque {_largest(certificate.torque_ratio_max)}, velocity "

@@ -66,7 +66,12 @@ def test_build_writes_every_file_and_a_passing_certificate(fixture, request):
 @pytest.mark.slow
 def test_verify_passes_then_fails_on_an_edited_torque(built_smooth, tmp_path):
     _, folder = built_smooth
-    assert run("verify", folder).exit_code == 0
+    passed = run("verify", folder)
+    assert passed.exit_code == 0
+    margins = json.loads((folder / "plan.json").read_text())["certificate"]["clearance_by_obstacle"]
+    for name, margin in margins.items():  # the margin to each obstacle, not only the least of them
+        rows = [line.split() for line in passed.output.splitlines()]
+        assert [name, f"{margin['value'] * 1000:.1f}", "mm"] in [row[:3] for row in rows]
     copy = tmp_path / "plan"
     shutil.copytree(folder, copy)
     lines = (copy / "trajectory.csv").read_text().splitlines()
