@@ -5,7 +5,9 @@ median number of collision queries (`CollisionWorld` calls that run coal: yes/no
 integration steps (Newton projections onto a leaf), the stops the plans add (rests the task does not ask for,
 `tcmpc.plan.stops`: median and max over the seeds, waits for moving obstacles counted apart), how many plans run
 backwards along the path somewhere (s decreases), and the naive baseline's outcome for comparison (it is
-deterministic: one run). `--per-run` prints every run, with the reasons of its added stops.
+deterministic: one run), and where the planning time goes: per integration step, the time in the kinematics
+(Pinocchio), in the projections' own work and in the collision queries, and the rest (the planner's Python).
+`--per-run` prints every run, with the reasons of its added stops and its phases.
 
     python benchmarks/bench_planner.py [--seeds 20] [--methods kinematic dynamic] [--time-limit S] [--json out.json]
 
@@ -58,15 +60,87 @@ class Counter:
         return calls
 
 
-def install_counters() -> tuple[Counter, Counter]:
-    """Collision queries (every CollisionWorld method that asks coal) and integration steps (leaf projections)."""
-    from tcmpc.model import collision
-    from tcmpc.plan import motion, second_order
+class Phases:
+    """Wall-clock time spent in groups of functions (phases) while installed, each call's own time only: a phase
+    entered inside another one (the kinematics of a projection) is counted for itself and not for the outer one.
+
+    perf_counter costs ~0.3 us a call, process_time several us, too much per planning step: the phases are
+    wall-clock times, to be read as fractions of the run's wall-clock time (which its CPU time is reported beside).
+    """
+
+    def __init__(self, groups: dict[str, list[tuple[object, str]]]) -> None:
+        self.totals = dict.fromkeys(groups, 0.0)
+        self.saved = []
+        self._inner = [0.0]  # per open call: the time of the phases entered inside it
+        for phase, targets in groups.items():
+            wrapped: dict[int, object] = {}  # one wrapper per function, so that aliases in other modules share it
+            for owner, name in targets:
+                if not hasattr(owner, name):
+                    continue
+                original = owner.__dict__[name] if isinstance(owner, type) else getattr(owner, name)
+                if id(original) not in wrapped:
+                    wrapped[id(original)] = self._timed(phase, original)
+                self.saved.append((owner, name, original))
+                setattr(owner, name, wrapped[id(original)])
+
+    def _timed(self, phase: str, function):
+        if isinstance(function, staticmethod):
+            return staticmethod(self._timed(phase, function.__func__))
+        totals, inner, clock = self.totals, self._inner, time.perf_counter
+
+        def timed(*args, **kwargs):
+            inner.append(0.0)
+            started = clock()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                elapsed = clock() - started
+                nested = inner.pop()
+                totals[phase] += elapsed - nested
+                inner[-1] += elapsed
+
+        return timed
+
+    def take(self) -> dict[str, float]:
+        totals = dict(self.totals)
+        for phase in self.totals:
+            self.totals[phase] = 0.0
+        return totals
+
+
+def install_counters() -> tuple[Counter, Counter, Phases]:
+    """Collision queries (every CollisionWorld method that asks coal), integration steps (leaf projections) and the
+    time per phase: kinematics (every Pinocchio evaluation of `Kinematics`: tip, Jacobian, pseudoinverse, drift,
+    torques), projection (the Newton corrections' own work, their kinematics apart) and collision (the queries)."""
+    from tcmpc.model import collision, kinematics
+    from tcmpc.plan import motion, relax, second_order, shortcut
 
     world = collision.CollisionWorld
+    kin = kinematics.Kinematics
     queries = Counter([(world, name) for name in ("first_collision", "free_distances")])
     steps = Counter([(motion, "project"), (second_order, "project")])
-    return queries, steps
+    projections = [(module, "project") for module in (motion, second_order, shortcut, relax)]
+    phases = Phases(
+        {
+            "kinematics": [
+                (kin, name)
+                for name in ("tip_jacobian", "tip_position", "pseudoinverse", "drift", "torques", "holding_torques")
+            ],
+            "projection": projections,
+            "collision": [(world, "first_collision"), (world, "free_distances")],
+        }
+    )
+    return queries, steps, phases
+
+
+def phase_line(phases: dict[str, float], wall: float, steps: int) -> str:
+    """Each phase's share of the planning time and its time per integration step [us]."""
+    per_step = ", ".join(
+        f"{name} {1e6 * seconds / max(steps, 1):.0f} us ({100 * seconds / max(wall, 1e-12):.0f} %)"
+        for name, seconds in phases.items()
+    )
+    rest = wall - sum(phases.values())
+    return f"per step: {per_step}, other {1e6 * rest / max(steps, 1):.0f} us ({100 * rest / max(wall, 1e-12):.0f} %)"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path)
     parser.add_argument("--per-run", action="store_true", help="print every run")
     args = parser.parse_args(argv)
-    queries, steps = install_counters()
+    queries, steps, phases = install_counters()
     report = {}
     for name in args.examples:
         task, diagnostics = lint_file(str(EXAMPLES / f"{name}.yaml"))
@@ -90,8 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         report[name] = {"naive": naive.ok, "naive_message": naive.failed.message if naive.failed else ""}
         for method in args.methods:
             times, cpu, vertices, failures, n_queries, n_steps = [], [], [], [], [], []
-            added, waits, backwards = [], [], []
-            queries.take(), steps.take()
+            added, waits, backwards, phase_times = [], [], [], []
+            queries.take(), steps.take(), phases.take()
             for seed in range(args.first_seed, args.first_seed + args.seeds):
                 started = time.process_time()
                 planned = plan(cell, plan_options(cell, seed, method=method, time_limit=args.time_limit))
@@ -100,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
                 vertices.append(planned.vertices)
                 n_queries.append(queries.take())
                 n_steps.append(steps.take())
+                phase_times.append(phases.take())
                 if planned.ok:
                     added.append(sum(stop.kind is not StopKind.WAIT for stop in planned.stops))
                     waits.append(sum(stop.kind is StopKind.WAIT for stop in planned.stops))
@@ -108,10 +183,11 @@ def main(argv: list[str] | None = None) -> int:
                     stops = "; ".join(stop.describe() for stop in planned.stops) if planned.ok else ""
                     print(
                         f"    {method} seed {seed}: {'ok' if planned.ok else 'failed'}, {times[-1]:.2f} s, "
-                        f"{n_queries[-1]} collision queries, {n_steps[-1]} steps"
+                        f"(CPU {cpu[-1]:.2f} s), {n_queries[-1]} collision queries, {n_steps[-1]} steps"
                         + (f", {len(planned.stops)} added stop(s): {stops}" if planned.ok and stops else "")
                         + (", runs backwards" if planned.ok and backwards[-1] else "")
                     )
+                    print("        " + phase_line(phase_times[-1], times[-1], n_steps[-1]))
                 if not planned.ok:
                     failures.append((seed, planned.failed.message))
             ok = args.seeds - len(failures)
@@ -128,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"{statistics.median(waits):g}, max {max(waits)}; plans that run backwards: "
                     f"{sum(backwards)} of {len(backwards)}"
                 )
+            total = {name: sum(p[name] for p in phase_times) for name in phase_times[0]}
+            print("            " + phase_line(total, sum(times), sum(n_steps)))
             for seed, message in failures:
                 print(f"    seed {seed}: {message}")
             report[name][method] = {
@@ -140,6 +218,7 @@ def main(argv: list[str] | None = None) -> int:
                 "cpu_s": cpu,
                 "collision_queries": n_queries,
                 "steps": n_steps,
+                "phases_s": phase_times,
                 "added_stops": added,
                 "waits": waits,
                 "runs_backwards": backwards,
