@@ -3,6 +3,8 @@ a sampled path turns between its steps."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -35,6 +37,12 @@ def turn_cosines(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     norms = np.linalg.norm(steps, axis=1)
     cos = np.einsum("ij,ij->i", steps[:-1], steps[1:]) / np.maximum(norms[:-1] * norms[1:], 1e-300)
     return cos, norms
+
+
+def norm(v: np.ndarray) -> float:
+    """|v| of a 1-D float vector, as numpy.linalg.norm computes it (the square root of v.v, the same bits) without
+    its per-call checks, which cost several times the arithmetic at the planner's sizes (3 and nq)."""
+    return math.sqrt(float(v.dot(v)))
 
 
 def unit(v: npt.ArrayLike) -> np.ndarray:

@@ -74,6 +74,9 @@ class Kinematics:
         self.nq = robot.nq
         weights = robot.joint_weights
         self._scale = None if weights is None else 1.0 / np.sqrt(np.asarray(weights, dtype=float))
+        # Without frozen joints the active joints are the full model's, in its order: no copy into a full vector.
+        self._whole = robot.full_model.nq == robot.nq and bool(np.array_equal(robot.active_index, np.arange(robot.nq)))
+        self._zero = np.zeros(self.nq)
 
     def tip_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tip position [m] and its world-aligned linear Jacobian, shape (3, nq)."""
@@ -141,7 +144,7 @@ class Kinematics:
 
     def drift(self, q: np.ndarray, q_prime: np.ndarray) -> np.ndarray:
         """J'(q) q' (the tip acceleration at q'' = 0 along the path) [1/m]."""
-        pin.forwardKinematics(self.model, self.data, q, q_prime, np.zeros(self.nq))
+        pin.forwardKinematics(self.model, self.data, q, q_prime, self._zero)
         drift: np.ndarray = pin.getFrameClassicalAcceleration(self.model, self.data, self.tip, _LWA).linear.copy()
         return drift
 
@@ -149,8 +152,10 @@ class Kinematics:
         """tau = B(q) qdd + n(q, qd) + J^T(q) (f_d - f_mu) for every joint of the full model [Nm]; q, qd, qdd active,
         f_mu the friction (coefficient mu) of the pressed surface on the sliding tip (`Robot.contact_torques`)."""
         robot = self.robot
+        if self._whole:
+            return robot.contact_torques(self.full_data, q, qd, qdd, force, mu)
         return robot.contact_torques(self.full_data, robot.q_full(q), robot.v_full(qd), robot.v_full(qdd), force, mu)
 
     def holding_torques(self, q: np.ndarray, force: np.ndarray) -> np.ndarray:
         """g(q) + J^T(q) f_d: the torque to stand still at q pressing f_d [Nm], every joint of the full model."""
-        return self.torques(q, np.zeros(self.nq), np.zeros(self.nq), force)
+        return self.torques(q, self._zero, self._zero, force)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -11,6 +12,11 @@ from tcmpc.model.robot import Robot
 
 from .budget import CHECK_EVERY, NEVER, Deadline
 from .problem import Problem
+
+#: any() and all() of a boolean array as the ufunc reductions that ndarray.any and .all run, without their Python
+#: wrapper (a third of their cost on the planner's small arrays, checked several times per step).
+any_true = np.logical_or.reduce
+all_true = np.logical_and.reduce
 
 
 @dataclass(frozen=True)
@@ -28,10 +34,10 @@ class Rejection:
         return (self.cause, self.subject, self.segment)
 
 
-@dataclass(frozen=True)
-class _Anchor:
+class _Anchor(NamedTuple):
     """The end of the last motion checked: q [rad], t [s], segment, and each active pair's spare distance there
-    (how much further than required it is at least) [m]."""
+    (how much further than required it is at least) [m]. A NamedTuple: one is made per checked motion, and a
+    frozen dataclass costs 3x more to make."""
 
     q: np.ndarray
     t: float
@@ -69,9 +75,9 @@ class SampleChecker:
         self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
     def joint_limit(self, q: np.ndarray, segment: int, s: float) -> Rejection | None:
-        below, above = q < self.lower, q > self.upper
-        if below.any() or above.any():
-            k = int(np.argmax(below | above))
+        outside = (q < self.lower) | (q > self.upper)
+        if any_true(outside):
+            k = int(np.argmax(outside))
             return Rejection("joint limit", self.names[k], segment, s)
         return None
 
@@ -93,7 +99,8 @@ class SampleChecker:
             anchor is not None
             and anchor.segment == segment
             and (anchor.t == t_from or not self.moving)
-            and np.array_equal(anchor.q, q_from)
+            # Equal bytes are equal values, and 20x cheaper to compare than array_equal, which decides otherwise.
+            and (anchor.q.tobytes() == q_from.tobytes() or np.array_equal(anchor.q, q_from))
         ):
             spare = anchor.spare
         else:
@@ -106,7 +113,7 @@ class SampleChecker:
         a, queries = 0.0, 0
         while True:
             left = spare - rate * (1.0 - a)
-            if (left >= slack).all():
+            if all_true(left >= slack):
                 self._anchor = _Anchor(q_to.copy(), t_to, segment, left)
                 return None
             moving = rate > 0.0
@@ -115,7 +122,7 @@ class SampleChecker:
             if queries % CHECK_EVERY == 0:
                 self.deadline.check()
             free = world.free_distances(q_from + a * (q_to - q_from), segment, t_from + a * (t_to - t_from), self.data)
-            if (free < slack).any():
+            if any_true(free < slack):
                 self._anchor = None
                 return Rejection("collision", profile.labels[int(np.argmin(free))], segment, s)
             if a >= 1.0:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tcmpc.model.forces import smoothstep
+from tcmpc.model.geometry import norm as vector_norm
 from tcmpc.model.kinematics import Kinematics
 
 from .budget import CHECK_EVERY
@@ -80,7 +81,7 @@ def project(kin: Kinematics, q_pred: np.ndarray, target: np.ndarray) -> Kinemati
     state = evaluate(kin, q_pred)
     for _ in range(4):
         e = target - state.tip
-        error = float(np.linalg.norm(e))
+        error = vector_norm(e)
         q = state.q + state.J_pinv @ e
         if error <= _RECHECK:
             # Keep J from the predicted point: the step is tiny and the next step re-evaluates anyway.
@@ -88,7 +89,7 @@ def project(kin: Kinematics, q_pred: np.ndarray, target: np.ndarray) -> Kinemati
         # Most corrections land within _RECHECK: the tip alone (no Jacobian) tells, and a last correction with the
         # Jacobian of the predicted point then leaves an error of order |J(q) - J(q_pred)| |e| / sigma (~1e-12 m).
         e = target - kin.tip_position(q)
-        if float(np.linalg.norm(e)) <= _RECHECK:
+        if vector_norm(e) <= _RECHECK:
             return KinematicState(q + state.J_pinv @ e, target.copy(), state.J, state.J_pinv, state.sigma_min)
         state = evaluate(kin, q)
     return state
@@ -170,8 +171,8 @@ def first_order_edge(
         e = problem.y[g] - state.tip
         range_term = state.J_pinv @ (direction * problem.dy[g] + options.kt * e)
         null_term = w - state.J_pinv @ (state.J @ w)
-        cap = ratio * float(np.linalg.norm(range_term))
-        norm = float(np.linalg.norm(null_term))
+        cap = ratio * vector_norm(range_term)
+        norm = vector_norm(null_term)
         if norm > cap:
             null_term *= cap / norm
         ds = abs(problem.grid[g_next] - problem.grid[g])
@@ -228,7 +229,7 @@ def self_motion_edge(
     for _ in range(steps):
         checker.deadline.check()
         null_term = w - state.J_pinv @ (state.J @ w)
-        norm = float(np.linalg.norm(null_term))
+        norm = vector_norm(null_term)
         if norm < 1e-9:
             return Rejection("singularity", "", segment, s)
         new = project(kin, state.q + null_term * (length / steps / norm), target)

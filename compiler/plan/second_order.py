@@ -16,13 +16,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from tcmpc.model.geometry import norm as vector_norm
 from tcmpc.model.kinematics import Kinematics
 
 from .budget import CHECK_EVERY
-from .checks import Rejection, SampleChecker
+from .checks import Rejection, SampleChecker, any_true
 from .edges import Edge, MotionKind, SecondOrderEdge
 from .motion import KinematicState, evaluate, project
 from .problem import Problem
@@ -59,17 +61,24 @@ class _Samples:
         )
 
     def add(self, s, q, t, sdot, sddot, qd, qdd, tau, q_prime) -> None:
-        for store, value in zip(
-            (self.s, self.q, self.t, self.sdot, self.sddot, self.qd, self.qdd, self.tau, self.q_prime),
-            (s, q, t, sdot, sddot, qd, qdd, tau, q_prime),
-        ):
-            store.append(value)
+        """Append one sample (the arrays are kept, not copied: every step makes new ones)."""
+        self.s.append(s)
+        self.q.append(q)
+        self.t.append(t)
+        self.sdot.append(sdot)
+        self.sddot.append(sddot)
+        self.qd.append(qd)
+        self.qdd.append(qdd)
+        self.tau.append(tau)
+        self.q_prime.append(q_prime)
 
 
-@dataclass(frozen=True)
-class _PathPoint:
+class _PathPoint(NamedTuple):
     """The task at one s: y_d [m], y_d' [-], y_d'' [1/m] (shape (3,)), f_d [N], the segment and its limits
-    (velocity of the active joints [rad/s], torque of every joint [Nm])."""
+    (velocity of the active joints [rad/s], torque of every joint [Nm]).
+
+    A NamedTuple, as `_Moved`: one of each is made per integration step, and a frozen dataclass costs 3x more to
+    make."""
 
     y: np.ndarray
     dy: np.ndarray
@@ -162,21 +171,19 @@ def _state_at(
     drift = kin.drift(q, q_prime)
     range_term = state.J_pinv @ (point.ddy - drift + options.kp * e + options.kd * e_prime)
     null_term = a - state.J_pinv @ (state.J @ a)
-    cap = options.null_space_ratio * float(np.linalg.norm(range_term))
-    norm = float(np.linalg.norm(null_term))
+    cap = options.null_space_ratio * vector_norm(range_term)
+    norm = vector_norm(null_term)
     if norm > cap:
         null_term *= cap / norm if norm > 0 else 0.0
     q_second = range_term + null_term
     qd = q_prime * sdot
     qdd = q_second * sdot * sdot + q_prime * sddot
-    over = np.abs(qd) > point.velocity
-    if over.any():
+    if any_true(np.abs(qd) > point.velocity):
         k = int(np.argmax(np.abs(qd) / point.velocity))
         return Rejection("velocity", problem.robot.active_joints[k], point.segment, s)
-    mu = problem.forces.friction[point.segment] if point.force.any() else 0.0
+    mu = problem.forces.friction[point.segment] if any_true(point.force) else 0.0
     tau = kin.torques(q, qd, qdd, point.force, mu)
-    over = np.abs(tau) > point.torque
-    if over.any():
+    if any_true(np.abs(tau) > point.torque):
         return _torque_rejection(problem, kin, q, tau, point, s)
     return q_second, qd, qdd, tau
 
@@ -199,8 +206,7 @@ def _torque_rejection(
     )
 
 
-@dataclass(frozen=True)
-class _Moved:
+class _Moved(NamedTuple):
     """The state after one integration step: on the leaf of the next s, with its time step [s] and task point."""
 
     state: KinematicState
@@ -277,7 +283,7 @@ def second_order_edge(
         if isinstance(sample, Rejection):
             return sample
         q_second, qd, qdd, tau = sample
-        out.add(s, state.q.copy(), t, sdot, sddot, qd, qdd, tau, q_prime.copy())
+        out.add(s, state.q, t, sdot, sddot, qd, qdd, tau, q_prime)
         if step == len(visits):
             break
         moved = _step(problem, kin, checker, state, q_prime, q_second, s, sdot, sddot, visits[step])
