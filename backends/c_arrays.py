@@ -27,9 +27,20 @@ def _literal(value: float, c_type: str) -> str:
     else:
         text = repr(float(value))
         suffix = ""
-    if not re.search(r"[.eEn]", text):  # "0" or "3" must become "0.0": "0f" is not C
-        text += ".0"
-    return text + suffix
+    return _with_point(text) + suffix
+
+
+def _with_point(text: str) -> str:
+    """"0" or "3" must become "0.0": "0f" is not C (repr and the g format write "e", "inf" and "nan" in lower case)."""
+    return text if "." in text or "e" in text or "n" in text else text + ".0"
+
+
+def _row_literals(row: np.ndarray, c_type: str) -> str:
+    """One row's literals, as `_literal` writes each: the row is rounded to float32 once and its values formatted as
+    Python floats (which is what numpy's float32 formats as), several times faster than value by value."""
+    if c_type == "float":
+        return ", ".join(_with_point(f"{v:.9g}") + "f" for v in row.astype(np.float32).tolist())
+    return ", ".join(_with_point(repr(v)) for v in row.astype(float).tolist())
 
 
 def _identifier(name: str) -> str:
@@ -80,7 +91,7 @@ def write_c(trajectory: Trajectory, folder: Path, *, c_type: str = "float", plan
         f"const {typedef} tcmpc_plan[TCMPC_N_SAMPLES][TCMPC_N_COLUMNS] = {{",
     ]
     for k, row in enumerate(values):
-        source.append("    {" + ", ".join(_literal(v, c_type) for v in row) + "}" + ("," if k < n - 1 else ""))
+        source.append("    {" + _row_literals(row, c_type) + "}" + ("," if k < n - 1 else ""))
     source += ["};", ""]
     (folder / HEADER).write_text("\n".join(header), encoding="ascii")
     (folder / SOURCE).write_text("\n".join(source), encoding="ascii")

@@ -24,7 +24,7 @@ def write_csv(trajectory: Trajectory, folder: Path) -> list[str]:
     values = matrix(trajectory)
     if not np.all(np.isfinite(values)):
         raise ValueError("the trajectory holds a non-finite value; refusing to export it")
-    lines = [header] + [",".join(repr(float(v)) for v in row) for row in values]
+    lines = [header] + [",".join(map(repr, row)) for row in np.asarray(values, dtype=float).tolist()]
     (folder / FILE).write_text("\n".join(lines) + "\n", encoding="ascii")
     return [FILE]
 
