@@ -31,7 +31,7 @@ def _literal(value: float, c_type: str) -> str:
 
 
 def _with_point(text: str) -> str:
-    """"0" or "3" must become "0.0": "0f" is not C (repr and the g format write "e", "inf" and "nan" in lower case)."""
+    """A whole number ("0", "3") gets ".0": "0f" is not C (repr and the g format write e, inf and nan in lower case)."""
     return text if "." in text or "e" in text or "n" in text else text + ".0"
 
 
