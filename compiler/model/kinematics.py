@@ -74,9 +74,16 @@ class Kinematics:
         self.nq = robot.nq
         weights = robot.joint_weights
         self._scale = None if weights is None else 1.0 / np.sqrt(np.asarray(weights, dtype=float))
-        # Without frozen joints the active joints are the full model's, in its order: no copy into a full vector.
-        self._whole = robot.full_model.nq == robot.nq and bool(np.array_equal(robot.active_index, np.arange(robot.nq)))
         self._zero = np.zeros(self.nq)
+        # Full-model q, v and a for the torques, frozen joints at their value and at rest: the active joints are
+        # written into them in place (a slice when they are consecutive), cheaper than new vectors per call.
+        index = robot.active_index
+        first = int(index[0]) if len(index) else 0
+        consecutive = bool(np.array_equal(index, np.arange(first, first + len(index))))
+        self._active: slice | np.ndarray = slice(first, first + len(index)) if consecutive else index
+        self._q_full = robot.q_full(np.zeros(self.nq))
+        self._v_full = robot.v_full(np.zeros(self.nq))
+        self._a_full = robot.v_full(np.zeros(self.nq))
 
     def tip_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tip position [m] and its world-aligned linear Jacobian, shape (3, nq)."""
@@ -151,10 +158,9 @@ class Kinematics:
     def torques(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, force: np.ndarray, mu: float = 0.0) -> np.ndarray:
         """tau = B(q) qdd + n(q, qd) + J^T(q) (f_d - f_mu) for every joint of the full model [Nm]; q, qd, qdd active,
         f_mu the friction (coefficient mu) of the pressed surface on the sliding tip (`Robot.contact_torques`)."""
-        robot = self.robot
-        if self._whole:
-            return robot.contact_torques(self.full_data, q, qd, qdd, force, mu)
-        return robot.contact_torques(self.full_data, robot.q_full(q), robot.v_full(qd), robot.v_full(qdd), force, mu)
+        active = self._active
+        self._q_full[active], self._v_full[active], self._a_full[active] = q, qd, qdd
+        return self.robot.contact_torques(self.full_data, self._q_full, self._v_full, self._a_full, force, mu)
 
     def holding_torques(self, q: np.ndarray, force: np.ndarray) -> np.ndarray:
         """g(q) + J^T(q) f_d: the torque to stand still at q pressing f_d [Nm], every joint of the full model."""
