@@ -302,7 +302,6 @@ def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
     A folder stands for its task files: the .yaml and .yml files in it (not in its subfolders) with a top-level
     `tcmpc:` key.
     """
-    from tcmpc.batch import collect_tasks
     from tcmpc.lint import report
     from tcmpc.lint.driver import lint_context, lint_file
     from tcmpc.lint.explain import explanation, render
@@ -312,6 +311,8 @@ def lint(tasks: tuple[str, ...], fmt: str | None, explain: bool) -> None:
     everything = []
     explained: dict[str, dict | None] = {}
     if any(Path(t).is_dir() for t in tasks):
+        from tcmpc.batch import collect_tasks  # and multiprocessing with it: only for a folder
+
         tasks = tuple(str(p) for p in collect_tasks(tasks))
     for path in tasks:
         task, diagnostics = lint_file(path)

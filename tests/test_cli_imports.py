@@ -10,8 +10,12 @@ import sys
 from conftest import EXAMPLES
 
 #: Modules `tcmpc lint` must not import: plotting, the optimal-control and time-law solvers, the FMU tools, the
-#: simulator, the certificate's geometry library and the spline interpolation of scipy.
-NOT_FOR_LINT = ("matplotlib", "casadi", "fmpy", "toppra", "ruckig", "mujoco", "fcl", "trimesh", "scipy.interpolate")
+#: simulator, the certificate's geometry library, the spline interpolation of scipy, and the later stages of tcmpc
+#: itself (planner, time law, certificate, exports; the batch builds' process pools, for files named one by one).
+NOT_FOR_LINT = (
+    *("matplotlib", "casadi", "fmpy", "toppra", "ruckig", "mujoco", "fcl", "trimesh", "scipy.interpolate"),
+    *("tcmpc.plan", "tcmpc.timelaw", "tcmpc.verify", "tcmpc.backends", "tcmpc.batch", "multiprocessing"),
+)
 
 _PROBE = """
 import json, sys
