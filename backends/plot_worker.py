@@ -77,8 +77,7 @@ def start_plots(trajectory: Trajectory, cell: Workcell, beside: Path) -> PlotJob
         or threading.active_count() > 1
     ):
         return None
-    # A staging name (`.NAME.tmp-...`): what a killed build leaves behind, a batch's clean-up removes.
-    folder = beside.parent / f".{beside.name}.tmp-plots-{os.getpid()}"
+    folder = beside.parent / f".{beside.name}.plots-{os.getpid()}"
     try:
         shutil.rmtree(folder, ignore_errors=True)
         folder.mkdir(parents=True)
