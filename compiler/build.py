@@ -17,7 +17,6 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from tcmpc.compliance import compliant_references
 from tcmpc.errors import OptionOutOfRange, TargetRefused, TcmpcError, UsageError
@@ -40,9 +39,6 @@ from tcmpc.timelaw.speed import held_targets
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
 from tcmpc.verify.folder import verify_folder
-
-if TYPE_CHECKING:
-    from tcmpc.backends.plot_worker import PlotJob
 
 __all__ = ["build", "export", "verify_folder"]
 
@@ -100,10 +96,8 @@ def export(
     formats: tuple[str, ...],
     task_text: bytes,
     planning_time: float | None,
-    plots: PlotJob | None = None,
 ) -> list[str]:
-    """Write every requested file and plan.json into an existing empty folder; `plots` is the child drawing the
-    plots, when one was started (`backends.plot_worker`)."""
+    """Write every requested file and plan.json into an existing empty folder."""
     from tcmpc.backends.c_arrays import write_c
     from tcmpc.backends.csv_ import write_csv
     from tcmpc.backends.fmu import write_fmu
@@ -125,7 +119,7 @@ def export(
     if "fmu" in formats:
         written += write_fmu(tr, folder, name=cell.task.title)
     if "plots" in formats:
-        written += plots.collect(tr, folder, cell) if plots is not None else write_plots(tr, folder, cell)
+        written += write_plots(tr, folder, cell)
     if "ros2" in formats:
         written += write_ros2(tr, folder)
     if "replay" in formats:
@@ -348,7 +342,6 @@ def _write_folder(
     formats: tuple[str, ...],
     task_path: str | Path,
     planning_time: float | None,
-    plots: PlotJob | None,
 ) -> list[str]:
     """Export into a staging folder beside `out`, then move it into place; on any failure nothing is changed."""
     staging = out.parent / f".{out.name}.tmp-{os.getpid()}"
@@ -361,7 +354,7 @@ def _write_folder(
         raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
     try:
         task_text = Path(task_path).read_bytes()
-        written = export(cell, plan, timed, trajectory, certificate, staging, formats, task_text, planning_time, plots)
+        written = export(cell, plan, timed, trajectory, certificate, staging, formats, task_text, planning_time)
         replace_folder(staging, out)
     except OSError as exc:
         with _signals_deferred():
@@ -443,39 +436,6 @@ def build(
         raise NoPlanFound(f"no feasible timing of the planned path: {exc}") from None
     trajectory = compliant_references(cell, join(timed, cell.robot))
     log(f"time law: {timed.duration:.3f} s (time-optimal {timed.time_optimal_duration:.3f} s)")
-    plots = _plots_started(trajectory, cell, out, formats)
-    try:
-        return _certified_and_written(
-            cell, plan, timed, trajectory, out, formats, task_path, planning_time, record_times, log, plots
-        )
-    finally:
-        if plots is not None:
-            plots.cancel()
-
-
-def _plots_started(trajectory: Trajectory, cell: Workcell, out: Path, formats: tuple[str, ...]) -> PlotJob | None:
-    """The plots, drawn by a child while the trajectory is certified and the other files written (or None)."""
-    if "plots" not in formats:
-        return None
-    from tcmpc.backends.plot_worker import start_plots
-
-    return start_plots(trajectory, cell, out)
-
-
-def _certified_and_written(
-    cell: Workcell,
-    plan: TaskPlan,
-    timed: TimedTask,
-    trajectory: Trajectory,
-    out: Path,
-    formats: tuple[str, ...],
-    task_path: str | Path,
-    planning_time: float,
-    record_times: bool,
-    log: Log,
-    plots: PlotJob | None,
-) -> BuildResult:
-    """Certify the trajectory, log the build's figures and write the plan folder."""
     try:
         certificate = certify(cell, trajectory)
     except CertificateUnsupported as exc:
@@ -496,15 +456,6 @@ def _certified_and_written(
     if certificate.people:
         log("people: " + "; ".join(_person_summary(name, f) for name, f in certificate.people.items()))
     written = _write_folder(
-        cell,
-        plan,
-        timed,
-        trajectory,
-        certificate,
-        out,
-        formats,
-        task_path,
-        planning_time if record_times else None,
-        plots,
+        cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )
     return BuildResult(out, cell, plan, timed, trajectory, certificate, tuple(written), planning_time)
