@@ -13,6 +13,14 @@ it is zero, or constant at rest, at both ends), and tau is recomputed from the c
 J^T (f_d - f_mu), f_mu the surface's regularised Coulomb friction on the tip, against its sliding
 (`forces.friction_force`): the arm pushes the tip along against it.
 
+Where the path arrives at a pressed surface at zero force (or leaves it), a reference on the surface is touched at
+the slightest tracking error along its normal: before the plan's force makes the contact (CONTACT_FORCE), the arm
+would bump into it. So the references stand REFERENCE_STANDOFF off the surface there (`standoffs`): faded in over
+STANDOFF_TIME before the path arrives, held while it touches the surface at zero force, and closed by a
+smoothstep as the depth p reaches CONTACT_FORCE / k_s (the reference touches the surface as the force makes the
+contact, and follows p deeper); the same backwards where the force is released and the path leaves. A touch that
+holds the path's first or last sample (a plan that starts or ends on the surface, at rest) has no stand-off.
+
 The plan and the time law stay on the task's path: the offset is an export-time correction of the references,
 small against every margin the time law keeps; the certificate checks the exported references against the offset
 path and the limits as they are.
@@ -25,8 +33,9 @@ from dataclasses import replace
 import numpy as np
 import pinocchio as pin
 
+from tcmpc.constants import CONTACT_FORCE, REFERENCE_STANDOFF, STANDOFF_TIME, SURFACE_TOUCH
 from tcmpc.join import tip_positions
-from tcmpc.model.forces import penetration
+from tcmpc.model.forces import penetration, smoothstep
 from tcmpc.model.robot import Robot
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import Trajectory
@@ -67,15 +76,18 @@ def _torques(cell: Workcell, tr: Trajectory, q: np.ndarray, qd: np.ndarray, qdd:
     return np.array([robot.contact_torques(data, q[k], qd[k], qdd[k], tr.force[k], mu[k]) for k in range(len(tr))])
 
 
-def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
+def _pressing(cell: Workcell, surface_name: str) -> list[int]:
+    """The indices of the path segments that press on this surface."""
+    return [k for k, seg in enumerate(cell.task.task.path) if seg.contact == surface_name and seg.force is not None]
+
+
+def depths(cell: Workcell, tr: Trajectory) -> np.ndarray:
     """How far the reference sits inside each surface at every sample [m], along its inward normal, shape (n, 3):
     the depth at which the surface returns the force pressed on it (`forces.penetration`; f_d / k_s at a steady
     force)."""
     out = np.zeros((len(tr), 3))
     for surface in cell.task.scene.surfaces:
-        pressing = [
-            k for k, seg in enumerate(cell.task.task.path) if seg.contact == surface.name and seg.force is not None
-        ]
+        pressing = _pressing(cell, surface.name)
         if not pressing:
             continue
         inward = -np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
@@ -84,9 +96,89 @@ def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
     return out
 
 
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[(first, last)] indices of the runs of consecutive True samples of `mask`."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _fade(t: np.ndarray, a: int, b: int, left: bool, right: bool) -> np.ndarray:
+    """The stand-off's share [-] over samples a..b between two touches of the surface (`left`, `right`: the sample
+    before a, after b, touches with a stand-off): faded out after the left one and in before the right one over
+    STANDOFF_TIME (over the time there is when the stretch is shorter), 1 throughout when both are and the
+    stretch is too short for both fades."""
+    start = float(t[a - 1]) if left else float(t[a])
+    end = float(t[b + 1]) if right else float(t[b])
+    share = np.zeros(b - a + 1)
+    if left and right and end - start < 2.0 * STANDOFF_TIME:
+        return share + 1.0
+    span = t[a : b + 1]
+    if left:
+        length = min(STANDOFF_TIME, end - start)
+        share = np.maximum(share, 1.0 - smoothstep((span - start) / length))
+    if right:
+        length = min(STANDOFF_TIME, end - start)
+        share = np.maximum(share, smoothstep((span - (end - length)) / length))
+    return share
+
+
+def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closing: float) -> np.ndarray:
+    """How far the reference stands off a surface [m] at times t [s], shape (n,), for the path's distance x [m]
+    off it minus the reference's depth in it, where the depth that returns CONTACT_FORCE is `closing` [m].
+
+    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF at x = 0 and
+    closes by a quintic smoothstep as the depth reaches `closing`; in the free stretches between touches it fades
+    out after leaving and in before arriving (`_fade`). A touch that holds the path's first or last sample (the
+    plan starts or ends there) has none."""
+    height = np.zeros(len(t))
+    path = np.flatnonzero(on_path)
+    if not len(path):
+        return height
+    touching = on_path & (x <= SURFACE_TOUCH)
+    standing = np.zeros(len(t), dtype=bool)
+    for a, b in _runs(touching):
+        if path[0] < a and b < path[-1]:
+            standing[a : b + 1] = True
+            height[a : b + 1] = smoothstep(1.0 + x[a : b + 1] / closing)
+    for a, b in _runs(on_path & ~touching):
+        left = a > path[0] and bool(standing[a - 1])
+        right = b < path[-1] and bool(standing[b + 1])
+        if left or right:
+            height[a : b + 1] = _fade(t, a, b, left, right)
+    return REFERENCE_STANDOFF * height
+
+
+def standoffs(cell: Workcell, tr: Trajectory, depth: np.ndarray | None = None) -> np.ndarray:
+    """How far the reference stands off each pressed surface at every sample [m], along its outward normal, shape
+    (n, 3): `standoff_height` of the path's distance off it minus the depth (`depths`, or `depth` when given)."""
+    depth = depths(cell, tr) if depth is None else depth
+    out = np.zeros((len(tr), 3))
+    for surface in cell.task.scene.surfaces:
+        pressing = _pressing(cell, surface.name)
+        if not pressing:
+            continue
+        outward = np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
+        largest = float(np.max(np.where(np.isin(tr.segment, pressing), -(tr.force @ outward), 0.0), initial=0.0))
+        if largest <= 0.0:
+            continue
+        # The stand-off closes as the force reaches CONTACT_FORCE, or half a smaller largest force.
+        closing = min(CONTACT_FORCE, 0.5 * largest) / surface.stiffness
+        x = (tr.tip_d - np.asarray(surface.point, dtype=float)) @ outward + depth @ outward
+        out += np.outer(standoff_height(tr.t, x, tr.segment >= 0, closing), outward)
+    return out
+
+
+def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
+    """Where the reference's tip sits relative to the path at every sample [m], shape (n, 3): inside the pressed
+    surfaces (`depths`) and off them where the path arrives or leaves at zero force (`standoffs`)."""
+    depth = depths(cell, tr)
+    return depth + standoffs(cell, tr, depth)
+
+
 def compliant_references(cell: Workcell, tr: Trajectory) -> Trajectory:
-    """The joined trajectory `tr` with q, q-dot, q-ddot moved into the pressed surfaces (`offsets`), tau recomputed
-    with friction, and the tip the forward kinematics of the new q (tip_d stays the task's path y_d(s))."""
+    """The joined trajectory `tr` with q, q-dot, q-ddot moved into the pressed surfaces and off them (`offsets`),
+    tau recomputed with friction, and the tip the forward kinematics of the new q (tip_d stays the task's path
+    y_d(s))."""
     offset = offsets(cell, tr)
     q = tr.q.copy()
     for k in np.flatnonzero(np.linalg.norm(offset, axis=1) > _NEWTON_TOLERANCE):
