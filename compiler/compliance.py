@@ -16,10 +16,11 @@ J^T (f_d - f_mu), f_mu the surface's regularised Coulomb friction on the tip, ag
 Where the path arrives at a pressed surface at zero force (or leaves it), a reference on the surface is touched at
 the slightest tracking error along its normal: before the plan's force makes the contact (CONTACT_FORCE), the arm
 would bump into it. So the references stand REFERENCE_STANDOFF off the surface there (`standoffs`): faded in over
-STANDOFF_TIME before the path arrives, held while it touches the surface at zero force, and closed by a
-smoothstep as the depth p reaches CONTACT_FORCE / k_s (the reference touches the surface as the force makes the
-contact, and follows p deeper); the same backwards where the force is released and the path leaves. A touch that
-holds the path's first or last sample (a plan that starts or ends on the surface, at rest) has no stand-off.
+STANDOFF_TIME before the path arrives (a smoothstep in time: it adds at most 0.29 m/s^2 along the normal), and
+closed by a smoothstep of the depth p as p reaches the depth that returns CONTACT_FORCE (the reference reaches
+the surface as the plan's force makes the contact, and follows p deeper); the same backwards where the force is
+released and the path leaves. A touch that holds the path's first or last sample (a plan that starts or ends on
+the surface, at rest) has no stand-off.
 
 The plan and the time law stay on the task's path: the offset is an export-time correction of the references,
 small against every margin the time law keeps; the certificate checks the exported references against the offset
@@ -122,14 +123,14 @@ def _fade(t: np.ndarray, a: int, b: int, left: bool, right: bool) -> np.ndarray:
     return share
 
 
-def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closing: float) -> np.ndarray:
+def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
     """How far the reference stands off a surface [m] at times t [s], shape (n,), for the path's distance x [m]
-    off it minus the reference's depth in it, where the depth that returns CONTACT_FORCE is `closing` [m].
+    off it minus the reference's depth in it, closed where the depth reaches `closed` [m].
 
-    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF at x = 0 and
-    closes by a quintic smoothstep as the depth reaches `closing`; in the free stretches between touches it fades
-    out after leaving and in before arriving (`_fade`). A touch that holds the path's first or last sample (the
-    plan starts or ends there) has none."""
+    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF times a quintic
+    smoothstep of 1 - depth / closed: closed as the force builds up, opened as it is released; in the free
+    stretches between touches it fades out after leaving and in before arriving (`_fade`). A touch that holds the
+    path's first or last sample (the plan starts or ends there) has none."""
     height = np.zeros(len(t))
     path = np.flatnonzero(on_path)
     if not len(path):
@@ -139,7 +140,7 @@ def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closing: 
     for a, b in _runs(touching):
         if path[0] < a and b < path[-1]:
             standing[a : b + 1] = True
-            height[a : b + 1] = smoothstep(1.0 + x[a : b + 1] / closing)
+            height[a : b + 1] = smoothstep(1.0 + x[a : b + 1] / closed)
     for a, b in _runs(on_path & ~touching):
         left = a > path[0] and bool(standing[a - 1])
         right = b < path[-1] and bool(standing[b + 1])
@@ -161,10 +162,10 @@ def standoffs(cell: Workcell, tr: Trajectory, depth: np.ndarray | None = None) -
         largest = float(np.max(np.where(np.isin(tr.segment, pressing), -(tr.force @ outward), 0.0), initial=0.0))
         if largest <= 0.0:
             continue
-        # The stand-off closes as the force reaches CONTACT_FORCE, or half a smaller largest force.
-        closing = min(CONTACT_FORCE, 0.5 * largest) / surface.stiffness
+        # Closed where the force reaches CONTACT_FORCE, or half a smaller largest force.
+        closed = min(CONTACT_FORCE, 0.5 * largest) / surface.stiffness
         x = (tr.tip_d - np.asarray(surface.point, dtype=float)) @ outward + depth @ outward
-        out += np.outer(standoff_height(tr.t, x, tr.segment >= 0, closing), outward)
+        out += np.outer(standoff_height(tr.t, x, tr.segment >= 0, closed), outward)
     return out
 
 

@@ -3,7 +3,7 @@
 Read from the task here (segment -> its `contact` -> the surface), not from the force profile the planner and the
 time law use, so that the offset of the references and the friction in tau are recomputed, not repeated:
 the reference's tip sits inside the surface as deep as it returns f_d (f_d / k_s at a steady force), or
-REFERENCE_STANDOFF off it where the path arrives at it or leaves it at zero force (until f_d reaches
+REFERENCE_STANDOFF off it where the path arrives at it or leaves it at zero force (until the depth returns
 CONTACT_FORCE), and tau
 holds J^T (f_d - f_mu) with the Coulomb friction f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against
 the tip's sliding velocity v_t.
@@ -74,10 +74,10 @@ def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closing: float) -> np.ndarray:
+def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
     """The reference's stand-off off a surface [m] at times t [s] for the path's distance x [m] off it minus the
-    depth: on the surface REFERENCE_STANDOFF, closed by a quintic smoothstep as the depth reaches `closing`; off
-    it faded out after leaving and in before arriving over STANDOFF_TIME (or the time there is; held where the
+    depth: where it touches the surface REFERENCE_STANDOFF times a quintic smoothstep of 1 - depth / `closed`;
+    off it faded out after leaving and in before arriving over STANDOFF_TIME (or the time there is; held where the
     stretch is too short for both); none on a touch that holds the path's first or last sample."""
     height = np.zeros(len(t))
     path = np.flatnonzero(on_path)
@@ -88,7 +88,7 @@ def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closing: float)
     for a, b in _stretches(touching):
         if a > path[0] and b < path[-1]:
             held[a : b + 1] = True
-            height[a : b + 1] = _quintic(1.0 + x[a : b + 1] / closing)
+            height[a : b + 1] = _quintic(1.0 + x[a : b + 1] / closed)
     for a, b in _stretches(on_path & ~touching):
         after = a > path[0] and bool(held[a - 1])
         before = b < path[-1] and bool(held[b + 1])
@@ -124,9 +124,9 @@ def reference_offset(
         depth = _kelvin_voigt_depth(pressed, surface.stiffness, surface.damping, period)
         out += np.outer(depth, inward)
         if pressed.max() > 0.0:
-            closing = min(CONTACT_FORCE, 0.5 * float(pressed.max())) / surface.stiffness
+            closed = min(CONTACT_FORCE, 0.5 * float(pressed.max())) / surface.stiffness
             x = (np.asarray(surface.point, dtype=float) - path) @ inward - depth
-            out -= np.outer(_standoff(time, x, segment >= 0, closing), inward)
+            out -= np.outer(_standoff(time, x, segment >= 0, closed), inward)
     return out
 
 
