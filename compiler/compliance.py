@@ -123,6 +123,19 @@ def _fade(t: np.ndarray, a: int, b: int, left: bool, right: bool) -> np.ndarray:
     return share
 
 
+def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
+    """The stand-off's share [-] over the samples of one touch of a surface at times t [s]: closed by a quintic
+    smoothstep in time from the first sample to where the depth (-x [m]) first reaches `closed` [m], 0 after (a
+    release leaves the reference on the surface, as the path leaves it); 1 throughout when it never does."""
+    deep = np.flatnonzero(x <= -closed)
+    if not len(deep):
+        return np.ones(len(t))
+    first = max(int(deep[0]), 1)
+    share = np.zeros(len(t))
+    share[:first] = 1.0 - smoothstep((t[:first] - t[0]) / (t[first] - t[0]))
+    return share
+
+
 def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
     """How far the reference stands off a surface [m] at times t [s], shape (n,), for the path's distance x [m]
     off it minus the reference's depth in it, closed where the depth reaches `closed` [m].
@@ -136,14 +149,12 @@ def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: f
     if not len(path):
         return height
     touching = on_path & (x <= SURFACE_TOUCH)
-    standing = np.zeros(len(t), dtype=bool)
     for a, b in _runs(touching):
         if path[0] < a and b < path[-1]:
-            standing[a : b + 1] = True
-            height[a : b + 1] = smoothstep(1.0 + x[a : b + 1] / closed)
+            height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed)
     for a, b in _runs(on_path & ~touching):
-        left = a > path[0] and bool(standing[a - 1])
-        right = b < path[-1] and bool(standing[b + 1])
+        left = a > path[0] and bool(height[a - 1] > 0.0)
+        right = b < path[-1] and bool(height[b + 1] > 0.0)
         if left or right:
             height[a : b + 1] = _fade(t, a, b, left, right)
     return REFERENCE_STANDOFF * height

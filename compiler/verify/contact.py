@@ -74,6 +74,18 @@ def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
+def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
+    """The stand-off's share over one touch: 1 - a quintic smoothstep in time from its start to where the depth -x
+    first reaches `closed`, 0 after (1 throughout if it never does)."""
+    deep = np.flatnonzero(x <= -closed)
+    if not len(deep):
+        return np.ones(len(t))
+    i = max(int(deep[0]), 1)
+    share = np.zeros(len(t))
+    share[:i] = 1.0 - _quintic((t[:i] - t[0]) / (t[i] - t[0]))
+    return share
+
+
 def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
     """The reference's stand-off off a surface [m] at times t [s] for the path's distance x [m] off it minus the
     depth: where it touches the surface REFERENCE_STANDOFF times a quintic smoothstep of 1 - depth / `closed`;
@@ -84,14 +96,12 @@ def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) 
     if not len(path):
         return height
     touching = on_path & (x <= SURFACE_TOUCH)
-    held = np.zeros(len(t), dtype=bool)
     for a, b in _stretches(touching):
         if a > path[0] and b < path[-1]:
-            held[a : b + 1] = True
-            height[a : b + 1] = _quintic(1.0 + x[a : b + 1] / closed)
+            height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed)
     for a, b in _stretches(on_path & ~touching):
-        after = a > path[0] and bool(held[a - 1])
-        before = b < path[-1] and bool(held[b + 1])
+        after = a > path[0] and bool(height[a - 1] > 0.0)
+        before = b < path[-1] and bool(height[b + 1] > 0.0)
         start, end = float(t[a - 1] if after else t[a]), float(t[b + 1] if before else t[b])
         span = t[a : b + 1]
         length = min(STANDOFF_TIME, end - start)
