@@ -123,16 +123,29 @@ def _fade(t: np.ndarray, a: int, b: int, left: bool, right: bool) -> np.ndarray:
     return share
 
 
+def _inverse_smoothstep(y: float) -> float:
+    """x in [0, 1] with smoothstep(x) = y (bisection: the quintic is increasing there)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if smoothstep(mid) < y else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
-    """The stand-off's share [-] over the samples of one touch of a surface at times t [s]: closed by a quintic
-    smoothstep in time from the first sample to where the depth (-x [m]) first reaches `closed` [m], 0 after (a
-    release leaves the reference on the surface, as the path leaves it); 1 throughout when it never does."""
+    """The stand-off's share [-] over the samples of one touch of a surface at times t [s]: 1 - a quintic
+    smoothstep in time from the first sample, timed so that REFERENCE_STANDOFF times it is the depth `closed` [m]
+    where the depth (-x [m]) first reaches `closed`: there the reference reaches the surface (it then closes the
+    rest of the stand-off, and stays closed: a release leaves the reference on the surface, as the path leaves
+    it); 1 throughout when the depth never reaches `closed`. (At most half the stand-off is left where the
+    surface is so soft that `closed` exceeds half of it.)"""
     deep = np.flatnonzero(x <= -closed)
     if not len(deep):
         return np.ones(len(t))
-    first = max(int(deep[0]), 1)
-    share = np.zeros(len(t))
-    share[:first] = 1.0 - smoothstep((t[:first] - t[0]) / (t[first] - t[0]))
+    touch = max(int(deep[0]), 1)
+    at_touch = _inverse_smoothstep(1.0 - min(closed / REFERENCE_STANDOFF, 0.5))
+    length = (t[touch] - t[0]) / at_touch
+    share: np.ndarray = 1.0 - smoothstep((t - t[0]) / length)
     return share
 
 

@@ -75,14 +75,22 @@ def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
-    """The stand-off's share over one touch: 1 - a quintic smoothstep in time from its start to where the depth -x
-    first reaches `closed`, 0 after (1 throughout if it never does)."""
+    """The stand-off's share over one touch: 1 - a quintic smoothstep in time from its start, REFERENCE_STANDOFF
+    times it equal to `closed` (at most half the stand-off) where the depth -x first reaches `closed`; 1
+    throughout if it never does."""
     deep = np.flatnonzero(x <= -closed)
     if not len(deep):
         return np.ones(len(t))
     i = max(int(deep[0]), 1)
-    share = np.zeros(len(t))
-    share[:i] = 1.0 - _quintic((t[:i] - t[0]) / (t[i] - t[0]))
+    left = 1.0 - min(closed / REFERENCE_STANDOFF, 0.5)
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if float(_quintic(np.array(mid))) < left:
+            lo = mid
+        else:
+            hi = mid
+    share: np.ndarray = 1.0 - _quintic((t - t[0]) / ((t[i] - t[0]) / (0.5 * (lo + hi))))
     return share
 
 
