@@ -145,7 +145,7 @@ def test_certificate_fails_references_that_do_not_stand_off(built_nonsmooth, mon
     result, _ = built_nonsmooth
     cell = result.cell
     assert TASK_ERROR not in _failed(certify(cell, result.trajectory))
-    monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 0.0)
+    monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 1e-9)
     on_the_board = compliant_references(cell, join(result.timed, cell.robot))
     assert np.abs(on_the_board.tip - result.trajectory.tip).max() > 0.9 * REFERENCE_STANDOFF
     assert TASK_ERROR in _failed(certify(cell, on_the_board))

@@ -220,9 +220,9 @@ def test_contact_is_made_and_broken_when_the_plan_makes_and_breaks_it(tmp_path, 
     plan, run = result.run.plan, result.run
     first = contact["planned"][0]
     assert run.normal_force[plan.t < first - 0.01, 0].max(initial=0.0) <= CONTACT_FORCE
-    # References on the board where the path arrives (no stand-off): the arm bumps into it on arriving.
-    monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 0.0)
-    monkeypatch.setattr(verify_contact, "REFERENCE_STANDOFF", 0.0)
+    # References on the board where the path arrives (a stand-off of 1 nm): the arm bumps into it on arriving.
+    monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 1e-9)
+    monkeypatch.setattr(verify_contact, "REFERENCE_STANDOFF", 1e-9)
     build(task, tmp_path / "on_the_board")
     bumped = simulate_folder(tmp_path / "on_the_board")
     assert not bumped.passed
