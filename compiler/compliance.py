@@ -1,5 +1,5 @@
 """The compliant-contact stage: the joined trajectory's references moved into the surfaces they press on, as deep as
-the surface returns f_d.
+the surface returns f_d, and held off them where the path arrives at them.
 
 A compliant surface (contact stiffness k_s, damping b_s) pushes back only as deep as it is penetrated, so a
 reference on the surface gets a force shared between the controller's stiffness and the surface's. Here every
@@ -13,14 +13,14 @@ it is zero, or constant at rest, at both ends), and tau is recomputed from the c
 J^T (f_d - f_mu), f_mu the surface's regularised Coulomb friction on the tip, against its sliding
 (`forces.friction_force`): the arm pushes the tip along against it.
 
-Where the path arrives at a pressed surface at zero force (or leaves it), a reference on the surface is touched at
-the slightest tracking error along its normal: before the plan's force makes the contact (CONTACT_FORCE), the arm
-would bump into it. So the references stand REFERENCE_STANDOFF off the surface there (`standoffs`): faded in over
-STANDOFF_TIME before the path arrives (a smoothstep in time: it adds at most 0.29 m/s^2 along the normal), and
-closed by a smoothstep of the depth p as p reaches the depth that returns CONTACT_FORCE (the reference reaches
-the surface as the plan's force makes the contact, and follows p deeper); the same backwards where the force is
-released and the path leaves. A touch that holds the path's first or last sample (a plan that starts or ends on
-the surface, at rest) has no stand-off.
+Where the path arrives at a pressed surface at zero force, a reference on the surface is touched at the slightest
+tracking error along its normal: before the plan's force makes the contact (CONTACT_FORCE), the arm would bump
+into it. So the references stand REFERENCE_STANDOFF off the surface there (`standoffs`): faded in over
+STANDOFF_TIME before the path arrives (a smoothstep in time: at most 0.29 m/s^2 along the normal over a whole
+STANDOFF_TIME), and closed by a smoothstep in time from the arrival, timed so that the reference reaches the
+surface where the depth p first returns CONTACT_FORCE; it then closes the rest and follows p. A release leaves
+the references on the surface as the path leaves it (the stand-off is for the arrival). A touch that holds the
+path's first or last sample (a plan that starts or ends on the surface, at rest) has no stand-off.
 
 The plan and the time law stay on the task's path: the offset is an export-time correction of the references,
 small against every margin the time law keeps; the certificate checks the exported references against the offset
@@ -137,8 +137,8 @@ def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
     smoothstep in time from the first sample, timed so that REFERENCE_STANDOFF times it is the depth `closed` [m]
     where the depth (-x [m]) first reaches `closed`: there the reference reaches the surface (it then closes the
     rest of the stand-off, and stays closed: a release leaves the reference on the surface, as the path leaves
-    it); 1 throughout when the depth never reaches `closed`. (At most half the stand-off is left where the
-    surface is so soft that `closed` exceeds half of it.)"""
+    it); 1 throughout when the depth never reaches `closed`. Where the surface is so soft that `closed` exceeds
+    half the stand-off, half of it is left there (the reference has reached the surface before)."""
     deep = np.flatnonzero(x <= -closed)
     if not len(deep):
         return np.ones(len(t))
@@ -153,10 +153,10 @@ def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: f
     """How far the reference stands off a surface [m] at times t [s], shape (n,), for the path's distance x [m]
     off it minus the reference's depth in it, closed where the depth reaches `closed` [m].
 
-    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF times a quintic
-    smoothstep of 1 - depth / closed: closed as the force builds up, opened as it is released; in the free
-    stretches between touches it fades out after leaving and in before arriving (`_fade`). A touch that holds the
-    path's first or last sample (the plan starts or ends there) has none."""
+    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF on arriving,
+    closed in time as the force builds up (`_closing`); in the free stretch before a touch it fades in, and after
+    one that leaves it off the surface (it never pressed to `closed`) it fades out (`_fade`). A touch that holds
+    the path's first or last sample (the plan starts or ends there) has none."""
     height = np.zeros(len(t))
     path = np.flatnonzero(on_path)
     if not len(path):
@@ -195,7 +195,7 @@ def standoffs(cell: Workcell, tr: Trajectory, depth: np.ndarray | None = None) -
 
 def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
     """Where the reference's tip sits relative to the path at every sample [m], shape (n, 3): inside the pressed
-    surfaces (`depths`) and off them where the path arrives or leaves at zero force (`standoffs`)."""
+    surfaces (`depths`) and off them where the path arrives at zero force (`standoffs`)."""
     depth = depths(cell, tr)
     return depth + standoffs(cell, tr, depth)
 

@@ -2,10 +2,9 @@
 
 Read from the task here (segment -> its `contact` -> the surface), not from the force profile the planner and the
 time law use, so that the offset of the references and the friction in tau are recomputed, not repeated:
-the reference's tip sits inside the surface as deep as it returns f_d (f_d / k_s at a steady force), or
-REFERENCE_STANDOFF off it where the path arrives at it or leaves it at zero force (until the depth returns
-CONTACT_FORCE), and tau
-holds J^T (f_d - f_mu) with the Coulomb friction f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against
+the reference's tip sits inside the surface as deep as it returns f_d (f_d / k_s at a steady force), or up to
+REFERENCE_STANDOFF off it where the path arrives at it at zero force (until the depth returns CONTACT_FORCE), and
+tau holds J^T (f_d - f_mu) with the Coulomb friction f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against
 the tip's sliding velocity v_t.
 """
 
@@ -96,9 +95,9 @@ def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
 
 def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
     """The reference's stand-off off a surface [m] at times t [s] for the path's distance x [m] off it minus the
-    depth: where it touches the surface REFERENCE_STANDOFF times a quintic smoothstep of 1 - depth / `closed`;
-    off it faded out after leaving and in before arriving over STANDOFF_TIME (or the time there is; held where the
-    stretch is too short for both); none on a touch that holds the path's first or last sample."""
+    depth: where it touches the surface REFERENCE_STANDOFF times `_closing`; off it faded in before arriving, and
+    out after a touch that left some, over STANDOFF_TIME (or the time there is; held where the stretch is too
+    short for both); none on a touch that holds the path's first or last sample."""
     height = np.zeros(len(t))
     path = np.flatnonzero(on_path)
     if not len(path):
