@@ -23,6 +23,7 @@ from tcmpc.model.split import Subproblem
 from tcmpc.task import model as tm
 
 from .geometric import JointPath
+from .separation import separation_xmax
 from .speed import speed_xmax
 
 
@@ -107,6 +108,7 @@ def path_dynamics(
         allowed = limits.time_law_velocity(velocity) / np.maximum(speed, 1e-12)
         xmax = np.min(np.where(speed > 1e-12, allowed**2, np.inf), axis=1)
     xmax = np.minimum(xmax, speed_xmax(task, robot, path.offsets, s, q, q1))
+    xmax = separation_xmax(task, robot, q, q1, xmax)
     acceleration, jerk, torque_rate = limits.rates_along(segments)
     return PathDynamics(lam, A, B, C, limits.time_law_torque(torque), xmax, q1, q2, acceleration, jerk, torque_rate)
 

@@ -1,109 +1,197 @@
-"""Speed and separation monitoring in the time law: how far over its speed bound towards each person a law goes.
+"""Speed and separation monitoring in the time law: the bound along the path before the law is solved, and how far
+over it a sampled law goes.
 
-At a sample with configuration q and joint velocity v, every robot body b and person p have a distance d_bp
-(coal, between the body and the person's capsules at the sample's absolute time: moving people at their own
-times) and a speed towards each other v_bp, the velocity of the body's nearest point along the unit vector to
-the person's nearest point (J(q) v at that point; moving away counts as 0). ISO/TS 15066's protective
-separation distance allows v_bp <= (d_bp - S_p(0)) / (T_r + T_s / 2) (`tcmpc.model.people.Person.speed_bound`).
-The ratio of v_bp to that bound, the largest over bodies and people, is what the piece's law is checked and
-tightened against, with the joint velocity and torque ratios: the law is timed, its samples are checked, the
-limits of the grid points that shape an over-fast sample are lowered, and the law is solved again. Where the
-bound is zero or below (a person within S_p(0)) the ratio is RATIO_CAP; the windows of the moving obstacles,
-which hold the people's parts with S_p(0) as their clearance, keep the robot waiting there instead.
+At a configuration q moving at joint velocity v, every robot body b and person p have a distance d_bp (coal,
+between the body and the person's capsules) and a speed towards each other v_bp, the velocity of the body's
+nearest point along the unit vector n to the person's nearest point (n . J_b(q) v; moving away counts as 0).
+ISO/TS 15066's protective separation distance allows v_bp <= (d_bp - S_p(0)) / (T_r + T_s / 2)
+(`tcmpc.model.people.Person.speed_bound`).
+
+Before the law is solved (`separation_xmax`), along the joint path v = q' lambda-dot, so the bound is one on
+x = lambda-dot^2 at every grid point: x <= (bound(d_bp) / (n . J_b q'))^2, next to the joint velocity limits. A
+standing person's is exact at the grid point. A moving person's times are those of the law, unknown before it is
+solved: the bound is taken over every time of the person's motion (the person anywhere on their track, resting at
+its ends before and after), the conservative choice. Iterating with the previous law's times instead would need
+a solve per iteration and need not settle (the law's times move with its own bound); the conservative bound
+costs speed only where the track passes near the path, the sampled check then rarely fires, and the law is solved
+once. Times at which a configuration is within S_p(0) of a person are left out: the robot is not there then (the
+moving obstacles' windows, or for a standing person the planner's clearance, keep it out), and the distance left
+would bound the speed to 0 at every time.
+
+After the law is solved (`separation_ratios`), its samples are checked at their own absolute times: the ratio of
+v_bp to the bound, the largest over bodies and people, joins the joint velocity and torque ratios that the piece's
+law is checked and tightened against (the limits of the grid points that shape an over-fast sample are lowered,
+and the law solved again). Where the bound is zero or below (a person within S_p(0)) the ratio is RATIO_CAP; the
+windows of the moving obstacles, which hold the people's parts with S_p(0) as their clearance, keep the robot
+waiting there instead.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import coal
 import numpy as np
 import pinocchio as pin
 
-from tcmpc.model.collision import bounding_radius, obstacle_geometry
+from tcmpc.model.collision import obstacle_geometry
+from tcmpc.model.people import people_with
+from tcmpc.model.robot import Robot
 from tcmpc.model.scene import Person, SceneObstacle
 from tcmpc.model.workcell import Workcell
+from tcmpc.task import model as tm
 from tcmpc.trajectory import TrajectoryPart
 
 #: The ratio of a sample that moves towards a person already within its protective distance at rest.
 RATIO_CAP = 100.0
+#: Fraction of each separation bound the law keeps in reserve before it is solved: it bounds the speed at the grid
+#: points, and between them the distance and the direction to the person change (the samples are checked against
+#: the bound itself).
+SEPARATION_RESERVE = 0.02
+#: A moving person's track is sampled so that each part is within this distance [m] of where it is at one of the
+#: samples, at every time; the distances of the samples count this much less.
+TRACK_STEP = 0.02
 
 
 def _transform(M: pin.SE3) -> coal.Transform3s:
     return coal.Transform3s(M.rotation, M.translation)
 
 
-class SeparationMonitor:
-    """Distances and approach speeds between the robot's bodies and the people of a workcell, with coal."""
+@dataclass(frozen=True)
+class _Body:
+    """A moving robot body placed at a configuration: its joint's placement oMi, its own M, its geometry, the
+    twist of its joint at the configuration's velocity (LOCAL_WORLD_ALIGNED), the centre of its bounding sphere
+    (world frame) [m], and the largest speed of any of its points [m/s]."""
 
-    def __init__(self, cell: Workcell) -> None:
-        robot = cell.robot
+    oMi: pin.SE3
+    M: pin.SE3
+    geometry: coal.CollisionGeometry
+    twist: pin.Motion
+    centre: np.ndarray
+    fastest: float
+
+
+@dataclass(frozen=True)
+class _Track:
+    """Where a person's capsules are: per time of the track (one for a standing person), each part's placement
+    (as coal's transforms), shape (times,) of lists; its parts' centres (times, parts, 3) [m] and bounding radii
+    (parts,) [m], and how much nearer than at the samples the person may come between them [m]."""
+
+    placements: list[list[coal.Transform3s]]
+    centres: np.ndarray
+    radii: np.ndarray
+    shrink: float
+
+
+def _track(person: Person) -> _Track:
+    parts = person.parts
+    if person.moving:
+        first = min(p.waypoint_times[0] for p in parts)
+        last = max(p.waypoint_times[-1] for p in parts)
+        speed = max(p.max_speed(p.bounding_radius()) for p in parts)
+        count = max(int(np.ceil((last - first) * speed / (2 * TRACK_STEP))), 1) + 1
+        times = np.linspace(first, last, count)
+        shrink = 0.5 * (last - first) / (count - 1) * speed
+    else:
+        times, shrink = np.zeros(1), 0.0
+    placements = [[p.placement(float(t)) for p in parts] for t in times]
+    centres = np.array([[M.translation for M in row] for row in placements]).reshape(len(times), len(parts), 3)
+    transforms = [[_transform(M) for M in row] for row in placements]
+    return _Track(transforms, centres, np.array([p.bounding_radius() for p in parts]), shrink)
+
+
+class SeparationMonitor:
+    """Distances and approach speeds between the robot's bodies and people, with coal."""
+
+    def __init__(self, robot: Robot, people: tuple[Person, ...]) -> None:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
-        self.bodies = [
-            (o.name, o.parentJoint, o.placement, o.geometry, bounding_radius(o.geometry))
-            for o in robot.geometry.geometryObjects
-        ]
+        moving = [o for o in robot.geometry.geometryObjects if o.parentJoint != 0]  # the base's do not move
+        for o in moving:
+            o.geometry.computeLocalAABB()
+        # Each body's bounding sphere about its AABB's centre (tighter than about its origin).
+        self.bodies = [(o.parentJoint, o.placement, o.geometry, np.array(o.geometry.aabb_center)) for o in moving]
+        self.radii = np.array([float(o.geometry.aabb_radius) for o in moving])
         self.people: list[tuple[Person, list[tuple[SceneObstacle, coal.CollisionGeometry]]]] = [
-            (person, [(part, obstacle_geometry(part)) for part in person.parts]) for person in cell.scene.people
+            (person, [(part, obstacle_geometry(part)) for part in person.parts]) for person in people
         ]
         self.request = coal.DistanceRequest()
 
-    def _nearest(
-        self, body: coal.CollisionGeometry, M: pin.SE3, parts: list[tuple[pin.SE3, float, coal.CollisionGeometry]]
-    ) -> tuple[float, np.ndarray, np.ndarray]:
-        """The distance [m] from a body placed at M to a person's capsules placed as given, and the nearest points
-        on the body and on the person (world frame)."""
+    def _placed(self, q: np.ndarray, v: np.ndarray) -> list[_Body]:
+        """The moving bodies at active q [rad] and v [rad/s] (or q' [rad/rad]: speeds per unit lambda-dot)."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q, v)
+        placed = []
+        for (joint, placement, geometry, local), radius in zip(self.bodies, self.radii):
+            oMi = data.oMi[joint]
+            twist = pin.getVelocity(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
+            M = oMi * placement
+            centre = M.act(local)
+            centre_speed = twist.linear + np.cross(twist.angular, centre - oMi.translation)
+            top = float(np.linalg.norm(centre_speed)) + float(np.linalg.norm(twist.angular)) * radius
+            placed.append(_Body(oMi, M, geometry, twist, centre, top))
+        return placed
+
+    def _approach(
+        self,
+        body: _Body,
+        placements: list[coal.Transform3s],
+        geometries: list[coal.CollisionGeometry],
+        gaps: np.ndarray,
+    ) -> tuple[float, float]:
+        """The distance [m] from a placed body to a person's capsules placed as given, and the body's speed towards
+        the person there (the velocity of its nearest point along the unit vector to the person's) [m/s]; `gaps`
+        [m], per part, a lower bound of its distance (a part whose bound is above the nearest found is not
+        measured)."""
         best, p_body, p_person = np.inf, np.zeros(3), np.zeros(3)
-        tb = _transform(M)
-        for placement, _, geometry in parts:
+        tb = _transform(body.M)
+        for k in np.argsort(gaps):
+            if gaps[k] >= best:
+                break
             result = coal.DistanceResult()
-            d = coal.distance(body, tb, geometry, _transform(placement), self.request, result)
+            d = coal.distance(body.geometry, tb, geometries[k], placements[k], self.request, result)
             if d < best:
-                best, p_body, p_person = (
-                    float(d),
-                    np.array(result.getNearestPoint1()),
-                    np.array(result.getNearestPoint2()),
-                )
-        return best, p_body, p_person
+                best, p_body, p_person = float(d), result.getNearestPoint1(), result.getNearestPoint2()
+        gap = np.asarray(p_person) - np.asarray(p_body)
+        norm = float(np.linalg.norm(gap))
+        if norm <= 1e-12:
+            return best, 0.0
+        w, r = body.twist.angular, np.asarray(p_body) - body.oMi.translation
+        # w x r by hand: numpy's cross costs several times the rest of this for one pair of 3-vectors.
+        velocity = body.twist.linear + np.array(
+            [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]]
+        )
+        return best, float(velocity @ gap) / norm
+
+    def _gaps(self, placed: list[_Body], centres: np.ndarray, part_radii: np.ndarray) -> np.ndarray:
+        """Lower bounds of the distances [m] between the bodies and a person's parts whose centres are `centres`
+        (..., parts, 3), from the bounding spheres: shape (..., bodies, parts)."""
+        body_centres = np.array([b.centre for b in placed])
+        gaps: np.ndarray = (
+            np.linalg.norm(centres[..., None, :, :] - body_centres[:, None, :], axis=-1)
+            - part_radii
+            - self.radii[:, None]
+        )
+        return gaps
 
     def sample(self, q: np.ndarray, v: np.ndarray, t: float) -> list[list[tuple[float, float]]]:
         """Per person, per moving body: (distance [m], speed towards the person [m/s]) at active q [rad], v [rad/s]
         and absolute time t [s], for the pairs that may go faster than their bound; a pair whose bounding spheres
         are far enough apart for the body's fastest point to be within the bound is left out."""
-        model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q, v)
-        placed = []
-        for _, joint, placement, geometry, radius in self.bodies:
-            if joint == 0:
-                continue  # fixed to the base: it does not move towards anyone
-            oMi = data.oMi[joint]
-            twist = pin.getVelocity(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
-            M = oMi * placement
-            origin_speed = twist.linear + np.cross(twist.angular, M.translation - oMi.translation)
-            top = float(np.linalg.norm(origin_speed)) + float(np.linalg.norm(twist.angular)) * radius
-            placed.append((oMi, M, geometry, twist, top))
-        centres = np.array([p[1].translation for p in placed])
-        radii = np.array([self.bodies[k][4] for k in range(len(self.bodies)) if self.bodies[k][1] != 0])
-        fastest = np.array([p[4] for p in placed])
+        placed = self._placed(q, v)
+        fastest = np.array([b.fastest for b in placed])
         out = []
         for person, parts in self.people:
-            where = [(part.placement(t), part.bounding_radius(), geometry) for part, geometry in parts]
-            part_centres = np.array([w[0].translation for w in where])
-            part_radii = np.array([w[1] for w in where])
-            gaps = np.linalg.norm(centres[:, None, :] - part_centres[None, :, :], axis=2) - part_radii[None, :]
-            apart = gaps.min(axis=1) - radii
+            where = [part.placement(t) for part, _ in parts]
+            placements = [_transform(M) for M in where]
+            geometries = [g for _, g in parts]
+            centres = np.array([M.translation for M in where])
+            gaps = self._gaps(placed, centres, np.array([part.bounding_radius() for part, _ in parts]))
             # Where even the fastest point of a body keeps its bound at the spheres' distance, it keeps it at the
             # body's real distance, which is no smaller.
-            maybe = np.flatnonzero(person.speed_bound(apart) < fastest)
-            row = []
-            for b in maybe:
-                oMi, M, geometry, twist, _ = placed[int(b)]
-                d, p_robot, p_person = self._nearest(geometry, M, where)
-                gap = p_person - p_robot
-                norm = float(np.linalg.norm(gap))
-                velocity = twist.linear + np.cross(twist.angular, p_robot - oMi.translation)
-                row.append((d, float(velocity @ gap) / norm if norm > 1e-12 else 0.0))
-            out.append(row)
+            maybe = np.flatnonzero(person.speed_bound(gaps.min(axis=1)) < fastest)
+            out.append([self._approach(placed[int(b)], placements, geometries, gaps[b]) for b in maybe])
         return out
 
     def ratios(self, part: TrajectoryPart, start: float) -> np.ndarray:
@@ -124,10 +212,54 @@ class SeparationMonitor:
                     ratios[i] = max(ratios[i], min(ratio, RATIO_CAP))
         return ratios
 
+    def allowed_x(self, q: np.ndarray, q_prime: np.ndarray, tracks: list[_Track], below: float) -> float:
+        """The largest lambda-dot^2 [rad^2/s^2] at which every body's speed towards every person (on their tracks,
+        `_track`) at active q [rad] moving along q' [rad/rad] keeps its bound, at most `below` (the other limits');
+        pairs whose lower bounds of the distance show they allow at least as much are not measured."""
+        placed = self._placed(q, q_prime)
+        best = below
+        for (person, parts), track in zip(self.people, tracks):
+            geometries = [g for _, g in parts]
+            gaps = self._gaps(placed, track.centres, track.radii)  # (times, bodies, parts)
+            steps = np.arange(len(track.placements))
+            for b, body in enumerate(placed):
+                # Lower bounds of the body's distance at each time of the track: its bounding sphere's, and each
+                # distance measured less how far the person can come between the two times.
+                low = gaps[:, b, :].min(axis=1)
+                for i in np.argsort(low):
+                    allowed = max(float(person.speed_bound(low[i] - track.shrink)), 0.0)
+                    # The bound at a lower bound of the distance is no larger, and the speed towards the person no
+                    # larger than the body's fastest point's, than they are.
+                    if (allowed * (1.0 - SEPARATION_RESERVE)) ** 2 >= best * body.fastest**2:
+                        continue
+                    d, gain = self._approach(body, track.placements[int(i)], geometries, gaps[i, b])
+                    low = np.maximum(low, d - 2.0 * track.shrink * np.abs(steps - i))
+                    if gain <= 0.0 or d < person.rest_distance:
+                        continue  # moving away, or a time the robot is kept away from this configuration
+                    allowed = float(person.speed_bound(d - track.shrink))
+                    if allowed > 0.0:
+                        best = min(best, (allowed * (1.0 - SEPARATION_RESERVE) / gain) ** 2)
+        return best
+
+
+def separation_xmax(task: tm.Task, robot: Robot, q: np.ndarray, q_prime: np.ndarray, xmax: np.ndarray) -> np.ndarray:
+    """`xmax`, the largest lambda-dot^2 the other limits allow at the grid points of one joint path [rad^2/s^2],
+    lowered where a body's speed towards a person of the task would exceed its bound (active q [rad] and q'
+    [rad/rad] at the grid points, shapes (n, nq)): shape (n,). A grid point's bound also holds at its neighbours
+    (x is linear in lambda between them, and the sampled law's moving average lags behind it)."""
+    people = people_with(task.scene, robot)
+    if not people:
+        return xmax
+    monitor = SeparationMonitor(robot, people)
+    tracks = [_track(person) for person in people]
+    x = np.array([monitor.allowed_x(q[k], q_prime[k], tracks, float(xmax[k])) for k in range(len(q))])
+    lowered = np.minimum(x, np.minimum(np.r_[x[1:], x[-1]], np.r_[x[0], x[:-1]]))
+    return np.minimum(xmax, lowered)
+
 
 def separation_ratios(cell: Workcell, part: TrajectoryPart, start: float) -> np.ndarray:
     """Per sample of a part that starts at absolute time `start` [s]: the largest speed towards a person over the
     speed its protective separation distance allows, where it may exceed 1 (zeros without people)."""
     if not cell.scene.people:
         return np.zeros(len(part.t))
-    return SeparationMonitor(cell).ratios(part, start)
+    return SeparationMonitor(cell.robot, cell.scene.people).ratios(part, start)
