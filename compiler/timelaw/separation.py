@@ -48,9 +48,6 @@ RATIO_CAP = 100.0
 #: points, and between them the distance and the direction to the person change (the samples are checked against
 #: the bound itself).
 SEPARATION_RESERVE = 0.02
-#: A moving person's track is sampled so that each part is within this distance [m] of where it is at one of the
-#: samples, at every time; the distances of the samples count this much less.
-TRACK_STEP = 0.02
 
 
 def _transform(M: pin.SE3) -> coal.Transform3s:
@@ -69,35 +66,6 @@ class _Body:
     twist: pin.Motion
     centre: np.ndarray
     fastest: float
-
-
-@dataclass(frozen=True)
-class _Track:
-    """Where a person's capsules are: per time of the track (one for a standing person), each part's placement
-    (as coal's transforms), shape (times,) of lists; its parts' centres (times, parts, 3) [m] and bounding radii
-    (parts,) [m], and how much nearer than at the samples the person may come between them [m]."""
-
-    placements: list[list[coal.Transform3s]]
-    centres: np.ndarray
-    radii: np.ndarray
-    shrink: float
-
-
-def _track(person: Person) -> _Track:
-    parts = person.parts
-    if person.moving:
-        first = min(p.waypoint_times[0] for p in parts)
-        last = max(p.waypoint_times[-1] for p in parts)
-        speed = max(p.max_speed(p.bounding_radius()) for p in parts)
-        count = max(int(np.ceil((last - first) * speed / (2 * TRACK_STEP))), 1) + 1
-        times = np.linspace(first, last, count)
-        shrink = 0.5 * (last - first) / (count - 1) * speed
-    else:
-        times, shrink = np.zeros(1), 0.0
-    placements = [[p.placement(float(t)) for p in parts] for t in times]
-    centres = np.array([[M.translation for M in row] for row in placements]).reshape(len(times), len(parts), 3)
-    transforms = [[_transform(M) for M in row] for row in placements]
-    return _Track(transforms, centres, np.array([p.bounding_radius() for p in parts]), shrink)
 
 
 class SeparationMonitor:
@@ -212,47 +180,45 @@ class SeparationMonitor:
                     ratios[i] = max(ratios[i], min(ratio, RATIO_CAP))
         return ratios
 
-    def allowed_x(self, q: np.ndarray, q_prime: np.ndarray, tracks: list[_Track], below: float) -> float:
-        """The largest lambda-dot^2 [rad^2/s^2] at which every body's speed towards every person (on their tracks,
-        `_track`) at active q [rad] moving along q' [rad/rad] keeps its bound, at most `below` (the other limits');
-        pairs whose lower bounds of the distance show they allow at least as much are not measured."""
+    def allowed_x(self, q: np.ndarray, q_prime: np.ndarray, below: float) -> float:
+        """The largest lambda-dot^2 [rad^2/s^2] at which every body's speed towards every standing person at active
+        q [rad] moving along q' [rad/rad] keeps its bound, at most `below` (the other limits'); a body whose
+        bounding sphere shows it allows at least as much is not measured."""
         placed = self._placed(q, q_prime)
         best = below
-        for (person, parts), track in zip(self.people, tracks):
+        for person, parts in self.people:
+            if person.moving:
+                continue  # at the law's own times: the sampled check
+            placements = [_transform(part.pose) for part, _ in parts]
             geometries = [g for _, g in parts]
-            gaps = self._gaps(placed, track.centres, track.radii)  # (times, bodies, parts)
-            steps = np.arange(len(track.placements))
-            for b, body in enumerate(placed):
-                # Lower bounds of the body's distance at each time of the track: its bounding sphere's, and each
-                # distance measured less how far the person can come between the two times.
-                low = gaps[:, b, :].min(axis=1)
-                for i in np.argsort(low):
-                    allowed = max(float(person.speed_bound(low[i] - track.shrink)), 0.0)
-                    # The bound at a lower bound of the distance is no larger, and the speed towards the person no
-                    # larger than the body's fastest point's, than they are.
-                    if (allowed * (1.0 - SEPARATION_RESERVE)) ** 2 >= best * body.fastest**2:
-                        continue
-                    d, gain = self._approach(body, track.placements[int(i)], geometries, gaps[i, b])
-                    low = np.maximum(low, d - 2.0 * track.shrink * np.abs(steps - i))
-                    if gain <= 0.0 or d < person.rest_distance:
-                        continue  # moving away, or a time the robot is kept away from this configuration
-                    allowed = float(person.speed_bound(d - track.shrink))
-                    if allowed > 0.0:
-                        best = min(best, (allowed * (1.0 - SEPARATION_RESERVE) / gain) ** 2)
+            centres = np.array([part.pose.translation for part, _ in parts])
+            gaps = self._gaps(placed, centres, np.array([part.bounding_radius() for part, _ in parts]))
+            rest, lever, keep = person.rest_distance, max(person.speed_lever, 1e-9), 1.0 - SEPARATION_RESERVE
+            # Nearest bodies first: the bound at a sphere's distance is no larger, and the speed towards the person
+            # no larger than the body's fastest point's, than they are, so a body whose sphere allows `best` is
+            # not measured.
+            low = gaps.min(axis=1)
+            for b in np.argsort(low):
+                body = placed[int(b)]
+                if low[b] >= np.sqrt(best) * body.fastest / keep * lever + rest:
+                    continue
+                d, gain = self._approach(body, placements, geometries, gaps[b])
+                if gain <= 0.0 or d <= rest:
+                    continue  # moving away, or within S_p(0), which the planner's clearance does not allow
+                best = min(best, ((d - rest) / lever * keep / gain) ** 2)
         return best
 
 
 def separation_xmax(task: tm.Task, robot: Robot, q: np.ndarray, q_prime: np.ndarray, xmax: np.ndarray) -> np.ndarray:
     """`xmax`, the largest lambda-dot^2 the other limits allow at the grid points of one joint path [rad^2/s^2],
-    lowered where a body's speed towards a person of the task would exceed its bound (active q [rad] and q'
-    [rad/rad] at the grid points, shapes (n, nq)): shape (n,). A grid point's bound also holds at its neighbours
-    (x is linear in lambda between them, and the sampled law's moving average lags behind it)."""
-    people = people_with(task.scene, robot)
+    lowered where a body's speed towards a standing person of the task would exceed its bound (active q [rad] and
+    q' [rad/rad] at the grid points, shapes (n, nq)): shape (n,). A grid point's bound also holds at its
+    neighbours (x is linear in lambda between them, and the sampled law's moving average lags behind it)."""
+    people = tuple(p for p in people_with(task.scene, robot) if not p.moving)
     if not people:
         return xmax
     monitor = SeparationMonitor(robot, people)
-    tracks = [_track(person) for person in people]
-    x = np.array([monitor.allowed_x(q[k], q_prime[k], tracks, float(xmax[k])) for k in range(len(q))])
+    x = np.array([monitor.allowed_x(q[k], q_prime[k], float(xmax[k])) for k in range(len(q))])
     lowered = np.minimum(x, np.minimum(np.r_[x[1:], x[-1]], np.r_[x[0], x[:-1]]))
     return np.minimum(xmax, lowered)
 
