@@ -16,6 +16,7 @@ from tcmpc.model.people import (
 )
 from tcmpc.model.scene import build_scene
 from tcmpc.task.loader import parse_task
+from tcmpc.timelaw.separation import SEPARATION_RESERVE, SeparationMonitor, separation_xmax
 
 BASE = (EXAMPLES / "whiteboard_smooth.yaml").read_text()
 SCENE_END = "      normal: [-1, 0, 0]\n"
@@ -136,3 +137,32 @@ def test_a_walker_crossing_the_start_gets_its_time_window():
     # The walker is at y = -0.3 (the start's) at t = 2.7 s; the window is around it.
     t0, t1 = (float(x) for x in d.message.split("from t = ")[1].split(" s")[0].split(" to "))
     assert t0 < 2.7 < t1
+
+
+def test_the_time_law_s_bound_keeps_each_body_within_its_speed_towards_a_standing_person(lwr):
+    task = loaded(with_humans("    - {name: guest, pose: {xyz: [0.45, 1.2, -0.75]}}\n"))
+    people = people_with(task.scene, lwr)
+    monitor = SeparationMonitor(lwr, people)
+    rng = np.random.default_rng(0)
+    q_init = np.deg2rad(task.robot.q_init)[lwr.active_index]
+    q = q_init + rng.normal(0.0, 0.3, (40, len(q_init)))
+    q_prime = rng.normal(0.0, 1.0, q.shape)
+    x = separation_xmax(task, lwr, q, q_prime, np.full(len(q), np.inf))
+    assert np.all(x > 0) and np.isfinite(x).any()
+    [person] = people
+    ratios = []
+    for k in np.flatnonzero(np.isfinite(x)):
+        for d, speed in monitor.sample(q[k], q_prime[k] * np.sqrt(x[k]), 0.0)[0]:
+            if speed > 0 and d > person.rest_distance:
+                ratios.append(speed / float(person.speed_bound(d)))
+    # Within the bound at every grid point, and at it (less its reserve) where it binds.
+    assert max(ratios) <= 1.0 + 1e-9
+    assert max(ratios) == pytest.approx(1.0 - SEPARATION_RESERVE, rel=1e-6)
+
+
+def test_the_time_law_s_bound_leaves_moving_people_to_the_check_at_the_law_s_own_times(lwr):
+    walk = "    - name: walker\n      motion: [{t: 0, xyz: [0.45, 1.2, -0.75]}, {t: 2, xyz: [0.45, 1.5, -0.75]}]\n"
+    task = loaded(with_humans(walk))
+    q = np.deg2rad(task.robot.q_init)[lwr.active_index][None, :]
+    xmax = np.array([4.0])
+    assert separation_xmax(task, lwr, q, np.ones_like(q), xmax) is xmax
