@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from tcmpc.backends.separation import fastest_approach
+from tcmpc.compliance import compliant_references
 from tcmpc.errors import TcmpcError
 from tcmpc.join import join
 from tcmpc.model.workcell import build_workcell
@@ -39,7 +40,8 @@ def _timed(task, seed: int, plan=None):
     plan = plan_task(cell, seed) if plan is None else plan
     if not plan.ok:
         raise TcmpcError(f"no plan: {plan.failed.message}")
-    trajectory = join(time_task(cell, plan), cell.robot)
+    # As a build exports it: with the compliant references (the certificate checks them).
+    trajectory = compliant_references(cell, join(time_task(cell, plan), cell.robot))
     certificate = certify(cell, trajectory)
     return cell, plan, trajectory, certificate, time.process_time() - started
 
