@@ -7,16 +7,13 @@ nearest point along the unit vector n to the person's nearest point (n . J_b(q) 
 ISO/TS 15066's protective separation distance allows v_bp <= (d_bp - S_p(0)) / (T_r + T_s / 2)
 (`tcmpc.model.people.Person.speed_bound`).
 
-Before the law is solved (`separation_xmax`), along the joint path v = q' lambda-dot, so the bound is one on
-x = lambda-dot^2 at every grid point: x <= (bound(d_bp) / (n . J_b q'))^2, next to the joint velocity limits. A
-standing person's is exact at the grid point. A moving person's times are those of the law, unknown before it is
-solved: the bound is taken over every time of the person's motion (the person anywhere on their track, resting at
-its ends before and after), the conservative choice. Iterating with the previous law's times instead would need
-a solve per iteration and need not settle (the law's times move with its own bound); the conservative bound
-costs speed only where the track passes near the path, the sampled check then rarely fires, and the law is solved
-once. Times at which a configuration is within S_p(0) of a person are left out: the robot is not there then (the
-moving obstacles' windows, or for a standing person the planner's clearance, keep it out), and the distance left
-would bound the speed to 0 at every time.
+Before the law is solved (`separation_xmax`), along the joint path v = q' lambda-dot, so a standing person's
+bound is one on x = lambda-dot^2 at every grid point: x <= (bound(d_bp) / (n . J_b q'))^2, next to the joint
+velocity limits. A moving person's bound depends on when the law passes each point, which is not known before it
+is solved, and is left to the check below. A bound at times fixed beforehand makes the law crawl past every point
+the walker comes near, though the law timed by itself passes it before or after the walker: with a walker 1.0 m
+behind the base of the people example, its law took 5.1 s with the bound over the walker's whole track, 6.0 s and
+9.7 s with it within 0.2 s of the planner's times or at them exactly, and 0.95 s with the check alone.
 
 After the law is solved (`separation_ratios`), its samples are checked at their own absolute times: the ratio of
 v_bp to the bound, the largest over bodies and people, joins the joint velocity and torque ratios that the piece's
