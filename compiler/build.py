@@ -33,7 +33,7 @@ from tcmpc.task.diagnostics import Diagnostic, has_errors
 from tcmpc.task.model import OUTPUT_FORMATS, Task
 from tcmpc.threads import single_threaded
 from tcmpc.timelaw.law import TimedTask, time_task
-from tcmpc.timelaw.piece import MAX_FILTER_WIDTH
+from tcmpc.timelaw.piece import MIN_WIDTH
 from tcmpc.timelaw.reference import TimeLawInfeasible
 from tcmpc.timelaw.speed import held_targets
 from tcmpc.trajectory import Trajectory
@@ -166,10 +166,10 @@ def sha256_text(data: bytes) -> str:
 # --- options ------------------------------------------------------------------------------------------------------
 
 #: The lowest output rate a plan is sampled at [Hz]. The time law's moving average turns each step of the
-#: acceleration into a ramp at most MAX_FILTER_WIDTH long; the certificate compares neighbouring samples (continuity
+#: acceleration into a ramp at least MIN_WIDTH long; the certificate compares neighbouring samples (continuity
 #: of q and q-dot, the desired force where contact is made or broken at speed), which holds only when a sample
 #: period resolves that ramp. Below this rate those checks fail (the smooth whiteboard example fails at 100 Hz).
-MIN_RATE = 1.0 / MAX_FILTER_WIDTH
+MIN_RATE = 1.0 / MIN_WIDTH
 
 
 def check_rate(rate: float, where: str) -> None:
@@ -179,7 +179,7 @@ def check_rate(rate: float, where: str) -> None:
             where,
             rate,
             f"a plan is sampled at {MIN_RATE:g} Hz or more: the time law ramps each step of the acceleration over "
-            f"{MAX_FILTER_WIDTH * 1000:g} ms at most, and a sample period longer than that ramp ({1000 / rate:.3g} ms "
+            f"{MIN_WIDTH * 1000:g} ms at least, and a sample period longer than that ramp ({1000 / rate:.3g} ms "
             f"at {rate:g} Hz) lets the certificate's continuity and transition-force checks fail",
         )
 

@@ -1,8 +1,7 @@
 """The time law of a whole task: every planned piece timed, force build-ups at rest and moves, as parts in order.
 
-toppra first times every joint path between rests; the largest torque step of those time-optimal laws sets how
-long each piece's moving average must be (`piece.STEP_REDUCTION`); then each piece gets its smoothed law
-(`piece.time_piece`), with waits at rest where moving obstacles need them. The parts, all sampled on one output
+toppra first times every joint path between rests (the grid of each piece's law, and the targets' check); then
+each piece gets its rate-limited law (`piece.time_piece`), with waits at rest where moving obstacles need them. The parts, all sampled on one output
 period (approach, force build-up, the pieces with their dwells, force release, retract), are joined into the
 task's trajectory by the next stage, `tcmpc.join`.
 """
@@ -23,16 +22,7 @@ from .coefficients import segments_of
 from .dwell import force_dwell
 from .geometric import Dwell, JointPath, split_pieces
 from .moves import joint_move
-from .piece import (
-    MAX_FILTER_WIDTH,
-    STEP_REDUCTION,
-    LawOptions,
-    PieceRequest,
-    PieceTiming,
-    PreparedPiece,
-    prepare_piece,
-    time_piece,
-)
+from .piece import LawOptions, PieceRequest, PieceTiming, PreparedPiece, prepare_piece, time_piece
 from .reference import TimeLawInfeasible
 from .sampling import periods
 from .stops import Stop, StopReason, before_piece, between_pieces, inside
@@ -83,32 +73,6 @@ class TimedTask:
 
 #: The pieces of one subproblem in order: its joint paths between rests and the planner's dwells at rest.
 Pieces = list[JointPath | Dwell]
-
-
-@dataclass(frozen=True)
-class _StepTarget:
-    """The largest torque step of toppra's laws over the task's pieces, sampled at the output rate [Nm]: it sets how
-    wide each piece's moving average is and the step target every piece's law is held to."""
-
-    largest: float
-    smoothing: float
-    period: float
-
-    def width(self, prepared: PreparedPiece) -> float:
-        """The moving average's width for one piece [s]: wide enough to spread its rest steps to the target."""
-        if self.largest <= 0.0 or self.smoothing <= 0.0:
-            return 0.0
-        return min(
-            max(STEP_REDUCTION * self.smoothing * prepared.rest_step / self.largest, 1.0) * self.period,
-            MAX_FILTER_WIDTH,
-        )
-
-    @property
-    def largest_step(self) -> float | None:
-        """The step target [Nm] (None without smoothing)."""
-        if self.largest > 0.0 and self.smoothing > 0.0:
-            return self.largest / (STEP_REDUCTION * self.smoothing)
-        return None
 
 
 @dataclass(frozen=True)
@@ -249,7 +213,6 @@ def _time_subproblem(
     sub: Subproblem,
     pieces: Pieces,
     prepared: dict[tuple[int, int], PreparedPiece],
-    target: _StepTarget,
     law: LawOptions,
     parts: list[TrajectoryPart],
     lag: float,
@@ -268,7 +231,7 @@ def _time_subproblem(
         ready = prepared[(sub.index, k)]
         dwell_after = _dwell_follows(cell, sub, pieces, k)
         label = _piece_label(sub, k, len(pieces))
-        request = PieceRequest(sub, piece, label, ready, target.width(ready), _clock(parts, period), dwell_after)
+        request = PieceRequest(sub, piece, label, ready, _clock(parts, period), dwell_after)
         part, timing, delay = time_piece(cell, request, law)
         s0 = float(piece.s(np.array([0.0]))[0])
         segment = int(segments_of(cell.path, sub, np.array([s0]))[0])
@@ -282,8 +245,8 @@ def _time_subproblem(
         # (`lag` before its first sample), so the two share one rounding up to a whole period instead of two.
         lag = max((len(part.t) - 1) * period - timing.duration, 0.0) if dwell_after else 0.0
         timings.append(timing)
-        if not timing.law.startswith("casadi"):
-            notes.append(f"{label}: the smoothed law failed ({timing.status}); toppra's time-optimal law is used")
+        if timing.law == "casadi, slowed down":
+            notes.append(f"{label}: the rate-limited law is slowed down uniformly to hold every limit")
     duration, time_optimal = sum(p.duration for p in timings), sum(p.time_optimal for p in timings)
     subproblem = SubproblemTiming(sub.index, sub.s_start, sub.s_end, duration, time_optimal, tuple(timings))
     return _TimedSubproblem(parts, subproblem, tuple(notes), lag, tuple(stops))
@@ -340,33 +303,27 @@ def time_task(
     plan: TaskPlan,
     *,
     rate: float | None = None,
-    smoothing: float | None = None,
     reference_only: bool = False,
 ) -> TimedTask:
     """Time every subproblem of a planned task, with force build-ups at rest and the moves, as parts in order.
 
-    With `reference_only`, every piece gets toppra's time-optimal law as it is (the baseline the smoothed law is
-    compared with; its torques are not checked between grid points).
+    With `reference_only`, every piece gets toppra's time-optimal law as it is (the baseline the rate-limited law
+    is compared with; its torques are not checked between grid points, its rates not at all).
     """
     task = cell.task
     rate = rate or task.output.rate
     period = 1.0 / rate
-    smoothing = task.time_law.smoothing if smoothing is None else smoothing
-    # First toppra on every piece: the largest torque step of the time-optimal laws sets how much each piece's
-    # moving average must spread its steps at the rests (a piece whose rest steps are small needs a short one; the
-    # steps between the rests the law keeps small itself).
     paths = _planned_paths(cell, plan)
     split = [(sub, split_pieces(path)) for sub, path in zip(cell.subproblems, paths)]
     prepared = _prepared_pieces(cell, split, period)
-    target = _StepTarget(max((p.step for p in prepared.values()), default=0.0), smoothing, period)
-    law = LawOptions(smoothing, period, reference_only, target.largest_step)
+    law = LawOptions(period, reference_only)
     parts = _start(cell, paths[0].q[0], period)
     timings: list[SubproblemTiming] = []
     notes: list[str] = []
     stops: list[Stop] = []
     lag = 0.0
     for (sub, pieces), path in zip(split, paths):
-        subproblem = _time_subproblem(cell, sub, pieces, prepared, target, law, parts, lag)
+        subproblem = _time_subproblem(cell, sub, pieces, prepared, law, parts, lag)
         parts, lag = subproblem.parts, subproblem.lag
         timings.append(subproblem.timing)
         notes += subproblem.notes

@@ -1,10 +1,11 @@
-"""Timing one joint path between two rests: grid, toppra's reference, the CasADi law, sampled and checked.
+"""Timing one joint path between two rests: grid, toppra's reference, the rate-limited law, sampled and checked.
 
-The grid is placed evenly in time along toppra's time-optimal law (so the smoothed law can ramp torques over
-several grid points wherever it needs to, rest ends included); the law is sampled at the output rate through a
-moving average, and wherever a sample exceeds a torque or velocity limit (between grid points, or where the
-average weighs the law's terms differently) the limits of the grid points that shape it are lowered and the law
-solved again, the grid refined if that does not settle it, and the law slowed down uniformly as a last resort.
+The grid is placed evenly in time along toppra's time-optimal law; the rate-limited law (`rated`) is solved on it
+and sampled at the output rate through a moving average of a width in seconds (so the law does not depend on the
+output rate but for the rounding of its end to a whole period). Every sample is then measured against every
+limit: where one exceeds a torque, velocity, tool-speed or separation bound the limits of the grid points that
+shape it are lowered, where one exceeds an acceleration, jerk or torque-rate limit the law's fraction of those
+limits is lowered, and the law solved again; the law is slowed down uniformly as a last resort.
 """
 
 from __future__ import annotations
@@ -19,11 +20,10 @@ from tcmpc.trajectory import TrajectoryPart
 
 from .coefficients import PathDynamics, path_dynamics, segment_limits, segments_of, static_torque_violation
 from .geometric import JointPath
-from .rated import rate_limited_law
+from .rated import RatedLaw, TimeWindows, rate_limited_law, safe_fraction
 from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
 from .sampling import node_times, periods, sample_at, sample_law
 from .separation import separation_ratios
-from .smoothing import SmoothLaw, TimeWindows, smooth_law
 from .speed import speed_ratio
 from .windows import free_windows
 
@@ -32,29 +32,16 @@ GRID_SIZES = (50, 100, 200, 400)
 GRID_SPACING = 0.01
 #: Relative slack on the limits when checking the sampled law (round-off only).
 CHECK_SLACK = 1e-9
-#: Width of the moving average in time applied to the smoothed law at smoothing = 1 [s] when a piece is timed alone
-#: (proportional to `time_law.smoothing`): it turns every step of the law's acceleration into a ramp, so torques
-#: are continuous.
-FILTER_WIDTH = 0.006
-#: In a whole task each piece's average spreads its steps over enough output periods that the largest is this many
-#: times smaller than the largest step of the time-optimal laws (times `time_law.smoothing`), at most
-#: MAX_FILTER_WIDTH: a piece whose steps are already small gets a short average, and loses less time. The width is
-#: not rounded to whole periods; rounding the piece's end up to a sample widens the average instead.
-STEP_REDUCTION = 5.2
-MAX_FILTER_WIDTH = 0.008
-#: Where the smoothed law's own torque steps exceed that target, its average is widened in proportion (times this
-#: safety factor), at most this many times.
-WIDEN_TRIES, WIDEN_SAFETY = 4, 1.01
-#: Between the rests the law's torques change by at most this fraction of the step target per output period.
-RATE_SAFETY = 0.9
-#: Where the sampled law exceeds a limit (between grid points, or where the moving average weighs the law's
-#: terms differently), the limits of the grid points that shape it are lowered by the excess (and this safety
-#: factor) and the law solved again, at most this many times.
+#: The moving average the law is sampled through [s]: at least MIN_WIDTH, and WIDTH_INTERVALS of the grid's longest
+#: interval in time along toppra's law, so that the law may use a good part of each rate limit (`rated.safe_fraction`:
+#: 1/3 of it per interval at 4 intervals). Sized in seconds, never in output periods.
+MIN_WIDTH = 0.008
+WIDTH_INTERVALS = 4
+#: Where the sampled law exceeds a limit, the limits of the grid points that shape it (torque, velocity, tool
+#: speed, separation) or the fraction of the rate limits (acceleration, jerk, torque rate) are lowered by the
+#: excess and this safety factor, and the law solved again, at most this many times.
 TIGHTEN_TRIES = 8
-TIGHTEN_SAFETY = 0.995
-#: Attempts at which the grid is refined (doubled) before solving again: only after the corrections on the grid
-#: have had their tries (a refined grid inherits them, interpolated, and over-corrects: up to 2 % slower).
-REFINE_AT = (4, 6)
+TIGHTEN_SAFETY = 0.97
 #: When the corrections do not settle, the law is slowed down uniformly in steps of this factor, up to MAX_STRETCH.
 STRETCH_STEP, MAX_STRETCH = 1.01, 3.0
 
@@ -96,11 +83,6 @@ def _grid_size(length: float, requested: int | None) -> int:
 
 def _grid_size_for(duration: float) -> int:
     return next((n for n in GRID_SIZES if duration / n <= GRID_TIME_STEP), GRID_SIZES[-1])
-
-
-def _finer(n: int) -> int | None:
-    larger = [g for g in GRID_SIZES if g > n]
-    return larger[0] if larger else None
 
 
 def _sample(
@@ -175,16 +157,11 @@ def _planned_speed(joint_path: JointPath, lam: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PreparedPiece:
-    """A joint path's grid, path dynamics and toppra law, the largest torque step of that law sampled at the
-    output rate [Nm], and the larger of its two steps at the rests [Nm] (the ones the moving average ramps). The
-    sampled law starts and ends at rest on a sample, so its first and last steps are those from and to the
-    holding torque."""
+    """A joint path's grid, path dynamics and toppra's law on it, and that law sampled at the output rate."""
 
     lam: np.ndarray
     dynamics: PathDynamics
     reference: TimeOptimal
-    step: float
-    rest_step: float
     part: TrajectoryPart
 
 
@@ -216,37 +193,30 @@ def prepare_piece(cell: Workcell, sub: Subproblem, joint_path: JointPath, label:
         reference = time_optimal(dynamics, joint_path)
     times, lam_t, lamd, lamdd = sample_law(lam, reference.x, period)
     part = _sample(cell, sub, joint_path, lam_t, lamd, lamdd, label, times)
-    steps = np.abs(np.diff(part.tau, axis=0)).max(axis=1)
-    step = float(steps.max()) if len(steps) else 0.0
-    rest_step = max(float(steps[0]), float(steps[-1])) if len(steps) else 0.0
-    return PreparedPiece(lam, dynamics, reference, step, rest_step, part)
+    return PreparedPiece(lam, dynamics, reference, part)
 
 
 @dataclass(frozen=True)
 class LawOptions:
-    """How every piece of a task is timed: `time_law.smoothing`, the output period [s], toppra's law alone or not,
-    and the step target [Nm] the sampled law's torque steps are held to (None: a piece timed alone, no target)."""
+    """How every piece of a task is timed: the output period [s], and toppra's law alone or not."""
 
-    smoothing: float
     period: float
     reference_only: bool = False
-    largest_step: float | None = None
 
 
 @dataclass(frozen=True)
 class PieceRequest:
     """One joint path to time, and how it meets the parts around it.
 
-    `prepared` is its toppra law (made here if None), `width` its moving average's [s] (default FILTER_WIDTH *
-    smoothing), `start_time` [s] (absolute) when the part before it ends (with moving obstacles the piece may start
-    no earlier), and `dwell_after` says that a dwell at rest follows (it can start between two samples).
+    `prepared` is its toppra law (made here if None), `start_time` [s] (absolute) when the part before it ends
+    (with moving obstacles the piece may start no earlier), and `dwell_after` says that a dwell at rest follows (it
+    can start between two samples).
     """
 
     sub: Subproblem
     joint_path: JointPath
     label: str
     prepared: PreparedPiece | None = None
-    width: float | None = None
     start_time: float = 0.0
     dwell_after: bool = False
 
@@ -254,7 +224,7 @@ class PieceRequest:
 @dataclass(frozen=True)
 class _Grid:
     """The grid of the law on the joint path, its path dynamics and toppra's law on it, and the factor (<= 1) on
-    the limits at each grid point that the corrections have lowered them by."""
+    the torque and velocity limits at each grid point that the corrections have lowered them by."""
 
     lam: np.ndarray
     dynamics: PathDynamics
@@ -263,27 +233,13 @@ class _Grid:
 
 
 @dataclass(frozen=True)
-class _Solved:
-    """One solve of the law on the grid: lambda-dot^2 at the grid points, which law, its duration [s], IPOPT's
-    answer, and IPOPT's solve and build times so far for this piece [s]."""
-
-    x: np.ndarray
-    law: str
-    duration: float
-    smooth: SmoothLaw
-    solve_time: float
-    build_time: float
-
-
-@dataclass(frozen=True)
 class _Sampled:
-    """The law sampled at the output rate: the part, its sample times [s], the moving average's width as sampled
-    (widened to round the end up to a whole period) and as chosen [s]."""
+    """The law sampled at the output rate: the part, its sample times [s], and the moving average's width as
+    sampled (widened to round the end up to a whole period) [s]."""
 
     part: TrajectoryPart
     times: np.ndarray
     spread: float
-    width: float
 
 
 def _reference_timing(prepared: PreparedPiece) -> PieceTiming:
@@ -294,27 +250,30 @@ def _reference_timing(prepared: PreparedPiece) -> PieceTiming:
     )
 
 
-def _timing(grid: _Grid, solved: _Solved, duration: float, law: str) -> PieceTiming:
+def _timing(grid: _Grid, solved: RatedLaw, duration: float, law: str, solve_time: float) -> PieceTiming:
     return PieceTiming(
         duration,
         grid.reference.duration,
         law,
         len(grid.lam) - 1,
         grid.reference.solve_time,
-        solved.solve_time,
+        solve_time,
         solved.build_time,
-        solved.smooth.iterations,
-        solved.smooth.status,
+        solved.iterations,
+        solved.status,
     )
 
 
-def _moving_windows(
-    cell: Workcell, request: PieceRequest, lam: np.ndarray, width: float
-) -> tuple[TimeWindows | None, float]:
-    """With moving obstacles, when each grid point's configuration is free of them, and the planner's own wait at
-    rest before the piece [s]; without, (None, 0)."""
-    if not cell.scene.moving:
-        return None, 0.0
+def average_width(grid: np.ndarray, reference: TimeOptimal) -> tuple[float, float]:
+    """The moving average's width for a law on `grid` [s] (MIN_WIDTH, or WIDTH_INTERVALS of the grid's longest
+    interval along toppra's law if that is longer), and that longest interval [s]."""
+    spacing = float(np.max(np.diff(node_times(grid, reference.x))))
+    return max(MIN_WIDTH, WIDTH_INTERVALS * spacing), spacing
+
+
+def _moving_windows(cell: Workcell, request: PieceRequest, lam: np.ndarray, width: float) -> tuple[TimeWindows, float]:
+    """When each grid point's configuration is free of the moving obstacles, and the planner's own wait at rest
+    before the piece [s]."""
     joint_path, start_time = request.joint_path, request.start_time
     q_grid = joint_path.q(lam)
     segments = segments_of(cell.path, request.sub, joint_path.s(lam))
@@ -324,82 +283,19 @@ def _moving_windows(
     return windows, max(float(joint_path.planned_t[0]) - start_time, 0.0)
 
 
-def _refined(cell: Workcell, request: PieceRequest, grid: _Grid, x: np.ndarray) -> _Grid:
-    """The grid refined (doubled, evenly in time along the law x) keeping the corrections made so far; the same
-    grid where the task fixes it or it is already the finest."""
-    finer_size = _finer(len(grid.lam) - 1)
-    if cell.task.time_law.grid is not None or finer_size is None:
-        return grid
-    finer = time_uniform_grid(grid.lam, x, finer_size)
-    tighten = np.interp(finer, grid.lam, grid.tighten)
-    dynamics = path_dynamics(cell.robot, cell.task, cell.path, cell.forces, request.sub, request.joint_path, finer)
-    return _Grid(finer, dynamics, time_optimal(dynamics, request.joint_path), tighten)
-
-
-def _solve(
-    cell: Workcell,
-    request: PieceRequest,
-    law: LawOptions,
-    grid: _Grid,
-    windows: tuple[TimeWindows | None, float],
-    torque_rate: float | None,
-    before: _Solved | None,
-) -> _Solved:
-    """The smoothed law on the grid with its lowered limits (toppra's if IPOPT fails; not with moving obstacles)."""
-    dynamics, tighten = grid.dynamics, grid.tighten
-    tightened = replace(dynamics, tau_max=dynamics.tau_max * tighten[:, None], xmax=dynamics.xmax * tighten**2)
-    window, delay0 = windows
-    start = grid.reference.x if window is None else _planned_speed(request.joint_path, grid.lam)
-    warm = np.minimum(start, tightened.xmax)
-    torque = cell.robot.full_limits.torque
-    # The penalty counts the steps as an average of FILTER_WIDTH would spread them, whatever this piece's own
-    # width: with the piece's (which grows with `smoothing`) the penalty's weight would fall as smoothing rises.
-    steps = FILTER_WIDTH / law.period
-    t_ref = grid.reference.duration
-    smooth = smooth_law(tightened, law.smoothing, t_ref, torque, warm, law.period, steps, window, delay0, torque_rate)
-    if not smooth.ok:  # IPOPT sometimes stalls from toppra's extreme law; a slower start usually converges
-        slower = 0.25 * warm
-        smooth = smooth_law(
-            tightened, law.smoothing, t_ref, torque, slower, law.period, steps, window, delay0, torque_rate
-        )
-    if window is not None and not smooth.ok:
-        raise TimeLawInfeasible(
-            f"{request.label}: no timing keeps the planned path clear of the moving obstacles within "
-            f"the limits (IPOPT: {smooth.status})"
-        )
-    solve_time = (0.0 if before is None else before.solve_time) + smooth.solve_time
-    build_time = (0.0 if before is None else before.build_time) + smooth.build_time
-    if smooth.ok:
-        return _Solved(smooth.x, "casadi", smooth.duration, smooth, solve_time, build_time)
-    fallback = time_optimal(tightened, request.joint_path)
-    law_name = f"toppra (IPOPT: {smooth.status})"
-    return _Solved(fallback.x, law_name, fallback.duration, smooth, solve_time, build_time)
-
-
-def _sample_widened(
-    cell: Workcell, request: PieceRequest, law: LawOptions, lam: np.ndarray, solved: _Solved, width: float, moving: bool
+def _sample_piece(
+    cell: Workcell, request: PieceRequest, law: LawOptions, lam: np.ndarray, x: np.ndarray, width: float, moving: bool
 ) -> _Sampled:
-    """The solved law sampled through its moving average, the average widened where the sampled torque steps exceed
-    the step target (up to MAX_FILTER_WIDTH; not with moving obstacles, whose windows were set for `width`)."""
-    duration, period, target = solved.duration, law.period, law.largest_step
-    # The piece ends at rest after the law's duration plus the average's width. Unless a dwell follows (which
-    # starts where the piece comes to rest, between two samples) or moving obstacles set the times (their
-    # windows allow for `width` exactly), the end is rounded up to a whole period by widening the average
-    # rather than by a wait at the end.
+    """The law sampled through its moving average of `width` [s]. Unless a dwell follows (which starts where the
+    piece comes to rest, between two samples) or moving obstacles set the times (their windows allow for `width`
+    exactly), the end is rounded up to a whole period by widening the average (which only lowers the rates)
+    rather than by a wait at the end."""
+    duration, period = float(node_times(lam, x)[-1]), law.period
     rounded = not moving and not request.dwell_after
-    for widened in range(WIDEN_TRIES + 1):
-        spread = periods(duration + width, period) * period - duration if rounded else width
-        times, lam_t, lamd, lamdd = sample_law(lam, solved.x, period, spread)
-        part = _sample(cell, request.sub, request.joint_path, lam_t, lamd, lamdd, request.label, times)
-        if target is None or moving or width >= MAX_FILTER_WIDTH or widened == WIDEN_TRIES:
-            break
-        # The width was chosen for toppra's steps; the smoothed law's own can be larger (its acceleration
-        # steps elsewhere, or the corrections moved them): widen the average until they are not.
-        step = float(np.abs(np.diff(part.tau, axis=0)).max())
-        if step <= target:
-            break
-        width = min(width * WIDEN_SAFETY * step / target, MAX_FILTER_WIDTH)
-    return _Sampled(part, times, spread, width)
+    spread = periods(duration + width, period) * period - duration if rounded else width
+    times, lam_t, lamd, lamdd = sample_law(lam, x, period, spread)
+    part = _sample(cell, request.sub, request.joint_path, lam_t, lamd, lamdd, request.label, times)
+    return _Sampled(part, times, spread)
 
 
 def _tightened(grid: _Grid, x: np.ndarray, sampled: _Sampled, ratio: np.ndarray, over: np.ndarray) -> np.ndarray:
@@ -418,146 +314,146 @@ def _tightened(grid: _Grid, x: np.ndarray, sampled: _Sampled, ratio: np.ndarray,
     return tighten
 
 
-def _stretched(
-    cell: Workcell, request: PieceRequest, law: LawOptions, grid: _Grid, solved: _Solved, width: float, moving: bool
-) -> tuple[TrajectoryPart, PieceTiming, float]:
-    """The last resort: the whole law slowed down until every sample is within the limits (velocities scale with
-    1 / stretch, the dynamic part of the torques with 1 / stretch^2, the holding torques not at all, and those are
-    within the limits).
-
-    Raises:
-        TimeLawInfeasible: not even MAX_STRETCH brings the law within the limits, or moving obstacles set the times.
-    """
-    lam, x, period = grid.lam, solved.x, law.period
-    stretch = 1.0
-    while stretch < MAX_STRETCH:
-        stretch *= STRETCH_STEP
-        times, lam_t, lamd, lamdd = sample_law(lam, x / stretch**2, period, width)
-        part = _sample(cell, request.sub, request.joint_path, lam_t, lamd, lamdd, request.label, times)
-        if np.all(_ratios(cell, part, request.start_time + solved.smooth.delay) <= 1.0 + CHECK_SLACK):
-            duration = float(node_times(lam, x / stretch**2)[-1])
-            if moving:
-                break  # slowing down would move the grid points out of their windows
-            ends = duration + width
-            if not request.dwell_after:
-                ends = periods(ends, period) * period  # the samples at rest to the next whole period belong to it
-            return part, _timing(grid, solved, ends, solved.law + f", slowed by {stretch:.3f}"), 0.0
-    raise TimeLawInfeasible(
-        f"{request.label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
-        f"{_violation(cell, part) or 'a speed towards a person above what its separation allows'}"
-    )
-
-
-#: The rate-limited law's moving average [s] (fixed in time: the law does not depend on the output rate), the
-#: fraction of each rate limit it starts from (see `rated`), and how it corrects where a sample still exceeds one.
-RATED_WIDTH = 0.008
-RATED_FRACTION = 0.3
-RATED_TRIES, RATED_SAFETY = 8, 0.97
-
-
-def rate_ratios(cell: Workcell, part: TrajectoryPart) -> tuple[float, float]:
-    """The largest |acceleration| / limit, and the largest of |jerk| / limit and |torque rate| / limit, over the
-    samples of a part (the rates as finite differences between consecutive samples)."""
+def rate_ratios(cell: Workcell, part: TrajectoryPart) -> tuple[float, float, float]:
+    """The largest |acceleration| / limit, |jerk| / limit and |torque rate| / limit over the samples of a part (the
+    rates as finite differences between consecutive samples, under the stricter limit of the two)."""
     acceleration, jerk, torque_rate = cell.limits.rates_along(part.segment)
     active = cell.robot.active_index
     qdd = part.qdd[:, active]
     acc = float(np.max(np.abs(qdd) / acceleration)) if len(qdd) else 0.0
     if len(part.t) < 2:
-        return acc, 0.0
+        return acc, 0.0, 0.0
     dt = np.diff(part.t)[:, None]
     jerks = np.abs(np.diff(qdd, axis=0)) / dt / np.minimum(jerk[1:], jerk[:-1])
     rates = np.abs(np.diff(part.tau, axis=0)) / dt / np.minimum(torque_rate[1:], torque_rate[:-1])
-    return acc, float(max(jerks.max(), rates.max()))
+    return acc, float(jerks.max()), float(rates.max())
 
 
-def _time_rated(
-    cell: Workcell, request: PieceRequest, law: LawOptions, prepared: PreparedPiece
-) -> tuple[TrajectoryPart, PieceTiming, float]:
-    """The rate-limited law of one piece, its fraction of the rate limits lowered until every sample holds them."""
-    grid = _Grid(prepared.lam, prepared.dynamics, prepared.reference, np.ones(len(prepared.lam)))
-    dynamics = grid.dynamics
+def _within(cell: Workcell, part: TrajectoryPart, start: float) -> bool:
+    """Whether every sample of the part holds every limit (the part starts at absolute time `start` [s])."""
+    if np.any(_ratios(cell, part, start) > 1.0 + CHECK_SLACK):
+        return False
+    return max(rate_ratios(cell, part)) <= 1.0 + CHECK_SLACK
+
+
+def _stretched(
+    cell: Workcell, request: PieceRequest, law: LawOptions, grid: _Grid, solved: RatedLaw, width: float
+) -> tuple[TrajectoryPart, float]:
+    """The last resort: the whole law slowed down until every sample is within every limit (velocities scale with
+    1 / stretch, jerks with 1 / stretch^3, the dynamic part of the torques with 1 / stretch^2 and its rate faster,
+    the holding torques not at all, and those are within the limits); the part and its duration [s].
+
+    Raises:
+        TimeLawInfeasible: not even MAX_STRETCH brings the law within the limits.
+    """
+    lam, x = grid.lam, solved.x
+    stretch = 1.0
+    while stretch < MAX_STRETCH:
+        stretch *= STRETCH_STEP
+        sampled = _sample_piece(cell, request, law, lam, x / stretch**2, width, False)
+        if _within(cell, sampled.part, request.start_time):
+            return sampled.part, float(node_times(lam, x / stretch**2)[-1]) + sampled.spread
+    acc, jerk, rate = rate_ratios(cell, sampled.part)
+    raise TimeLawInfeasible(
+        f"{request.label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections: "
+        f"{_violation(cell, sampled.part) or 'a speed towards a person above what its separation allows'} "
+        f"(acceleration {acc:.3g}, jerk {jerk:.3g}, torque rate {rate:.3g} times its limit)"
+    )
+
+
+def _warm_start(grid: _Grid) -> np.ndarray:
+    """toppra's law slowed down until its accelerations are within their limits: a start IPOPT converges from."""
+    dynamics, x = grid.dynamics, grid.reference.x
     assert dynamics.q_second is not None and dynamics.acceleration_max is not None
-    # toppra's law, slowed down until its accelerations are within their limits: a start IPOPT converges from.
-    x = grid.reference.x
     u = np.diff(x) / (2 * np.diff(grid.lam))
     acc = np.abs(dynamics.q_prime[:-1] * u[:, None] + dynamics.q_second[:-1] * x[:-1, None])
-    warm = 0.8 * x / max(1.0, float(np.max(acc / dynamics.acceleration_max[:-1])))
-    fraction, acceleration_factor = RATED_FRACTION, 1.0
-    plain = replace(law, largest_step=None)
-    for _ in range(RATED_TRIES):
-        tightened = replace(dynamics, tau_max=dynamics.tau_max * grid.tighten[:, None])
-        smooth = rate_limited_law(tightened, grid.reference.duration, warm, fraction, acceleration_factor)
-        if not smooth.ok:
-            raise TimeLawInfeasible(f"{request.label}: the rate-limited time law failed (IPOPT: {smooth.status})")
-        solved = _Solved(smooth.x, "casadi, rate-limited", smooth.duration, smooth, smooth.solve_time, 0.0)
-        sampled = _sample_widened(cell, request, plain, grid.lam, solved, RATED_WIDTH, False)
-        ratio = _ratios(cell, sampled.part)
-        over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
-        acc_ratio, rate_ratio = rate_ratios(cell, sampled.part)
-        if not len(over) and acc_ratio <= 1.0 and rate_ratio <= 1.0:
-            return sampled.part, _timing(grid, solved, solved.duration + sampled.spread, solved.law), 0.0
-        if len(over):
-            grid = replace(grid, tighten=_tightened(grid, smooth.x, sampled, ratio, over))
-        if acc_ratio > 1.0:
-            acceleration_factor *= RATED_SAFETY / acc_ratio
-        if rate_ratio > 1.0:
-            fraction *= RATED_SAFETY / rate_ratio
-        warm = smooth.x
-    raise TimeLawInfeasible(
-        f"{request.label}: the rate-limited law still exceeds a limit after {RATED_TRIES} corrections "
-        f"(acceleration {acc_ratio:.3g}, jerk or torque rate {rate_ratio:.3g} times its limit)"
+    return 0.8 * x / max(1.0, float(np.max(acc / dynamics.acceleration_max[:-1])))
+
+
+def _solve(
+    request: PieceRequest,
+    grid: _Grid,
+    warm: np.ndarray,
+    fraction: float,
+    acceleration_factor: float,
+    windows: tuple[TimeWindows, float] | None,
+) -> RatedLaw:
+    """The rate-limited law on the grid with its lowered limits; from a slower start if IPOPT fails from `warm`.
+
+    Raises:
+        TimeLawInfeasible: IPOPT fails from both starts.
+    """
+    dynamics = grid.dynamics
+    tightened = replace(
+        dynamics, tau_max=dynamics.tau_max * grid.tighten[:, None], xmax=dynamics.xmax * grid.tighten**2
     )
+    window, delay0 = windows if windows is not None else (None, 0.0)
+    t_ref = grid.reference.duration
+    solved = rate_limited_law(
+        tightened, t_ref, np.minimum(warm, tightened.xmax), fraction, acceleration_factor, window, delay0
+    )
+    if not solved.ok:  # IPOPT sometimes stalls from a fast law; a slower start usually converges
+        slower = 0.25 * np.minimum(warm, tightened.xmax)
+        solved = rate_limited_law(tightened, t_ref, slower, fraction, acceleration_factor, window, delay0)
+    if not solved.ok:
+        what = " and keeps the planned path clear of the moving obstacles" if window is not None else ""
+        raise TimeLawInfeasible(f"{request.label}: no timing holds every limit{what} (IPOPT: {solved.status})")
+    return solved
 
 
 def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[TrajectoryPart, PieceTiming, float]:
     """Time one joint path between two rests and sample it (with toppra's law alone if `law.reference_only`).
 
-    With moving obstacles the piece may start no earlier than `request.start_time` [s], each grid point is passed
-    while its configuration is free of them, and the returned delay [s] is the wait at rest before the piece. With
+    Every output sample holds every limit: torque (with J^T f_d and the torque margin), velocity (with its margin),
+    the tool speed bounds, the people's separation, and the acceleration, jerk and torque-rate limits. With moving
+    obstacles the piece may start no earlier than `request.start_time` [s], each grid point is passed while its
+    configuration is free of them, and the returned delay [s] is the wait at rest before the piece. With
     `request.dwell_after` the piece ends when its law does; otherwise its end is rounded up to a whole output
-    period. The part's samples always run to a whole period, at rest at the last. Where the sampled law steps its
-    torques by more than `law.largest_step` [Nm] between two samples, the average is widened (up to
-    MAX_FILTER_WIDTH; not with moving obstacles, whose windows were set for the width they started with).
+    period. The part's samples always run to a whole period, at rest at the last.
 
     Raises:
         TimeLawInfeasible: no timing satisfies the limits (standing still on the path already exceeds a torque
-            limit, or toppra finds the path uncontrollable).
+            limit, toppra finds the path uncontrollable, or IPOPT finds no law).
     """
     prepared = request.prepared or prepare_piece(cell, request.sub, request.joint_path, request.label, law.period)
     if law.reference_only:
         return prepared.part, _reference_timing(prepared), 0.0
-    if cell.task.time_law.law == "rate_limited" and not cell.scene.moving:
-        return _time_rated(cell, request, law, prepared)
-    width = FILTER_WIDTH * law.smoothing if request.width is None else request.width
-    windows = _moving_windows(cell, request, prepared.lam, width)
-    moving = windows[0] is not None
-    # Between the rests the law itself keeps its torque rate within the step target (the average then has only
-    # the rest ends to ramp). Not with moving obstacles, whose windows set the times: with both, the moving-obstacle
-    # example's law came out 210 s long instead of 1.8 s.
-    torque_rate = None if law.largest_step is None or moving else RATE_SAFETY * law.largest_step / law.period
     grid = _Grid(prepared.lam, prepared.dynamics, prepared.reference, np.ones(len(prepared.lam)))
-    x = grid.reference.x
-    solved: _Solved | None = None
-    for attempt in range(TIGHTEN_TRIES):
-        if attempt in REFINE_AT:
-            # Still over a limit: the grid does not resolve the path dynamics there; refine it and keep the
-            # corrections made so far (and the moving obstacles' windows, found again on the finer grid).
-            refined = _refined(cell, request, grid, x)
-            if moving and refined is not grid:
-                windows = _moving_windows(cell, request, refined.lam, width)
-            grid = refined
-        solved = _solve(cell, request, law, grid, windows, torque_rate, solved)
-        x = solved.x
-        sampled = _sample_widened(cell, request, law, grid.lam, solved, width, moving)
-        width = sampled.width
-        ratio = _ratios(cell, sampled.part, request.start_time + solved.smooth.delay)
+    width, spacing = average_width(grid.lam, grid.reference)
+    fraction, acceleration_factor = safe_fraction(width, spacing), 1.0
+    moving = bool(cell.scene.moving)
+    windows = _moving_windows(cell, request, grid.lam, width) if moving else None
+    warm = _planned_speed(request.joint_path, grid.lam) if moving else _warm_start(grid)
+    solve_time = 0.0
+    for _ in range(TIGHTEN_TRIES):
+        solved = _solve(request, grid, warm, fraction, acceleration_factor, windows)
+        solve_time += solved.solve_time
+        sampled = _sample_piece(cell, request, law, grid.lam, solved.x, width, moving)
+        ratio = _ratios(cell, sampled.part, request.start_time + solved.delay)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)
-        if not len(over):
-            return (
-                sampled.part,
-                _timing(grid, solved, solved.duration + sampled.spread, solved.law),
-                solved.smooth.delay,
-            )
-        grid = replace(grid, tighten=_tightened(grid, x, sampled, ratio, over))
-    assert solved is not None  # TIGHTEN_TRIES > 0
-    return _stretched(cell, request, law, grid, solved, width, moving)
+        acc_ratio, jerk_ratio, rate_ratio = rate_ratios(cell, sampled.part)
+        if not len(over) and max(acc_ratio, jerk_ratio, rate_ratio) <= 1.0 + CHECK_SLACK:
+            duration = solved.duration + sampled.spread
+            return sampled.part, _timing(grid, solved, duration, "casadi", solve_time), solved.delay
+        # IPOPT restarts from the law slowed down about as much as the lowered limits ask (accelerations and the
+        # dynamic torques scale with x, jerks and torque rates about with x^1.5): a start near the new optimum.
+        shrink = 1.0
+        if len(over):
+            grid = replace(grid, tighten=_tightened(grid, solved.x, sampled, ratio, over))
+            shrink = min(shrink, float(np.min(grid.tighten)) ** 2)
+        if acc_ratio > 1.0:
+            acceleration_factor *= TIGHTEN_SAFETY / acc_ratio
+            shrink = min(shrink, TIGHTEN_SAFETY / acc_ratio)
+        if max(jerk_ratio, rate_ratio) > 1.0:
+            fraction *= TIGHTEN_SAFETY / max(jerk_ratio, rate_ratio)
+            shrink = min(shrink, (TIGHTEN_SAFETY / max(jerk_ratio, rate_ratio)) ** (2 / 3))
+        warm = solved.x * shrink
+    if moving:
+        raise TimeLawInfeasible(
+            f"{request.label}: the sampled time law still exceeds a limit after {TIGHTEN_TRIES} corrections "
+            f"(acceleration {acc_ratio:.3g}, jerk {jerk_ratio:.3g}, torque rate {rate_ratio:.3g} times its limit; "
+            f"{_violation(cell, sampled.part) or 'torques and speeds within'}); slowing down would move the grid "
+            "points out of their windows"
+        )
+    part, duration = _stretched(cell, request, law, grid, solved, width)
+    return part, _timing(grid, solved, duration, "casadi, slowed down", solve_time), 0.0

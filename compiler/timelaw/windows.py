@@ -18,7 +18,7 @@ import numpy as np
 
 from tcmpc.model.collision import CollisionWorld
 
-from .smoothing import TimeWindows
+from .rated import TimeWindows
 
 
 def free_windows(
