@@ -141,7 +141,6 @@ def manifest(
             "start_configuration": [float(x) for x in plan.q_start],
         },
         "time_law": {
-            "smoothing": task.time_law.smoothing,
             "torque_margin": task.time_law.torque_margin,
             "velocity_margin": task.time_law.velocity_margin,
             "force_rate": task.time_law.force_rate,

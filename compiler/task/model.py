@@ -161,7 +161,7 @@ class MobileBase:
         "velocity limit of the heading", default=45.0, unit="deg/s", minimum=1e-3, maximum=MAX_JOINT_VELOCITY
     )
     acceleration: float = spec(
-        "acceleration limit of x and y (held by the rate_limited time law)",
+        "acceleration limit of x and y (held by the time law)",
         default=1.0,
         unit="m/s^2",
         minimum=1e-3,
@@ -607,14 +607,6 @@ class PlannerOptions:
 class TimeLawOptions:
     """How the found joint path is timed."""
 
-    smoothing: float = spec(
-        "weight of the torque-rate penalty; 0 means time-optimal", default=1.0, minimum=0.0, maximum=1e6
-    )
-    law: Literal["smoothed", "rate_limited"] = spec(
-        "smoothed: near time-optimal, torques ramped by a moving average; rate_limited: minimum time that also holds "
-        "the acceleration, jerk and torque-rate limits at every output sample (experimental)",
-        default="smoothed",
-    )
     torque_margin: float = spec(
         "fraction of each torque limit kept in reserve for feedback", default=0.05, minimum=0.0, exclusive_maximum=1.0
     )

@@ -13,7 +13,8 @@ from .reference import TimeLawInfeasible
 from .sampling import periods
 
 #: The quintic smoothstep's largest slope is 1.875 times its mean: the build-up lasts 1.875 |df| / force_rate so
-#: that the force never changes faster than `time_law.force_rate`.
+#: that the force never changes faster than `time_law.force_rate`, and at least 1.875 |J^T df|_j / torque_rate_j so
+#: that no joint's torque (g + J^T f at rest) changes faster than its torque-rate limit.
 _PEAK_SLOPE = 1.875
 
 
@@ -40,18 +41,22 @@ def force_dwell(
         TimeLawInfeasible: the torque to hold the force exceeds a limit during the build-up.
     """
     robot = cell.robot
-    change = float(np.linalg.norm(np.asarray(f_to) - np.asarray(f_from)))
-    if duration is None:
-        duration = _PEAK_SLOPE * change / cell.task.time_law.force_rate
-    n = max(1, periods(duration - lag, period))
-    times = np.arange(n + 1) * period
-    alpha = smoothstep((times + lag) / max(n * period + lag, 1e-300))
-    force = np.asarray(f_from) + alpha[:, None] * (np.asarray(f_to) - np.asarray(f_from))
+    delta = np.asarray(f_to, dtype=float) - np.asarray(f_from, dtype=float)
     model, data = robot.full_model, robot.full_model.createData()
     qf = robot.q_full(q)
     zero = np.zeros(model.nv)
     gravity = pin.rnea(model, data, qf, zero, zero).copy()
     J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+    if duration is None:
+        _, _, torque_rate = cell.limits.rates_along(np.array([segment]))
+        duration = _PEAK_SLOPE * max(
+            float(np.linalg.norm(delta)) / cell.task.time_law.force_rate,
+            float(np.max(np.abs(delta @ J) / torque_rate[0])),
+        )
+    n = max(1, periods(duration - lag, period))
+    times = np.arange(n + 1) * period
+    alpha = smoothstep((times + lag) / max(n * period + lag, 1e-300))
+    force = np.asarray(f_from) + alpha[:, None] * delta
     tau = gravity + force @ J
     segments = np.full(n + 1, segment)
     if segment_before is not None and not np.any(force[0]):

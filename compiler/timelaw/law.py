@@ -1,9 +1,9 @@
 """The time law of a whole task: every planned piece timed, force build-ups at rest and moves, as parts in order.
 
 toppra first times every joint path between rests (the grid of each piece's law, and the targets' check); then
-each piece gets its rate-limited law (`piece.time_piece`), with waits at rest where moving obstacles need them. The parts, all sampled on one output
-period (approach, force build-up, the pieces with their dwells, force release, retract), are joined into the
-task's trajectory by the next stage, `tcmpc.join`.
+each piece gets its rate-limited law (`piece.time_piece`), with waits at rest where moving obstacles need them.
+The parts, all sampled on one output period (approach, force build-up, the pieces with their dwells, force
+release, retract), are joined into the task's trajectory by the next stage, `tcmpc.join`.
 """
 
 from __future__ import annotations

@@ -2,8 +2,11 @@
 
 Ruckig computes a time-optimal, jerk-limited, time-synchronised move under the joint velocity limits and the move's
 acceleration and jerk limits (the community version, offline: never its intermediate waypoints, which need a
-network service). Ruckig knows nothing of torques or obstacles, so the move is sampled and checked afterwards:
-collisions at every sample, and the torques by inverse dynamics.
+network service); at the output samples the move then holds the acceleration limits exactly and the jerk limits
+(a difference quotient of a law within a bound is within it). Ruckig knows nothing of torques or obstacles, so the
+move is sampled and checked afterwards: collisions at every sample, the torques by inverse dynamics, and their
+rates between samples against the torque-rate limits (where they exceed them, the move's jerk and acceleration
+limits are lowered by the excess and Ruckig runs again).
 """
 
 from __future__ import annotations
@@ -19,6 +22,54 @@ from tcmpc.trajectory import TrajectoryPart
 
 from .reference import TimeLawInfeasible
 from .sampling import periods
+
+#: Where a move's torques change faster than a torque-rate limit between two samples, its jerk limits are lowered
+#: by the excess (times this safety factor) and its acceleration limits by the square root of that, at most this
+#: many times.
+RATE_TRIES, RATE_SAFETY = 8, 0.97
+
+
+def _ruckig_move(
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    velocity: np.ndarray,
+    acceleration: np.ndarray,
+    jerk: np.ndarray,
+    period: float,
+    label: str,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Ruckig's move sampled every `period` [s] to a whole period: times [s], q [rad], q-dot, q-ddot (nq columns).
+
+    Raises:
+        TimeLawInfeasible: Ruckig fails.
+    """
+    n = len(q_from)
+    otg = Ruckig(n)
+    inp = InputParameter(n)
+    inp.current_position = list(map(float, q_from))
+    inp.current_velocity = [0.0] * n
+    inp.current_acceleration = [0.0] * n
+    inp.target_position = list(map(float, q_to))
+    inp.target_velocity = [0.0] * n
+    inp.target_acceleration = [0.0] * n
+    inp.max_velocity = list(map(float, velocity))
+    inp.max_acceleration = list(map(float, acceleration))
+    inp.max_jerk = list(map(float, jerk))
+    trajectory = RuckigTrajectory(n)
+    result = otg.calculate(inp, trajectory)
+    if result not in (Result.Working, Result.Finished):
+        raise TimeLawInfeasible(f"the {label} move could not be computed (Ruckig: {result})")
+    duration = float(trajectory.duration)
+    steps = max(1, periods(duration, period))
+    times = np.arange(steps + 1) * period
+    q = np.empty((steps + 1, n))
+    qd = np.empty((steps + 1, n))
+    qdd = np.empty((steps + 1, n))
+    for k, t in enumerate(times):
+        p, v, a = trajectory.at_time(min(float(t), duration))
+        q[k], qd[k], qdd[k] = p, v, a
+    q[-1], qd[-1], qdd[-1] = q_to, 0.0, 0.0
+    return times, q, qd, qdd
 
 
 def joint_move(
@@ -39,34 +90,26 @@ def joint_move(
         TimeLawInfeasible: Ruckig fails, the move hits an obstacle, or it exceeds a torque limit.
     """
     robot = cell.robot
-    n = robot.nq
-    otg = Ruckig(n)
-    inp = InputParameter(n)
-    inp.current_position = list(map(float, q_from))
-    inp.current_velocity = [0.0] * n
-    inp.current_acceleration = [0.0] * n
-    inp.target_position = list(map(float, q_to))
-    inp.target_velocity = [0.0] * n
-    inp.target_acceleration = [0.0] * n
     # The move's own limits, never beyond the robot's; the velocity keeps the time law's margin.
     velocity = robot.limits.velocity * (1.0 - cell.task.time_law.velocity_margin)
-    inp.max_velocity = list(map(float, velocity))
-    inp.max_acceleration = list(map(float, np.minimum(move.acceleration * DEG, robot.limits.acceleration)))
-    inp.max_jerk = list(map(float, np.minimum(move.jerk * DEG, robot.limits.jerk)))
-    trajectory = RuckigTrajectory(n)
-    result = otg.calculate(inp, trajectory)
-    if result not in (Result.Working, Result.Finished):
-        raise TimeLawInfeasible(f"the {label} move could not be computed (Ruckig: {result})")
-    duration = float(trajectory.duration)
-    steps = max(1, periods(duration, period))
-    times = np.arange(steps + 1) * period
-    q = np.empty((steps + 1, n))
-    qd = np.empty((steps + 1, n))
-    qdd = np.empty((steps + 1, n))
-    for k, t in enumerate(times):
-        p, v, a = trajectory.at_time(min(float(t), duration))
-        q[k], qd[k], qdd[k] = p, v, a
-    q[-1], qd[-1], qdd[-1] = q_to, 0.0, 0.0
+    acceleration = np.minimum(move.acceleration * DEG, robot.limits.acceleration)
+    jerk = np.minimum(move.jerk * DEG, robot.limits.jerk)
+    model, fdata = robot.full_model, robot.full_model.createData()
+    torque_rate = robot.full_limits.torque_rate
+    for _ in range(RATE_TRIES):
+        times, q, qd, qdd = _ruckig_move(q_from, q_to, velocity, acceleration, jerk, period, label)
+        qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
+        tau = np.array([pin.rnea(model, fdata, qf[k], vf[k], af[k]) for k in range(len(times))])
+        ratio = float(np.max(np.abs(np.diff(tau, axis=0)) / period / torque_rate))
+        if ratio <= 1.0:
+            break
+        jerk, acceleration = jerk * RATE_SAFETY / ratio, acceleration * np.sqrt(RATE_SAFETY / ratio)
+    else:
+        raise TimeLawInfeasible(
+            f"the {label} move changes its torques {ratio:.3g} times faster than the torque-rate limits allow; "
+            f"lower task.{label}.acceleration or .jerk"
+        )
+    steps = len(times) - 1
     data = robot.model.createData()
     for k in range(steps + 1):
         hit = cell.world.first_collision(q[k], segment, t_offset + float(times[k]), data)
@@ -74,9 +117,6 @@ def joint_move(
             raise TimeLawInfeasible(
                 f"the {label} move collides ({hit}) at t = {times[k]:.3f} s; choose another home configuration"
             )
-    model, fdata = robot.full_model, robot.full_model.createData()
-    qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
-    tau = np.array([pin.rnea(model, fdata, qf[k], vf[k], af[k]) for k in range(steps + 1)])
     limit = robot.full_limits.torque
     over = np.abs(tau) > limit
     if over.any():

@@ -116,8 +116,8 @@ class _RatedSolver:
         zeros = ca.DM.zeros(1, nq)
         _rate_constraints(opti, acc_left, acc_right, (zeros, zeros), jerk_max, roots, dlam, fraction, n)
         duration = ca.sum1(2 * dlam / (roots[:-1] + roots[1:]))
-        self.windows = None
-        delay = 0
+        self.windows: tuple[ca.MX, ca.MX, ca.MX, ca.MX] | None = None
+        objective = duration / t_ref
         if windows:
             # Each grid point must be passed while its configuration is free of the moving obstacles; the piece may
             # wait at rest before it starts.
@@ -127,7 +127,8 @@ class _RatedSolver:
             opti.subject_to(delay >= 0)
             opti.subject_to(opti.bounded(lo, times, hi))
             self.windows = (delay, lo, hi, start)
-        opti.minimize((duration + delay) / t_ref)
+            objective = (duration + delay) / t_ref
+        opti.minimize(objective)
         opti.solver(
             "ipopt",
             {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},

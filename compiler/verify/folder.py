@@ -109,7 +109,6 @@ def check_described(cell: Workcell, content: dict) -> list[GateFailure]:
         "robot.name": robot.name,
         "robot.active_joints": list(robot.active_joints),
         "robot.frozen": {n: float(robot.frozen_q[robot.joint_names.index(n)]) for n in task.robot.frozen},
-        "time_law.smoothing": task.time_law.smoothing,
         "time_law.torque_margin": task.time_law.torque_margin,
         "time_law.force_rate": task.time_law.force_rate,
     }

@@ -1,4 +1,4 @@
-"""Check: every joint's jerk within the limit the task sets for it, at every sample (see .rates for how it is
+"""Check: every joint's jerk within the robot's limit, at every sample (see .rates for how it is
 measured from the exported columns and the slack sampling allows)."""
 
 from __future__ import annotations
@@ -11,5 +11,5 @@ NAME = "jerk limits (from the exported columns)"
 
 
 def check_jerk(ctx: CheckContext) -> CheckResult | None:
-    """worst: the largest |jerk| / limit (a ratio; 1 is the limit); None where the task sets no such limit."""
+    """worst: the largest |jerk| / limit (a ratio; 1 is the limit); None where the robot has no such limit."""
     return check_rate(ctx, Rate.JERK, NAME)

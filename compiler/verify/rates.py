@@ -1,10 +1,9 @@
-"""The acceleration, jerk and torque-rate limits the task sets, and the certificate's reading of them.
+"""The acceleration, jerk and torque-rate limits of the robot, and the certificate's reading of them.
 
-Read from the task file here (`robot.limits.joints.<J>.acceleration`, `.jerk`, `.torque_rate`, times the scale of
-the sample's path segment), not taken from the robot model or the time law: a limit is checked on a joint only
-where the task gives it for that joint. The built-in models' figures for these limits (tcmpc.model.robot.BUILTINS)
-are the manufacturer's for the Panda, assumptions for the LWR-IV, and the time law does not yet hold them at every
-sample, so they are not checked unless the task states them.
+The limits are the robot model's (tcmpc.model.robot.BUILTINS: the manufacturer's for the Panda, assumptions for
+the LWR-IV; none for a URDF robot) after the task's `robot.limits` (its scales and `robot.limits.joints.<J>`
+values), times the scale of the sample's path segment; not taken from the time law, and without the time law's
+margins: the certificate checks the limits themselves. A joint with no such limit is not checked.
 
 The rates are measured from the exported columns: the acceleration is the exported q-ddot itself, the jerk and
 the torque rate the finite differences (x[k+1] - x[k]) / (t[k+1] - t[k]) of the exported q-ddot and torque. By the
@@ -18,8 +17,6 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-
-from tcmpc.constants import DEG
 
 from .context import CheckContext
 from .result import CheckResult, Failure, Where
@@ -50,7 +47,7 @@ class Rate(Enum):
 @dataclass(frozen=True)
 class Measured:
     """A rate at every sample or interval: `value`, shape (m, nv), at times `t` and path parameters `s` (m,), with
-    its limit there (inf where the task sets none) and the round-off slack on it, both shape (m, nv)."""
+    its limit there (inf where the robot has none) and the round-off slack on it, both shape (m, nv)."""
 
     value: np.ndarray
     t: np.ndarray
@@ -60,16 +57,10 @@ class Measured:
 
 
 def set_limits(ctx: CheckContext, rate: Rate, segments: np.ndarray) -> np.ndarray:
-    """The task's limits of `rate` at samples on the given segments (-1: off the path), shape (n, nv); inf where the
-    task sets none. A prismatic joint's limit is in m, a revolute joint's converted from deg."""
+    """The robot's limits of `rate` at samples on the given segments (-1: off the path), shape (n, nv); inf where
+    neither the model nor the task gives one [rad or m per s^2 or s^3, Nm/s or N/s]."""
     key, scale_key = rate.value[0], rate.value[1]
-    names, revolute = ctx.robot.joint_names, ctx.robot.revolute
-    own = np.full(len(names), np.inf)
-    for joint, given in ctx.task.robot.limits.joints.items():
-        value = getattr(given, key)
-        if value is not None and joint in names:
-            j = names.index(joint)
-            own[j] = value * (DEG if revolute[j] and rate is not Rate.TORQUE_RATE else 1.0)
+    own = np.asarray(getattr(ctx.robot.full_limits, key), dtype=float)
     path = ctx.task.task.path
     scale = np.array([1.0 if seg.limits is None else getattr(seg.limits, scale_key) for seg in path] + [1.0])
     return own[None, :] * scale[np.asarray(segments, dtype=int)][:, None]
@@ -97,7 +88,7 @@ def measure(ctx: CheckContext, rate: Rate) -> Measured:
 
 
 def check_rate(ctx: CheckContext, rate: Rate, name: str) -> CheckResult | None:
-    """The check of one rate; None where the task sets no limit of it. worst: the largest |rate| / limit."""
+    """The check of one rate; None where the robot has no limit of it. worst: the largest |rate| / limit."""
     measured = measure(ctx, rate)
     if not np.isfinite(measured.limit).any() or len(measured.value) == 0:
         return None

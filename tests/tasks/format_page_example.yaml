@@ -57,7 +57,6 @@ planner:
   time_limit: 60                  # seconds of planning before giving up
 
 time_law:
-  smoothing: 1.0                  # weight of the torque-rate penalty; 0 means time-optimal
   torque_margin: 0.02             # fraction of each torque limit kept in reserve
   force_rate: 50                  # N/s, how fast a force is built up or released while at rest
 
