@@ -1,25 +1,24 @@
 """Time-law benchmark: on the paths planned for both whiteboard examples, toppra's time-optimal law against the
-CasADi smoothed law.
+CasADi law under every limit.
 
-For each example and seed it plans once, then reports T* (toppra, same path, same limits), T (smoothed, default
-smoothing) and T at smoothing 0, the solve times of toppra and CasADi, and the ratio of the largest torque step
-between consecutive output samples of toppra's law to that of the smoothed law. Medians over the seeds close the
-table. With each row go the largest acceleration, jerk and torque rate at the output samples of the joined
-trajectory over their limits (the robot model's, recomputed from the samples: finite differences of q-ddot and
-the torques, the first and last samples of each motion included); `--law rate_limited` times the paths with the
-law that holds them. `held` is, over the segments with a speed target, the smallest fraction of a segment's
-length over which the tool speed is within 1 % of its target, recomputed from the trajectory as written to
-trajectory.csv (|J(q) q-dot| of its q and q-dot columns). Last, the cyclic example is timed on one plan at each of
-`--rates` (250, 500, 1000, 4000 Hz): its duration at each, and the spread in periods of the coarsest rate.
+For each example and seed it plans once, then reports T* (toppra, same path, torque and velocity limits), T (the
+time law), the solve times of toppra and CasADi, and the ratio of the largest torque step between consecutive
+output samples of toppra's law to that of the time law. Medians over the seeds close the table. With each row go
+the largest acceleration, jerk and torque rate at the output samples of the joined trajectory over their limits
+(the robot model's, recomputed from the samples: finite differences of q-ddot and the torques, the first and last
+samples of each motion included), which the law holds. `held` is, over the segments with a speed target, the
+smallest fraction of a segment's length over which the tool speed is within 1 % of its target, recomputed from the
+trajectory as written to trajectory.csv (|J(q) q-dot| of its q and q-dot columns). Last, the cyclic example is timed
+on one plan at each of `--rates` (250, 500, 1000, 4000 Hz): its duration at each, and the spread in periods of the
+coarsest rate.
 
-    python benchmarks/bench_timelaw.py [--seeds 5] [--methods dynamic kinematic] [--law rate_limited] [--json out.json]
+    python benchmarks/bench_timelaw.py [--seeds 5] [--methods dynamic kinematic] [--json out.json]
         [--rates 250 500 1000 4000] [--cyclic cyclic_circle]
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import statistics
 import sys
@@ -115,19 +114,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--methods", nargs="+", default=["dynamic", "kinematic"])
     parser.add_argument("--examples", nargs="+", default=["whiteboard_smooth", "whiteboard_nonsmooth"])
-    parser.add_argument("--law", choices=["smoothed", "rate_limited"], default="smoothed")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--rates", nargs="*", type=float, default=[250.0, 500.0, 1000.0, 4000.0])
     parser.add_argument("--cyclic", default="cyclic_circle")
     args = parser.parse_args(argv)
     rows = []
     print(
-        f"{'example':<22}{'method':<10}{'seed':>4}{'pieces':>7}{'T* [s]':>9}{'T [s]':>9}{'T/T*':>8}{'T0/T*':>8}"
+        f"{'example':<22}{'method':<10}{'seed':>4}{'pieces':>7}{'T* [s]':>9}{'T [s]':>9}{'T/T*':>8}"
         f"{'toppra [s]':>11}{'casadi [s]':>11}{'step ratio':>11}{'acc':>7}{'jerk':>7}{'rate':>7}{'held':>7}"
     )
     for name in args.examples:
         task, diagnostics = lint_file(str(EXAMPLES / f"{name}.yaml"))
-        task = dataclasses.replace(task, time_law=dataclasses.replace(task.time_law, law=args.law))
         cell = build_workcell(task)
         for method in args.methods:
             for seed in range(args.seeds):
@@ -139,11 +136,9 @@ def main(argv: list[str] | None = None) -> int:
                 started = time.perf_counter()
                 smooth = time_task(cell, plan)
                 elapsed = time.perf_counter() - started
-                optimal = time_task(cell, plan, smoothing=0.0)
                 pieces = [p for sp in smooth.subproblems for p in sp.pieces]
                 t_star = sum(p.time_optimal for p in pieces)
                 t = sum(p.duration for p in pieces)
-                t0 = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
                 row = {
                     "example": name,
                     "method": method,
@@ -152,7 +147,6 @@ def main(argv: list[str] | None = None) -> int:
                     "T_star": t_star,
                     "T": t,
                     "ratio": t / t_star,
-                    "ratio_smoothing_0": t0 / t_star,
                     "toppra_time": sum(p.toppra_time for p in pieces),
                     "casadi_time": sum(p.casadi_time for p in pieces),
                     "time_law_time": elapsed,
@@ -164,11 +158,11 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append(row)
                 print(
                     f"{name:<22}{method:<10}{seed:>4}{row['pieces']:>7}{t_star:>9.3f}{t:>9.3f}{row['ratio']:>8.4f}"
-                    f"{row['ratio_smoothing_0']:>8.4f}{row['toppra_time']:>11.3f}{row['casadi_time']:>11.3f}"
+                    f"{row['toppra_time']:>11.3f}{row['casadi_time']:>11.3f}"
                     f"{row['step_ratio']:>11.1f}{row['acceleration_ratio']:>7.2f}{row['jerk_ratio']:>7.2f}"
                     f"{row['torque_rate_ratio']:>7.2f}{row['held']:>7.3f}"
                 )
-    keys = ("ratio", "ratio_smoothing_0", "step_ratio", "toppra_time", "casadi_time", "time_law_time")
+    keys = ("ratio", "step_ratio", "toppra_time", "casadi_time", "time_law_time")
     for key in (*keys, "acceleration_ratio", "jerk_ratio", "torque_rate_ratio", "held"):
         values = [r[key] for r in rows if not np.isnan(r[key])]
         if values:

@@ -13,7 +13,7 @@ from tcmpc.model.workcell import build_workcell
 from tcmpc.plan.driver import plan_task
 from tcmpc.timelaw.geometric import split_pieces
 from tcmpc.timelaw.law import time_task
-from tcmpc.timelaw.piece import STEP_REDUCTION, LawOptions, PieceRequest, time_piece
+from tcmpc.timelaw.piece import LawOptions, PieceRequest, time_piece
 from tcmpc.timelaw.reference import TimeLawInfeasible
 from tcmpc.timelaw.stops import StopReason, between_pieces
 from tcmpc.verify.contact import coulomb_friction, surface_properties
@@ -30,9 +30,15 @@ def timed(smooth_cell, smooth_plan):
     return time_task(smooth_cell, smooth_plan)
 
 
-def largest_step(tr) -> float:
-    """The largest torque step between two consecutive output samples of a trajectory [Nm]."""
-    return float(np.abs(np.diff(tr.tau, axis=0)).max())
+def within_rates(cell, tr) -> None:
+    """Every sample's acceleration, and the jerk and torque rate between every two consecutive samples (under the
+    stricter limit of the two), are within the robot's limits (with the segments' scales)."""
+    acceleration, jerk, torque_rate = cell.limits.rates_along(np.maximum(tr.segment, 0))
+    active, dt = cell.robot.active_index, np.diff(tr.t)[:, None]
+    qdd = tr.qdd[:, active]
+    assert np.all(np.abs(qdd) <= acceleration * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(qdd, axis=0)) / dt <= np.minimum(jerk[1:], jerk[:-1]) * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(tr.tau, axis=0)) / dt <= np.minimum(torque_rate[1:], torque_rate[:-1]) * (1 + 1e-9))
 
 
 def independent_torques(cell, tr) -> np.ndarray:
@@ -86,24 +92,13 @@ def test_task_is_tracked_at_the_output_rate(smooth_cell, timed):
 
 
 @pytest.mark.slow
-def test_smoothed_law_against_toppra(smooth_cell, smooth_plan, timed, tmp_path):
-    robot = smooth_cell.robot
-    # Toppra's law under velocity and torque limits alone: the example without its speed target on the board (with
-    # it the sampled check tightens the law where toppra's touches the speed bound between its grid points).
-    text = "      speed: {target: 0.1}               # a writing speed [m/s]; the free arcs run as fast as the limits allow\n"
-    plain, _ = lint_file(str(task_variant(EXAMPLES / "whiteboard_smooth.yaml", tmp_path, {text: ""})))
-    optimal = time_task(build_workcell(plain), smooth_plan, smoothing=0.0)
+def test_the_law_is_never_faster_than_toppra_on_the_same_path(smooth_cell, smooth_plan, timed):
     reference = time_task(smooth_cell, smooth_plan, reference_only=True)
-    period = timed.period
-    for smooth, zero in zip(pieces_of(timed), pieces_of(optimal), strict=True):
-        # At smoothing 0 there is no moving average: each piece is toppra's time-optimal law, its end rounded up
-        # to a whole sample.
-        assert zero.time_optimal * (1 - 1e-6) <= zero.duration <= zero.time_optimal + period, zero
-        # Smoothing never makes a piece faster than toppra's T* on the same path with the same limits.
-        assert smooth.time_optimal < smooth.duration and smooth.law == "casadi", smooth
-    # The smoothed law's torque steps are within its own target: STEP_REDUCTION x smoothing smaller than toppra's.
-    target = largest_step(join(reference, robot)) / (STEP_REDUCTION * smooth_cell.task.time_law.smoothing)
-    assert largest_step(join(timed, robot)) <= target
+    for law, optimal in zip(pieces_of(timed), pieces_of(reference), strict=True):
+        # toppra's law alone is T* itself; the law under every limit is never faster.
+        assert optimal.law == "toppra" and optimal.duration == optimal.time_optimal
+        assert law.time_optimal == pytest.approx(optimal.time_optimal) and law.time_optimal < law.duration, law
+        assert law.law == "casadi", law
 
 
 @pytest.mark.slow
@@ -117,7 +112,7 @@ def test_the_time_law_says_which_joint_and_where_no_timing_exists(smooth_cell, s
     weak = build_workcell(task)
     piece = split_pieces(smooth_plan.results[0].path)[0]
     with pytest.raises(TimeLawInfeasible) as info:
-        time_piece(weak, PieceRequest(weak.subproblems[0], piece, "piece"), LawOptions(1.0, 1e-3))
+        time_piece(weak, PieceRequest(weak.subproblems[0], piece, "piece"), LawOptions(1e-3))
     assert info.value.joint == "A2" and info.value.s is not None
     assert "A2" in str(info.value) and "s = " in str(info.value) and "no timing can be feasible" in str(info.value)
 
@@ -210,28 +205,19 @@ def test_round_off_does_not_split_a_path():
     assert pieces[0].length == pytest.approx(np.sqrt(6), rel=1e-6)
 
 
-#: The time law's earlier must-show on the examples' own plans: T <= 1.03 T* with a >= 5x smaller torque step than
-#: toppra's. The step ratio holds by construction (the moving average is widened until the step is
-#: `piece.STEP_REDUCTION` = 5.2 times smaller), so it guards that mechanism, not a property of the law; the
-#: torque-rate limits that are to replace it are checked by tcmpc.verify.torque_rate.
-EXAMPLE_T_OVER_T_STAR, EXAMPLE_STEP_RATIO = 1.03, 5.0
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["whiteboard_smooth", "whiteboard_nonsmooth"])
-def test_on_the_examples_own_plans_the_law_meets_the_documented_bounds(name):
-    # The examples as they are built (their own method and seed): the must-show of the time law.
+def test_on_the_examples_own_plans_the_law_holds_every_limit_at_every_sample(name):
+    # The examples as they are built (their own method and seed): torques, velocities, accelerations, jerks and
+    # torque rates at every output sample, the samples leaving and reaching rest and the force build-ups included.
     task, _ = lint_file(str(EXAMPLES / f"{name}.yaml"))
     cell = build_workcell(task)
     plan = plan_task(cell)
     timed = time_task(cell, plan)
-    reference = time_task(cell, plan, reference_only=True)
     pieces = pieces_of(timed)
     assert all(p.time_optimal < p.duration for p in pieces)  # never faster than toppra's T*
-    t_star, t = sum(p.time_optimal for p in pieces), sum(p.duration for p in pieces)
-    assert t <= EXAMPLE_T_OVER_T_STAR * t_star
     tr = join(timed, cell.robot)
-    assert largest_step(join(reference, cell.robot)) / largest_step(tr) >= EXAMPLE_STEP_RATIO
+    within_rates(cell, tr)
     # A force build-up may start between two samples, where a piece came to rest: wherever the robot moves the
     # force is still the task's f_d(s); it departs from it only at rest.
     moving = np.abs(tr.qd).max(axis=1) > 0.0
@@ -241,31 +227,33 @@ def test_on_the_examples_own_plans_the_law_meets_the_documented_bounds(name):
 
 
 @pytest.mark.slow
-def test_a_torque_rate_bound_ramps_the_law_between_the_rests(smooth_cell, smooth_plan):
+def test_the_law_bounds_each_intervals_rates_by_its_fraction_of_the_limits(smooth_cell, smooth_plan):
     from tcmpc.timelaw.piece import prepare_piece
-    from tcmpc.timelaw.smoothing import smooth_law
+    from tcmpc.timelaw.rated import rate_limited_law
 
     piece = split_pieces(smooth_plan.results[0].path)[0]
     prepared = prepare_piece(smooth_cell, smooth_cell.subproblems[0], piece, "piece", 1e-3)
     dynamics, reference = prepared.dynamics, prepared.reference
-    limits = smooth_cell.robot.full_limits.torque
+    assert dynamics.torque_rate_max is not None
 
     def rates(law) -> np.ndarray:
-        """|change of the torque from one grid point to the next| / the interval's duration [Nm/s]."""
+        """|change of each torque across each grid interval| / the interval's duration [Nm/s]."""
         x, dlam = law.x, np.diff(dynamics.lam)
         u = np.diff(x) / (2 * dlam)
         left = dynamics.A[:-1] * u[:, None] + dynamics.B[:-1] * x[:-1, None] + dynamics.C[:-1]
+        right = dynamics.A[1:] * u[:, None] + dynamics.B[1:] * x[1:, None] + dynamics.C[1:]
         dt = 2 * dlam / (np.sqrt(x[:-1]) + np.sqrt(x[1:]))
-        return np.abs(np.diff(left, axis=0)) / dt[:-1, None]
+        return np.abs(right - left) / dt[:, None]
 
-    free = smooth_law(dynamics, 1.0, reference.duration, limits, reference.x)
-    bound = 0.5 * rates(free).max()
-    ramped = smooth_law(dynamics, 1.0, reference.duration, limits, reference.x, torque_rate=bound)
-    assert free.ok and ramped.ok
-    assert rates(ramped).max() <= bound * (1 + 1e-4)
-    # The free law run at half its speed already meets half its rate (every torque's rate of change scales with
-    # 1 / stretch or less), and stays within the limits: the bound costs time, never more than that.
-    assert free.duration < ramped.duration <= 2.0 * free.duration
+    limit = np.minimum(dynamics.torque_rate_max[1:], dynamics.torque_rate_max[:-1])
+    durations = []
+    for fraction in (0.4, 0.2):
+        law = rate_limited_law(dynamics, reference.duration, 0.25 * reference.x, fraction)
+        assert law.ok, law.status
+        assert np.all(rates(law) <= fraction * limit * (1 + 1e-6))
+        durations.append(law.duration)
+    # A smaller fraction costs time, and neither is faster than toppra's law under torque and velocity alone.
+    assert reference.duration < durations[0] < durations[1]
 
 
 @pytest.mark.slow
@@ -291,27 +279,44 @@ def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmoo
 
 
 @pytest.mark.slow
-def test_more_smoothing_is_never_faster_nor_rougher(nonsmooth_cell, nonsmooth_plan, tmp_path):
-    robot = nonsmooth_cell.robot
-    # The example without its speed target on the board: wider averages than the default slow the board's ends below
-    # a target, which the build then refuses (SpeedTargetUnreachable); here the smoothing alone is compared.
-    line = next(x for x in (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text().splitlines(True) if "speed:" in x)
-    plain, _ = lint_file(str(task_variant(EXAMPLES / "whiteboard_nonsmooth.yaml", tmp_path, {line: ""})))
-    nonsmooth_cell = build_workcell(plain)
-    toppra_step = largest_step(join(time_task(nonsmooth_cell, nonsmooth_plan, reference_only=True), robot))
-    durations, steps = [], []
-    for smoothing in (0.0, 0.5, 1.0, 2.0):
-        timed = time_task(nonsmooth_cell, nonsmooth_plan, smoothing=smoothing)
-        tr = join(timed, robot)
-        within_limits(nonsmooth_cell, tr)
-        durations.append(sum(p.duration for p in pieces_of(timed)))
-        steps.append(largest_step(tr))
-        if 0.0 < smoothing <= 1.0:
-            # Up to the default smoothing the averages reach the step target (beyond, they stop at MAX_FILTER_WIDTH).
-            assert steps[-1] <= toppra_step / (STEP_REDUCTION * smoothing), (smoothing, toppra_step / steps[-1])
-    # Each step up in smoothing costs time and buys smaller torque steps.
-    assert all(a < b for a, b in zip(durations, durations[1:])), durations
-    assert all(a > b for a, b in zip(steps, steps[1:])), steps
+def test_a_force_build_up_never_changes_a_torque_faster_than_its_limit(nonsmooth_cell, nonsmooth_plan, tmp_path):
+    from tcmpc.timelaw.dwell import force_dwell
+
+    # A torque-rate limit of 20 Nm/s on every joint: J^T f_d, not the force rate, sets the build-up's length.
+    given = "".join(f"\n      {j}: {{torque_rate: 20}}" for j in nonsmooth_cell.robot.joint_names)
+    text = (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text()
+    assert "  model: kuka_lwr4\n" in text
+    path = task_variant(
+        EXAMPLES / "whiteboard_nonsmooth.yaml",
+        tmp_path,
+        {"  model: kuka_lwr4\n": f"  model: kuka_lwr4\n  limits:\n    joints:{given}\n"},
+    )
+    task, diagnostics = lint_file(str(path))
+    assert task is not None, diagnostics
+    cell = build_workcell(task)
+    sub = cell.subproblems[1]
+    q = nonsmooth_plan.results[1].path.q[0]
+    f_to = cell.forces(sub.s_start, sub.first)
+    period = 1e-3
+    part = force_dwell(cell, q, sub.s_start, sub.first, np.zeros(3), f_to, period, "build-up")
+    rates = np.abs(np.diff(part.tau, axis=0)) / period
+    assert rates.max() <= 20.0 * (1 + 1e-9)
+    assert (len(part.t) - 1) * period > 1.875 * np.linalg.norm(f_to) / cell.task.time_law.force_rate
+
+
+@pytest.mark.slow
+def test_the_duration_does_not_depend_on_the_output_rate_beyond_one_sample():
+    # cyclic_circle timed on one plan at 250, 500, 1000 and 4000 Hz: the law and its average are sized in seconds,
+    # only each motion's end is rounded to a sample.
+    task, _ = lint_file(str(EXAMPLES / "cyclic_circle.yaml"))
+    cell = build_workcell(task)
+    plan = plan_task(cell, 0)
+    durations = []
+    for rate in (250.0, 500.0, 1000.0, 4000.0):
+        timed = time_task(cell, plan, rate=rate)
+        durations.append(timed.duration)
+        within_rates(cell, join(timed, cell.robot))
+    assert max(durations) - min(durations) <= 1.0 / 250.0 + 1e-9, durations
 
 
 @pytest.mark.slow
@@ -373,33 +378,18 @@ def test_the_path_limits_carry_the_rate_limits_the_task_gives_and_the_margins(sm
     np.testing.assert_allclose(path.time_law_torque(path.torque), path.torque * 0.8)
     record = limits_record(task, robot)
     assert record["joints"]["A2"]["certified"] == ["acceleration", "jerk", "torque_rate"]
-    assert record["joints"]["A1"]["certified"] == [] and record["joints"]["A1"]["jerk"] == jerk[0]
+    assert record["joints"]["A1"]["certified"] == ["acceleration", "jerk", "torque_rate"]
+    assert record["joints"]["A1"]["jerk"] == jerk[0]
     assert record["segments"][0]["jerk_scale"] == 0.25 and record["margins"] == {"velocity": 0.1, "torque": 0.2}
 
 
-@pytest.fixture(scope="module")
-def rated(smooth_task):
-    import dataclasses
-
-    task = dataclasses.replace(smooth_task, time_law=dataclasses.replace(smooth_task.time_law, law="rate_limited"))
-    cell = build_workcell(task)
-    return cell, time_task(cell, plan_task(cell, 0, method="kinematic"))
-
-
 @pytest.mark.slow
-def test_the_rate_limited_law_holds_every_limit_at_every_sample_rest_ends_included(rated):
-    cell, timed = rated
-    tr = join(timed, cell.robot)
-    within_limits(cell, tr)
-    acceleration, jerk, torque_rate = cell.limits.rates_along(np.maximum(tr.segment, 0))
-    active, dt = cell.robot.active_index, np.diff(tr.t)[:, None]
-    assert np.all(np.abs(tr.qdd[:, active]) <= acceleration)
-    assert np.all(np.abs(np.diff(tr.qdd[:, active], axis=0)) / dt <= jerk[1:])
-    assert np.all(np.abs(np.diff(tr.tau, axis=0)) / dt <= torque_rate[1:])
+def test_the_law_holds_every_limit_at_every_sample_rest_ends_included(smooth_cell, timed):
+    tr = join(timed, smooth_cell.robot)
+    within_limits(smooth_cell, tr)
+    within_rates(smooth_cell, tr)
     # The first and last samples of each motion are at rest, on the holding torque: the law ramps from it.
     assert np.all(tr.qd[0] == 0) and np.all(tr.qd[-1] == 0)
-    # Never faster than toppra's law under the velocity and torque limits alone.
-    assert all(p.time_optimal < p.duration for sp in timed.subproblems for p in sp.pieces)
 
 
 def _two_pieces(s_second: np.ndarray, q_second: np.ndarray):

@@ -1,5 +1,7 @@
 """The acceleration, jerk and torque-rate checks of the certificate, on trajectories whose rates are known.
 
+The limits are the robot's (the model's, after the task's robot.limits), checked whether or not the task states them.
+
 A joint follows x(t) = a sin(w t) in its torque or its acceleration, so its largest rate a w is known exactly: a
 limit of a w holds at every sample (a difference quotient never exceeds the largest derivative), a limit below it
 fails, naming the joint, the time and s.
@@ -62,7 +64,13 @@ def with_limit(task: tm.Task, joint: str, scale: float | None = None, **limit: f
 
 
 def context(task: tm.Task, robot, trajectory: Trajectory) -> CheckContext:
-    """A context for the rate checks, which read the task, the robot and the trajectory only."""
+    """A context for the rate checks, which read the task, the robot (loaded from the task, so that its
+    robot.limits apply) and the trajectory only."""
+    from conftest import EXAMPLES
+
+    from tcmpc.model.robot import load_robot
+
+    robot = load_robot(task.robot, EXAMPLES)
     n, nv = len(trajectory), len(robot.joint_names)
     ones = np.ones((n, nv))
     return CheckContext(task, robot, None, None, (), trajectory, ones, ones, trajectory.tau, np.zeros((n, 3)))
@@ -79,8 +87,30 @@ CASES = [
 ]
 
 
-def test_no_rate_check_applies_where_the_task_sets_no_such_limit(smooth_task, robot):
-    ctx = context(smooth_task, robot, sine_trajectory(robot, "tau", 1))
+def test_the_models_own_limits_are_checked_where_the_task_states_none(smooth_task, robot):
+    # The LWR-IV's torque-rate limit is 1000 Nm/s on every joint: a sine of 30 Nm at 2 Hz (377 Nm/s) holds it, one
+    # of 100 Nm at 2 Hz (1257 Nm/s) does not.
+    tr = sine_trajectory(robot, "tau", 1)
+    result = check_torque_rate(context(smooth_task, robot, tr))
+    assert result is not None and result.passed and result.worst == pytest.approx(AMPLITUDE * OMEGA / 1000, rel=1e-3)
+    tr.tau[:, 1] *= 100 / AMPLITUDE
+    failed = check_torque_rate(context(smooth_task, robot, tr))
+    assert not failed.passed and failed.failures[0].subject == "A2" and failed.failures[0].limit == 1000.0
+    assert check_acceleration(context(smooth_task, robot, tr)) is not None
+
+
+def test_no_rate_check_applies_to_a_robot_without_such_limits(smooth_task, robot):
+    no_limits = dataclasses.replace(
+        robot.full_limits,
+        acceleration=np.full(len(robot.joint_names), np.inf),
+        jerk=np.full(len(robot.joint_names), np.inf),
+        torque_rate=np.full(len(robot.joint_names), np.inf),
+    )
+    bare = dataclasses.replace(robot, full_limits=no_limits)
+    tr = sine_trajectory(robot, "tau", 1)
+    n, nv = len(tr), len(robot.joint_names)
+    ones = np.ones((n, nv))
+    ctx = CheckContext(smooth_task, bare, None, None, (), tr, ones, ones, tr.tau, np.zeros((n, 3)))
     assert check_acceleration(ctx) is None and check_jerk(ctx) is None and check_torque_rate(ctx) is None
 
 
@@ -135,27 +165,9 @@ def test_a_nan_fails(smooth_task, robot):
 
 
 @pytest.mark.slow
-def test_a_build_under_the_rate_limited_law_passes_the_rate_checks_the_task_asks_for(tmp_path):
-    from conftest import EXAMPLES, task_variant
-
-    from tcmpc.build import build
-
-    # The LWR-IV's assumed rate limits, given in the task (so certified), and the law that holds them.
-    given = "\n".join(
-        f"      {joint}: {{acceleration: {a / DEG:.6g}, jerk: {j / DEG:.6g}, torque_rate: 1000}}"
-        for joint, a, j in zip(
-            ("A1", "A2", "E1", "A3", "A4", "A5"), (15, 7.5, 10, 12.5, 15, 20), (7500, 3750, 5000, 6250, 7500, 10000)
-        )
-    )
-    variant = task_variant(
-        EXAMPLES / "whiteboard_smooth.yaml",
-        tmp_path,
-        {"  model: kuka_lwr4\n": f"  model: kuka_lwr4\n  limits:\n    joints:\n{given}\n"},
-    )
-    text = variant.read_text() + "\ntime_law:\n  law: rate_limited\n"
-    assert "\ntime_law:" not in variant.read_text()
-    variant.write_text(text)
-    result = build(variant, tmp_path / "plan")
+def test_a_build_of_an_example_passes_the_rate_checks_of_the_robots_own_limits(built_smooth):
+    # whiteboard_smooth states no rate limit: the LWR-IV's assumed ones are checked, and the time law holds them.
+    result, _ = built_smooth
     names = result.certificate.checks
     assert result.certificate.passed, result.certificate.failures
     assert {"acceleration", "jerk", "torque rate"} <= {name.split(" limits")[0] for name in names}

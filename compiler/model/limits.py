@@ -138,13 +138,11 @@ def limits_record(task: tm.Task, robot: Robot) -> dict[str, object]:
     """Every limit a plan is computed and checked under, for plan.json: per joint of the full model (in model
     order) its position range [rad or m], velocity [rad/s or m/s], torque [Nm or N], acceleration [rad/s^2], jerk
     [rad/s^3] and torque rate [Nm/s] (None where there is none), after the task's overrides and robot-wide scales;
-    `certified`: the rates the certificate checks on each joint (those the task gives); per path segment its scales;
+    `certified`: the rates the certificate checks on each joint (those it has a limit of); per path segment its scales;
     and the time law's margins."""
     limits = robot.full_limits
-    given = task.robot.limits.joints
     joints = {}
     for j, name in enumerate(limits.names):
-        own = given.get(name)
         joints[name] = {
             "position": [float(limits.lower[j]), float(limits.upper[j])],
             "velocity": float(limits.velocity[j]),
@@ -152,7 +150,7 @@ def limits_record(task: tm.Task, robot: Robot) -> dict[str, object]:
             "acceleration": _finite_or_none(limits.acceleration[j : j + 1])[0],
             "jerk": _finite_or_none(limits.jerk[j : j + 1])[0],
             "torque_rate": _finite_or_none(limits.torque_rate[j : j + 1])[0],
-            "certified": [k for k in ("acceleration", "jerk", "torque_rate") if own and getattr(own, k) is not None],
+            "certified": [k for k in ("acceleration", "jerk", "torque_rate") if np.isfinite(getattr(limits, k)[j])],
         }
     keys = ("velocity_scale", "torque_scale", "acceleration_scale", "jerk_scale", "torque_rate_scale")
     segments = [
