@@ -62,8 +62,9 @@ class PieceTiming:
 
 
 #: Target time between grid points of the time law [s]: the grid is placed evenly in time along toppra's
-#: time-optimal law, so the law can ramp torques over several grid points wherever it needs to, rest ends included.
-GRID_TIME_STEP = 0.002
+#: time-optimal law. IPOPT's time grows faster than the grid's size (1.2 s at 200 points against 2.9 s at 400 on
+#: cyclic_circle's piece), and a coarser grid widens the moving average (WIDTH_INTERVALS spacings, 16 ms here).
+GRID_TIME_STEP = 0.004
 
 
 def time_uniform_grid(lam: np.ndarray, x: np.ndarray, n: int) -> np.ndarray:
