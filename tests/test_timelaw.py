@@ -282,8 +282,8 @@ def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmoo
 def test_a_force_build_up_never_changes_a_torque_faster_than_its_limit(nonsmooth_cell, nonsmooth_plan, tmp_path):
     from tcmpc.timelaw.dwell import force_dwell
 
-    # A torque-rate limit of 20 Nm/s on every joint: J^T f_d, not the force rate, sets the build-up's length.
-    given = "".join(f"\n      {j}: {{torque_rate: 20}}" for j in nonsmooth_cell.robot.joint_names)
+    # A torque-rate limit of 2 Nm/s on every joint: J^T f_d, not the force rate, sets the build-up's length.
+    given = "".join(f"\n      {j}: {{torque_rate: 2}}" for j in nonsmooth_cell.robot.joint_names)
     text = (EXAMPLES / "whiteboard_nonsmooth.yaml").read_text()
     assert "  model: kuka_lwr4\n" in text
     path = task_variant(
@@ -300,7 +300,7 @@ def test_a_force_build_up_never_changes_a_torque_faster_than_its_limit(nonsmooth
     period = 1e-3
     part = force_dwell(cell, q, sub.s_start, sub.first, np.zeros(3), f_to, period, "build-up")
     rates = np.abs(np.diff(part.tau, axis=0)) / period
-    assert rates.max() <= 20.0 * (1 + 1e-9)
+    assert rates.max() <= 2.0 * (1 + 1e-9)
     assert (len(part.t) - 1) * period > 1.875 * np.linalg.norm(f_to) / cell.task.time_law.force_rate
 
 
