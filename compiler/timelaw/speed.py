@@ -29,10 +29,11 @@ SPEED_RESERVE = 1e-3
 HOLD_BAND = 0.01
 HELD_FRACTION = 0.9
 #: How far beyond its segment a bound holds, as time at the bound [s]: the sampled laws pass the law through a moving
-#: average, whose sample at t is the mean of the law over the window before t (up to MAX_FILTER_WIDTH plus one
-#: output period at 250 Hz, 12 ms), so a sample just inside a bounded segment averages the law up to that window's
-#: length before it (and one at its end, after it). Bounding the law that much beyond the segment keeps every
-#: sample inside within the bound; it costs at most this long at the bound instead of faster.
+#: average, whose sample at t is the mean of the law over the window before t (`piece.average_width`: 8 ms, more on
+#: a coarse grid, plus one output period to round the end), so a sample just inside a bounded segment averages the
+#: law up to that window's length before it (and one at its end, after it). Bounding the law that much beyond the
+#: segment keeps every sample inside within the bound where the window is shorter (the sampled law is checked and
+#: corrected where it is not); it costs at most this long at the bound instead of faster.
 SPEED_LAG = 0.02
 
 
