@@ -41,7 +41,7 @@ WIDTH_INTERVALS = 4
 #: speed, separation) or the fraction of the rate limits (acceleration, jerk, torque rate) are lowered by the
 #: excess and this safety factor, and the law solved again, at most this many times.
 TIGHTEN_TRIES = 8
-TIGHTEN_SAFETY = 0.97
+TIGHTEN_SAFETY = 0.99
 #: When the corrections do not settle, the law is slowed down uniformly in steps of this factor, up to MAX_STRETCH.
 STRETCH_STEP, MAX_STRETCH = 1.01, 3.0
 
