@@ -40,6 +40,10 @@ def test_every_node_remembers_its_position():
     assert (key.line, key.column) == (6, 7)
 
 
+#: Keys of the original design's format that the format has since dropped (the time law holds every limit itself).
+DROPPED_KEYS = ("smoothing",)
+
+
 def test_format_page_example_is_a_valid_task():
     from conftest import TASKS
 
@@ -48,9 +52,10 @@ def test_format_page_example_is_a_valid_task():
     assert diagnostics == [] and task is not None
     assert task.task.path[1].force.normal == 10.0 and task.robot.frozen["A6"] == 0.0
     page = ROOT.parent / "shared" / "design" / "task-format.md"
-    if page.exists():  # the copy must stay the page's example
+    if page.exists():  # the copy must stay the original design page's example, less the keys the format dropped
         text = page.read_text().split("```yaml")[1].split("```")[0]
-        assert copy.split("\n", 2)[2] == text.lstrip("\n")
+        kept = [line for line in text.splitlines(keepends=True) if line.split(":")[0].strip() not in DROPPED_KEYS]
+        assert copy.split("\n", 2)[2] == "".join(kept).lstrip("\n")
 
 
 def test_unknown_key_suggests_the_known_one():
