@@ -66,6 +66,13 @@ def test_unknown_key_suggests_the_known_one():
     assert "strat" in d.message and d.hint == "did you mean `start`?"
 
 
+@pytest.mark.parametrize("key", ["smoothing: 1.0", "law: smoothed"])
+def test_a_key_the_format_dropped_says_why_and_what_to_do(key):
+    _, diagnostics = parse_task(MINIMAL + f"time_law:\n  {key}\n", "m.yaml")
+    [d] = diagnostics
+    assert d.code == "TC002" and d.hint.startswith("removed: ") and "delete the key" in d.hint
+
+
 @pytest.mark.parametrize("value", [".nan", ".inf", "-.inf", ".NaN"])
 def test_nan_and_infinity_are_rejected(value):
     _, diagnostics = parse_task(MINIMAL.replace("[0.5, 0, 0.5]", f"[0.5, {value}, 0.5]"), "m.yaml")

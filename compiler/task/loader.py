@@ -72,6 +72,14 @@ def _type_name(tp: Any) -> str:
     return str(tp)
 
 
+#: Keys earlier versions of the format had, by (parent key, key): why they went and what to do instead.
+REMOVED_KEYS = {
+    ("time_law", "smoothing"): "removed: the time law holds the torque-rate, jerk and acceleration limits at every "
+    "sample itself; delete the key (set `robot.limits` or a segment's `limits` to make the motion smoother)",
+    ("time_law", "law"): "removed: there is one time law, which holds every limit at every sample; delete the key",
+}
+
+
 class _Builder:
     def __init__(self, file: str) -> None:
         self.file = file
@@ -278,6 +286,8 @@ class _Builder:
                 close = difflib.get_close_matches(key, list(fields), n=1, cutoff=0.6)
                 misspelt.update(close)
                 hint = f"did you mean `{close[0]}`?" if close else f"known keys: {', '.join(fields)}"
+                parent = path[-1] if path and isinstance(path[-1], str) else None
+                hint = REMOVED_KEYS.get((parent, key), hint)
                 where = f" in `{path[-1]}`" if path and isinstance(path[-1], str) else ""
                 self.error(key_span, f"unknown key `{key}`{where}", hint)
                 unknown += 1
