@@ -73,7 +73,7 @@ def _type_name(tp: Any) -> str:
 
 
 #: Keys earlier versions of the format had, by (parent key, key): why they went and what to do instead.
-REMOVED_KEYS = {
+REMOVED_KEYS: dict[tuple[str | None, str], str] = {
     ("time_law", "smoothing"): "removed: the time law holds the torque-rate, jerk and acceleration limits at every "
     "sample itself; delete the key (set `robot.limits` or a segment's `limits` to make the motion smoother)",
     ("time_law", "law"): "removed: there is one time law, which holds every limit at every sample; delete the key",
