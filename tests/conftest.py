@@ -18,10 +18,49 @@ TASKS = Path(__file__).resolve().parent / "tasks"
 SLOW_CASES = frozenset({"tests/test_lint.py::test_bad_task_fires_its_code_at_the_node_at_fault[TC303_unreachable]"})
 
 
+# Session fixtures that build or plan. Under pytest-xdist (`-n 2 --dist loadgroup`, the README's command) every test
+# that shares one of them, or a module-scoped fixture, with another test runs on the same worker: each is then made
+# once per run, not once per worker. The other session fixtures only read a file and stay out of the grouping.
+BUILT_ONCE = frozenset({"built_smooth", "built_nonsmooth", "built_cyclic", "smooth_kinematic_plan"})
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook, which appends the group to the node id
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         if item.nodeid in SLOW_CASES:
             item.add_marker(pytest.mark.slow)
+    for item, group in _worker_groups(items).items():
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
+def _shared_fixtures(item: pytest.Item) -> list[str]:
+    """The costly fixtures an item uses that outlive it: module-scoped ones (named with their module) and BUILT_ONCE."""
+    definitions = getattr(item, "_fixtureinfo", None)
+    if definitions is None:
+        return []
+    shared = []
+    for name, defs in definitions.name2fixturedefs.items():
+        if defs[-1].scope == "module":
+            shared.append(f"{item.path.stem}.{name}")
+        elif name in BUILT_ONCE:
+            shared.append(name)
+    return shared
+
+
+def _worker_groups(items: list[pytest.Item]) -> dict[pytest.Item, str]:
+    """Items that share a costly fixture, directly or through other items, in one group named after its first fixture."""
+    parent: dict[str, str] = {}
+
+    def root(name: str) -> str:
+        while parent.setdefault(name, name) != name:
+            name = parent[name]
+        return name
+
+    uses = {item: _shared_fixtures(item) for item in items}
+    for names in uses.values():
+        for other in names[1:]:
+            parent[root(other)] = root(names[0])
+    return {item: root(names[0]) for item, names in uses.items() if names}
 
 
 @pytest.fixture(scope="session")
@@ -93,6 +132,25 @@ def built_nonsmooth(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("nonsmooth") / "plan"
     return build(EXAMPLES / "whiteboard_nonsmooth.yaml", folder), folder
+
+
+@pytest.fixture(scope="session")
+def built_cyclic(tmp_path_factory):
+    """cyclic_circle (the fastest example to build) built once with the default formats, the replay and the ros2 files:
+    (BuildResult, folder)."""
+    from tcmpc.build import build
+    from tcmpc.task.model import DEFAULT_FORMATS
+
+    folder = tmp_path_factory.mktemp("cyclic") / "plan"
+    return build(EXAMPLES / "cyclic_circle.yaml", folder, formats=(*DEFAULT_FORMATS, "replay", "ros2")), folder
+
+
+@pytest.fixture(scope="session")
+def smooth_kinematic_plan(smooth_cell):
+    """whiteboard_smooth planned once by the kinematic planner with seed 0 (a TaskPlan)."""
+    from tcmpc.plan.driver import plan_task
+
+    return plan_task(smooth_cell, 0, method="kinematic")
 
 
 def task_variant(base: Path, tmp_path: Path, replace: dict[str, str], name: str = "variant.yaml") -> Path:

@@ -4,6 +4,7 @@ lint's later checks reject (not TC001..TC003) too, and the schema errors an edit
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from pathlib import Path
@@ -17,6 +18,7 @@ SCHEMA_LINE = re.compile(r"^# yaml-language-server: \$schema=(?P<target>\S+)$", 
 EXAMPLE_FILES = sorted(EXAMPLES.glob("*.yaml"))
 
 
+@functools.cache  # checking the schema against the meta-schema is most of a test's time: once per file
 def _validator(target: Path) -> jsonschema.Draft202012Validator:
     schema = json.loads(target.read_text())
     jsonschema.Draft202012Validator.check_schema(schema)

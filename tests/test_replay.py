@@ -22,12 +22,9 @@ SURFACE_RGB = (0x3B, 0xB3, 0xA0)
 
 
 @pytest.fixture(scope="module")
-def plan(tmp_path_factory):
+def plan(built_cyclic):
     """The cyclic example (the fastest to build) with the replay: (BuildResult, folder)."""
-    from tcmpc.build import build
-
-    folder = tmp_path_factory.mktemp("replay") / "plan"
-    return build(EXAMPLES / "cyclic_circle.yaml", folder, formats=("csv", "replay")), folder
+    return built_cyclic
 
 
 def _embedded(page: str) -> dict:

@@ -20,12 +20,9 @@ TOLERANCE = 1e-9
 
 
 @pytest.fixture(scope="module")
-def plan(tmp_path_factory):
+def plan(built_cyclic):
     """The cyclic example (the fastest to build) with the CSV and the ros2 files: (BuildResult, folder)."""
-    from tcmpc.build import build
-
-    folder = tmp_path_factory.mktemp("ros2") / "plan"
-    return build(EXAMPLES / "cyclic_circle.yaml", folder, formats=("csv", "ros2")), folder
+    return built_cyclic
 
 
 @pytest.fixture(scope="module")

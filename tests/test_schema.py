@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 
 import jsonschema
@@ -10,6 +11,12 @@ import yaml
 from conftest import EXAMPLES, ROOT, TASKS
 
 from tcmpc.task.schema import task_schema, task_schema_text
+
+
+@functools.cache
+def validator() -> jsonschema.Draft202012Validator:
+    """The schema's validator, made once: test_schema_is_a_valid_json_schema checks the schema itself."""
+    return jsonschema.Draft202012Validator(task_schema())
 
 
 def test_committed_schema_is_current():
@@ -33,7 +40,7 @@ def test_packaged_schema_is_the_committed_one():
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.yaml")) + [TASKS / "good_minimal.yaml"], ids=lambda p: p.name)
 def test_examples_validate_and_point_editors_to_the_schema(path):
     text = path.read_text()
-    jsonschema.validate(yaml.safe_load(text), task_schema())
+    validator().validate(yaml.safe_load(text))
     if path.parent == EXAMPLES:
         assert text.startswith("# yaml-language-server: $schema=../schemas/task.schema.json")
 
@@ -57,7 +64,7 @@ def test_schema_rejects_what_the_loader_rejects(fragment):
     }
     document.update(fragment)
     with pytest.raises(jsonschema.ValidationError):
-        jsonschema.validate(document, task_schema())
+        validator().validate(document)
     task, diagnostics = parse_task(yaml.safe_dump(document), "f.yaml")
     assert task is None and diagnostics[0].code == "TC002"
 

@@ -67,10 +67,8 @@ def test_not_a_plan_folder_is_a_usage_error(tmp_path, capsys):
 
 
 @pytest.fixture(scope="module")
-def cyclic_plan(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("cyclic") / "plan"
-    build(EXAMPLES / "cyclic_circle.yaml", out)
-    return out
+def cyclic_plan(built_cyclic) -> Path:
+    return built_cyclic[1]
 
 
 @pytest.mark.slow

@@ -55,8 +55,8 @@ def test_the_held_fraction_counts_length_where_both_ends_of_an_interval_are_held
 
 
 @pytest.fixture(scope="module")
-def smooth_plan(smooth_cell):
-    return plan_task(smooth_cell, 0, method="kinematic")
+def smooth_plan(smooth_kinematic_plan):
+    return smooth_kinematic_plan
 
 
 def variant_cell(tmp_path, replace: dict[str, str]):

@@ -21,8 +21,8 @@ from tcmpc.verify.rests import rests_inside
 
 
 @pytest.fixture(scope="module")
-def smooth_plan(smooth_cell):
-    return plan_task(smooth_cell, 0, method="kinematic")
+def smooth_plan(smooth_kinematic_plan):
+    return smooth_kinematic_plan
 
 
 @pytest.fixture(scope="module")

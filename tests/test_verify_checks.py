@@ -10,7 +10,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import EXAMPLES
 
 from tcmpc.verify import CHECKS, certify
 from tcmpc.verify.clearance import check_clearance
@@ -37,10 +36,8 @@ def smooth(built_smooth):
 
 
 @pytest.fixture(scope="module")
-def cyclic(tmp_path_factory):
-    from tcmpc.build import build
-
-    result = build(EXAMPLES / "cyclic_circle.yaml", tmp_path_factory.mktemp("cyclic") / "plan")
+def cyclic(built_cyclic):
+    result, _ = built_cyclic
     return result.cell, result.trajectory
 
 
