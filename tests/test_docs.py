@@ -119,3 +119,13 @@ def test_links_stay_inside_the_repository_and_lead_to_files(page):
 def test_the_repository_paths_the_docs_name_exist(page):
     for path in _REPOSITORY_PATH.findall(page.read_text()):
         assert (ROOT / path).exists(), path
+
+
+def test_ci_runs_the_readme_test_command_and_stops_at_the_first_failing_step():
+    """.ci/run ends with the README's test command; under `set -e` the script exits with the first failing status,
+    pytest's 5 (no test collected) included."""
+    readme = (ROOT / "README.md").read_text().splitlines()
+    command = readme[next(n for n, line in enumerate(readme) if "(what CI runs: .ci/run)" in line) + 1]
+    script = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert script[-1] == command and "set -euo pipefail" in script
+    assert command.endswith("pytest -q -n 2")  # both cores of CI's machine, the xdist groups of tests/conftest.py
