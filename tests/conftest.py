@@ -136,13 +136,11 @@ def built_nonsmooth(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def built_cyclic(tmp_path_factory):
-    """cyclic_circle (the fastest example to build) built once with the default formats, the replay and the ros2 files:
-    (BuildResult, folder)."""
+    """cyclic_circle (the fastest example to build) built once for the whole session: (BuildResult, folder)."""
     from tcmpc.build import build
-    from tcmpc.task.model import DEFAULT_FORMATS
 
     folder = tmp_path_factory.mktemp("cyclic") / "plan"
-    return build(EXAMPLES / "cyclic_circle.yaml", folder, formats=(*DEFAULT_FORMATS, "replay", "ros2")), folder
+    return build(EXAMPLES / "cyclic_circle.yaml", folder), folder
 
 
 @pytest.fixture(scope="session")

@@ -22,9 +22,12 @@ SURFACE_RGB = (0x3B, 0xB3, 0xA0)
 
 
 @pytest.fixture(scope="module")
-def plan(built_cyclic):
+def plan(tmp_path_factory):
     """The cyclic example (the fastest to build) with the replay: (BuildResult, folder)."""
-    return built_cyclic
+    from tcmpc.build import build
+
+    folder = tmp_path_factory.mktemp("replay") / "plan"
+    return build(EXAMPLES / "cyclic_circle.yaml", folder, formats=("csv", "replay")), folder
 
 
 def _embedded(page: str) -> dict:

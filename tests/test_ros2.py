@@ -20,9 +20,12 @@ TOLERANCE = 1e-9
 
 
 @pytest.fixture(scope="module")
-def plan(built_cyclic):
+def plan(tmp_path_factory):
     """The cyclic example (the fastest to build) with the CSV and the ros2 files: (BuildResult, folder)."""
-    return built_cyclic
+    from tcmpc.build import build
+
+    folder = tmp_path_factory.mktemp("ros2") / "plan"
+    return build(EXAMPLES / "cyclic_circle.yaml", folder, formats=("csv", "ros2")), folder
 
 
 @pytest.fixture(scope="module")
