@@ -103,23 +103,23 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _fade(t: np.ndarray, a: int, b: int, left: bool, right: bool) -> np.ndarray:
-    """The stand-off's share [-] over samples a..b between two touches of the surface (`left`, `right`: the sample
-    before a, after b, touches with a stand-off): faded out after the left one and in before the right one over
-    STANDOFF_TIME (over the time there is when the stretch is shorter), 1 throughout when both are and the
-    stretch is too short for both fades."""
+def _fade(t: np.ndarray, a: int, b: int, left: float, right: float) -> np.ndarray:
+    """The stand-off's share [-] over samples a..b between two touches of the surface (`left`, `right`: the share
+    of the stand-off at the sample before a, after b; 0 for none): faded out after the left one and in before the
+    right one over STANDOFF_TIME (over the time there is when the stretch is shorter), held throughout when both
+    are and the stretch is too short for both fades."""
     start = float(t[a - 1]) if left else float(t[a])
     end = float(t[b + 1]) if right else float(t[b])
     share = np.zeros(b - a + 1)
     if left and right and end - start < 2.0 * STANDOFF_TIME:
-        return share + 1.0
+        return share + max(left, right)
     span = t[a : b + 1]
     if left:
         length = min(STANDOFF_TIME, end - start)
-        share = np.maximum(share, 1.0 - smoothstep((span - start) / length))
+        share = np.maximum(share, left * (1.0 - smoothstep((span - start) / length)))
     if right:
         length = min(STANDOFF_TIME, end - start)
-        share = np.maximum(share, smoothstep((span - (end - length)) / length))
+        share = np.maximum(share, right * smoothstep((span - (end - length)) / length))
     return share
 
 
@@ -138,14 +138,18 @@ def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
     where the depth (-x [m]) first reaches `closed`: there the reference reaches the surface (it then closes the
     rest of the stand-off, and stays closed: a release leaves the reference on the surface, as the path leaves
     it); 1 throughout when the depth never reaches `closed`. Where the surface is so soft that `closed` exceeds
-    half the stand-off, half of it is left there (the reference has reached the surface before)."""
+    half the stand-off, half of it is left there (the reference has reached the surface before). A closing
+    shorter than STANDOFF_TIME lowers the whole stand-off by the square of the ratio (so the share starts below 1)."""
     deep = np.flatnonzero(x <= -closed)
     if not len(deep):
         return np.ones(len(t))
     touch = max(int(deep[0]), 1)
     at_touch = _inverse_smoothstep(1.0 - min(closed / REFERENCE_STANDOFF, 0.5))
     length = (t[touch] - t[0]) / at_touch
-    share: np.ndarray = 1.0 - smoothstep((t - t[0]) / length)
+    # Closed faster than it was faded in, the stand-off is lowered so that its acceleration along the normal stays
+    # within the fade-in's (a force built up while the tip slides on closes it in a few ms).
+    scale = min(1.0, (length / STANDOFF_TIME) ** 2)
+    share: np.ndarray = scale * (1.0 - smoothstep((t - t[0]) / length))
     return share
 
 
@@ -166,8 +170,8 @@ def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: f
         if path[0] < a and b < path[-1]:
             height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed)
     for a, b in _runs(on_path & ~touching):
-        left = a > path[0] and bool(height[a - 1] > 0.0)
-        right = b < path[-1] and bool(height[b + 1] > 0.0)
+        left = float(height[a - 1]) if a > path[0] else 0.0
+        right = float(height[b + 1]) if b < path[-1] else 0.0
         if left or right:
             height[a : b + 1] = _fade(t, a, b, left, right)
     return REFERENCE_STANDOFF * height

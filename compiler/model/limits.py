@@ -42,8 +42,9 @@ class PathLimits:
     own; `velocity_scale` and `torque_scale` (shape (segments,)) each segment's `limits` (1 where it has none).
     `acceleration` [rad/s^2], `jerk` [rad/s^3] (active joints) and `torque_rate` [Nm/s] (every joint) likewise, with
     their scales in `rate_scales` (shape (segments, 3): acceleration, jerk, torque rate).
-    `torque_margin` is the fraction of every torque limit the time law keeps in reserve for feedback,
-    `velocity_margin` the fraction of every velocity limit (the certificate checks the limits themselves).
+    `torque_margin` is the fraction of every torque and torque-rate limit the time law keeps in reserve for
+    feedback, `velocity_margin` the fraction of every velocity, acceleration and jerk limit (the certificate checks
+    the limits themselves).
     """
 
     velocity: np.ndarray
@@ -99,6 +100,15 @@ class PathLimits:
             jerk[None, :] * scales[segments, 1][:, None],
             torque_rate[None, :] * scales[segments, 2][:, None],
         )
+
+    def time_law_rates(self, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`rates_along` as the time law bounds them: the acceleration and jerk limits less the velocity margin, the
+        torque-rate limits less the torque margin. The references a build exports are corrected after the law (the
+        compliant surfaces' depth and stand-off, `tcmpc.compliance`), which changes their derivatives a little, and
+        feedback needs room on these limits as on the others; the certificate checks the limits themselves."""
+        acceleration, jerk, torque_rate = self.rates_along(segments)
+        kinematic = 1.0 - self.velocity_margin
+        return acceleration * kinematic, jerk * kinematic, torque_rate * (1.0 - self.torque_margin)
 
     def time_law_torque(self, torque: np.ndarray) -> np.ndarray:
         """Torque limits [Nm] as the time law bounds them: `torque` less the time law's margin."""

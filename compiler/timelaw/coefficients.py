@@ -109,7 +109,7 @@ def path_dynamics(
         xmax = np.min(np.where(speed > 1e-12, allowed**2, np.inf), axis=1)
     xmax = np.minimum(xmax, speed_xmax(task, robot, path.offsets, s, q, q1))
     xmax = separation_xmax(task, robot, q, q1, xmax)
-    acceleration, jerk, torque_rate = limits.rates_along(segments)
+    acceleration, jerk, torque_rate = limits.time_law_rates(segments)
     return PathDynamics(lam, A, B, C, limits.time_law_torque(torque), xmax, q1, q2, acceleration, jerk, torque_rate)
 
 

@@ -48,7 +48,7 @@ def force_dwell(
     gravity = pin.rnea(model, data, qf, zero, zero).copy()
     J = pin.computeFrameJacobian(model, data, qf, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
     if duration is None:
-        _, _, torque_rate = cell.limits.rates_along(np.array([segment]))
+        _, _, torque_rate = cell.limits.time_law_rates(np.array([segment]))
         duration = _PEAK_SLOPE * max(
             float(np.linalg.norm(delta)) / cell.task.time_law.force_rate,
             float(np.max(np.abs(delta @ J) / torque_rate[0])),

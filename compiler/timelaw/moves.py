@@ -90,12 +90,13 @@ def joint_move(
         TimeLawInfeasible: Ruckig fails, the move hits an obstacle, or it exceeds a torque limit.
     """
     robot = cell.robot
-    # The move's own limits, never beyond the robot's; the velocity keeps the time law's margin.
-    velocity = robot.limits.velocity * (1.0 - cell.task.time_law.velocity_margin)
-    acceleration = np.minimum(move.acceleration * DEG, robot.limits.acceleration)
-    jerk = np.minimum(move.jerk * DEG, robot.limits.jerk)
+    # The move's own limits, never beyond the robot's, less the time law's margins (as `PathLimits.time_law_rates`).
+    kinematic = 1.0 - cell.task.time_law.velocity_margin
+    velocity = robot.limits.velocity * kinematic
+    acceleration = np.minimum(move.acceleration * DEG, robot.limits.acceleration * kinematic)
+    jerk = np.minimum(move.jerk * DEG, robot.limits.jerk * kinematic)
     model, fdata = robot.full_model, robot.full_model.createData()
-    torque_rate = robot.full_limits.torque_rate
+    torque_rate = robot.full_limits.torque_rate * (1.0 - cell.task.time_law.torque_margin)
     for _ in range(RATE_TRIES):
         times, q, qd, qdd = _ruckig_move(q_from, q_to, velocity, acceleration, jerk, period, label)
         qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)

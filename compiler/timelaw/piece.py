@@ -318,7 +318,7 @@ def _tightened(grid: _Grid, x: np.ndarray, sampled: _Sampled, ratio: np.ndarray,
 def rate_ratios(cell: Workcell, part: TrajectoryPart) -> tuple[float, float, float]:
     """The largest |acceleration| / limit, |jerk| / limit and |torque rate| / limit over the samples of a part (the
     rates as finite differences between consecutive samples, under the stricter limit of the two)."""
-    acceleration, jerk, torque_rate = cell.limits.rates_along(part.segment)
+    acceleration, jerk, torque_rate = cell.limits.time_law_rates(part.segment)
     active = cell.robot.active_index
     qdd = part.qdd[:, active]
     acc = float(np.max(np.abs(qdd) / acceleration)) if len(qdd) else 0.0

@@ -76,7 +76,8 @@ def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
 def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
     """The stand-off's share over one touch: 1 - a quintic smoothstep in time from its start, REFERENCE_STANDOFF
     times it equal to `closed` (at most half the stand-off) where the depth -x first reaches `closed`; 1
-    throughout if it never does."""
+    throughout if it never does; all of it lowered by (length / STANDOFF_TIME)^2 when the smoothstep's length is
+    shorter than STANDOFF_TIME."""
     deep = np.flatnonzero(x <= -closed)
     if not len(deep):
         return np.ones(len(t))
@@ -89,7 +90,9 @@ def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
             lo = mid
         else:
             hi = mid
-    share: np.ndarray = 1.0 - _quintic((t - t[0]) / ((t[i] - t[0]) / (0.5 * (lo + hi))))
+    length = (t[i] - t[0]) / (0.5 * (lo + hi))
+    # no harsher along the normal than the fade-in: a shorter closing lowers the stand-off by the ratio squared
+    share: np.ndarray = min(1.0, (length / STANDOFF_TIME) ** 2) * (1.0 - _quintic((t - t[0]) / length))
     return share
 
 
@@ -107,16 +110,16 @@ def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) 
         if a > path[0] and b < path[-1]:
             height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed)
     for a, b in _stretches(on_path & ~touching):
-        after = a > path[0] and bool(height[a - 1] > 0.0)
-        before = b < path[-1] and bool(height[b + 1] > 0.0)
+        after = float(height[a - 1]) if a > path[0] else 0.0
+        before = float(height[b + 1]) if b < path[-1] else 0.0
         start, end = float(t[a - 1] if after else t[a]), float(t[b + 1] if before else t[b])
         span = t[a : b + 1]
         length = min(STANDOFF_TIME, end - start)
         if after and before and end - start < 2.0 * STANDOFF_TIME:
-            height[a : b + 1] = 1.0
+            height[a : b + 1] = max(after, before)
         elif after or before:
-            fade_out = 1.0 - _quintic((span - start) / length) if after else 0.0
-            fade_in = _quintic((span - end + length) / length) if before else 0.0
+            fade_out = after * (1.0 - _quintic((span - start) / length)) if after else 0.0
+            fade_in = before * _quintic((span - end + length) / length) if before else 0.0
             height[a : b + 1] = np.maximum(fade_out, fade_in)
     return REFERENCE_STANDOFF * height
 
