@@ -1,97 +1,216 @@
-"""Time-law benchmark: on the paths planned for both whiteboard examples, toppra's time-optimal law against the
-CasADi smoothed law.
+"""Time-law benchmark: whatever time law is in place, measured from the trajectory as written to trajectory.csv.
 
-For each example and seed it plans once, then reports T* (toppra, same path, same limits), T (smoothed, default
-smoothing) and T at smoothing 0, the solve times of toppra and CasADi, and the ratio of the largest torque step
-between consecutive output samples of toppra's law to that of the smoothed law. Medians over the seeds close the
-table. With each row go the largest acceleration, jerk and torque rate at the output samples of the joined
-trajectory over their limits (the robot model's, recomputed from the samples: finite differences of q-ddot and
-the torques, the first and last samples of each motion included); `--law rate_limited` times the paths with the
-law that holds them. `held` is, over the segments with a speed target, the smallest fraction of a segment's
-length over which the tool speed is within 1 % of its target, recomputed from the trajectory as written to
-trajectory.csv (|J(q) q-dot| of its q and q-dot columns). Last, the cyclic example is timed on one plan at each of
-`--rates` (250, 500, 1000, 4000 Hz): its duration at each, and the spread in periods of the coarsest rate.
+For every example, seed and planner method that applies (kinematic and dynamic; a cyclic task has no dynamic
+planner that closes its cycle), the task is planned, timed (CPU time of the time law alone), joined and written as
+the plan folder writes trajectory.csv, and read back. From the CSV's columns, at every output sample, the first and
+last of each motion included:
 
-    python benchmarks/bench_timelaw.py [--seeds 5] [--methods dynamic kinematic] [--law rate_limited] [--json out.json]
-        [--rates 250 500 1000 4000] [--cyclic cyclic_circle]
+- the largest |q-dot| over the velocity limit less the task's velocity margin, |tau| over the torque limit less the
+  torque margin, |q-ddot| (the larger of the column and the finite difference of q-dot) over the acceleration
+  limit, the finite differences of q-ddot and tau over the jerk and torque-rate limits (the robot model's limits
+  with the segment's scales; at a junction of segments the stricter of the two);
+- T/T*_toppra, the motion's duration (the sum of its pieces) over toppra's time-optimal one on the same paths;
+- with --reference, T/T*_smooth (`tcmpc.timelaw.transcription`: the minimum time under every limit), of the
+  motion and of the whole task (dwells and moves as built);
+- `held`: over the segments with a speed target, the smallest fraction of a segment's length over which the tool
+  speed |J(q) q-dot| is within 1 % of its target.
+
+Then the cyclic example(s) are timed on one plan (seed 0) at each of --rates: their durations, and the spread in
+periods of the coarsest rate. The table ends with the medians and the properties, each PASS or FAIL; the exit
+code is 1 when one fails: every ratio to a limit <= 1, T/T*_smooth <= 1.02 (with --reference), held >= 0.9, the
+cyclic durations within one period of the coarsest rate of each other, the median time-law CPU time of each
+example <= 1.5 s. With moving obstacles the time law also waits for them, which T*_smooth does not know of.
+
+    python benchmarks/bench_timelaw.py [--seeds 10] [--methods kinematic dynamic] [--examples NAME ...]
+        [--reference] [--rates 250 500 1000 4000] [--cyclic cyclic_circle] [--json out.json]
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import statistics
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from tcmpc.backends.csv_ import read_csv, write_csv
+from tcmpc.compliance import compliant_references
+from tcmpc.errors import TcmpcError
 from tcmpc.join import join
 from tcmpc.lint.driver import lint_file
-from tcmpc.model.workcell import build_workcell
+from tcmpc.model.workcell import Workcell, build_workcell
 from tcmpc.plan.driver import plan_task
-from tcmpc.timelaw.law import time_task
+from tcmpc.threads import single_threaded
+from tcmpc.timelaw.law import TimedTask, time_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+#: The properties the benchmark checks.
+RATIO_BOUND = 1.0 + 1e-9
+REFERENCE_BOUND = 1.02
+HELD_BOUND = 0.9
+CPU_BOUND = 1.5
+HOLD_BAND = 0.01
 
 
-def largest_step(timed, robot) -> float:
-    """The largest torque step between two consecutive output samples of the joined trajectory [Nm]."""
-    return float(np.abs(np.diff(join(timed, robot).tau, axis=0)).max())
+@dataclass(frozen=True)
+class Csv:
+    """The columns of a trajectory.csv: times [s], s [m], and q, q-dot, q-ddot, tau of every joint."""
+
+    t: np.ndarray
+    s: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
 
 
-def rate_ratios(cell, tr) -> tuple[float, float, float]:
-    """The largest |q-ddot|, |jerk| and |torque rate| over their limits at the samples of a joined trajectory."""
-    acceleration, jerk, torque_rate = cell.limits.rates_along(np.maximum(tr.segment, 0))
-    active, dt = cell.robot.active_index, np.diff(tr.t)[:, None]
-    qdd = tr.qdd[:, active]
-    return (
-        float(np.max(np.abs(qdd) / acceleration)),
-        float(np.max(np.abs(np.diff(qdd, axis=0)) / dt / jerk[1:])),
-        float(np.max(np.abs(np.diff(tr.tau, axis=0)) / dt / torque_rate[1:])),
+def written_csv(cell: Workcell, trajectory) -> Csv:
+    """The trajectory written to trajectory.csv as a plan folder holds it, and read back."""
+    with tempfile.TemporaryDirectory() as folder:
+        write_csv(trajectory, Path(folder))
+        names, values = read_csv(Path(folder) / "trajectory.csv")
+    joints = cell.robot.joint_names
+
+    def block(prefix: str) -> np.ndarray:
+        return values[:, [names.index(f"{prefix}_{j}") for j in joints]]
+
+    return Csv(
+        values[:, names.index("time")], values[:, names.index("s")], *(block(p) for p in ("q", "qd", "qdd", "tau"))
     )
 
 
-def held_from_csv(cell, tr) -> float:
-    """The smallest fraction of a target segment's length over which the tool speed is within 1 % of its target,
-    from the q and q-dot columns of trajectory.csv (nan without targets). An interval between two samples on the
-    segment counts, with its length in s, where both its ends are within 1 %."""
+def _limits_at(cell: Workcell, s: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Velocity, torque, acceleration, jerk and torque-rate limits at each sample's s: at a junction of segments the
+    stricter of the two; velocity and torque less the task's margins."""
+    margin_v, margin_t = cell.task.time_law.velocity_margin, cell.task.time_law.torque_margin
+    out = []
+    for side in (-1e-9, 1e-9):
+        segments = cell.path.segment_index(np.clip(s + side, 0.0, cell.path.length))
+        velocity, torque = cell.limits.along(segments)
+        out.append((velocity * (1 - margin_v), torque * (1 - margin_t), *cell.limits.rates_along(segments)))
+    return tuple(np.minimum(a, b) for a, b in zip(*out))
+
+
+def limit_ratios(cell: Workcell, csv: Csv) -> dict[str, float]:
+    """The largest ratio of each quantity to its limit over the samples (rates between consecutive samples, against
+    the stricter limit of the two)."""
+    velocity, torque, acceleration, jerk, torque_rate = _limits_at(cell, csv.s)
+    active = cell.robot.active_index
+    dt = np.diff(csv.t)[:, None]
+    qd, qdd = csv.qd[:, active], csv.qdd[:, active]
+    fd_acceleration = np.abs(np.diff(qd, axis=0)) / dt
+    pair = np.minimum(acceleration[1:], acceleration[:-1])
+    return {
+        "velocity": float(np.max(np.abs(qd) / velocity)),
+        "torque": float(np.max(np.abs(csv.tau) / torque)),
+        "acceleration": max(float(np.max(np.abs(qdd) / acceleration)), float(np.max(fd_acceleration / pair))),
+        "jerk": float(np.max(np.abs(np.diff(qdd, axis=0)) / dt / np.minimum(jerk[1:], jerk[:-1]))),
+        "torque_rate": float(
+            np.max(np.abs(np.diff(csv.tau, axis=0)) / dt / np.minimum(torque_rate[1:], torque_rate[:-1]))
+        ),
+    }
+
+
+def held_fraction(cell: Workcell, csv: Csv) -> float:
+    """The smallest fraction of a target segment's length over which the tool speed is within 1 % of its target (nan
+    without targets). An interval between two samples on the segment counts, with its length in s, where both its
+    ends are within 1 %."""
     targets = [(k, seg.speed.target) for k, seg in enumerate(cell.task.task.path) if seg.speed and seg.speed.target]
     if not targets:
         return float("nan")
-    with tempfile.TemporaryDirectory() as folder:
-        write_csv(tr, Path(folder))
-        names, values = read_csv(Path(folder) / "trajectory.csv")
-    joints = cell.robot.joint_names
-    q = values[:, [names.index(f"q_{j}") for j in joints]]
-    qd = values[:, [names.index(f"qd_{j}") for j in joints]]
-    s = values[:, names.index("s")]
-    model, data = cell.robot.full_model, cell.robot.full_model.createData()
+    model, data, tip = cell.robot.full_model, cell.robot.full_model.createData(), cell.robot.full_tip_frame
+    segments = cell.path.segment_index(csv.s)
     fractions = []
     for k, target in targets:
-        rows = np.flatnonzero(tr.segment == k)
+        rows = np.flatnonzero(segments == k)
+        if len(rows) < 2:
+            continue
         speed = np.array(
             [
                 np.linalg.norm(
-                    pin.computeFrameJacobian(model, data, q[r], cell.robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-                    @ qd[r]
+                    pin.computeFrameJacobian(model, data, csv.q[r], tip, pin.LOCAL_WORLD_ALIGNED)[:3] @ csv.qd[r]
                 )
                 for r in rows
             ]
         )
-        held = np.abs(speed - target) <= 0.01 * target
-        ds = np.abs(np.diff(s[rows]))
-        fractions.append(float(ds[held[1:] & held[:-1]].sum() / ds.sum()))
-    return min(fractions)
+        held = np.abs(speed - target) <= HOLD_BAND * target
+        ds = np.abs(np.diff(csv.s[rows]))
+        fractions.append(float(ds[held[1:] & held[:-1]].sum() / max(ds.sum(), 1e-300)))
+    return min(fractions) if fractions else float("nan")
 
 
-def rate_table(name: str, rates: list[float]) -> list[dict]:
-    """The example timed on one plan (its own method, seed 0) at each output rate: duration [s] and CPU time [s]."""
+def _pieces(timed: TimedTask) -> tuple[float, float]:
+    """The motion's duration (its pieces') and toppra's time-optimal one [s]."""
+    pieces = [p for sp in timed.subproblems for p in sp.pieces]
+    return sum(p.duration for p in pieces), sum(p.time_optimal for p in pieces)
+
+
+@dataclass
+class Run:
+    """One example, method and seed: its figures, or why it has none."""
+
+    example: str
+    method: str
+    seed: int
+    figures: dict[str, float] = field(default_factory=dict)
+    failure: str | None = None
+
+
+def run_one(cell: Workcell, name: str, method: str, seed: int, reference: bool) -> Run | None:
+    """Plan, time and measure one run (None: the method does not apply to the task)."""
+    run = Run(name, method, seed)
+    plan = plan_task(cell, seed, method=method)
+    if not plan.ok:
+        message = plan.failed.message if plan.failed is not None else "no plan"
+        if "cyclic tasks are planned by" in message:
+            return None
+        run.failure = f"no plan: {message.splitlines()[0]}"
+        return run
+    started = time.process_time()
+    try:
+        timed = time_task(cell, plan)
+    except TcmpcError as exc:
+        run.failure = f"time law: {str(exc).splitlines()[0]}"
+        return run
+    cpu = time.process_time() - started
+    csv = written_csv(cell, compliant_references(cell, join(timed, cell.robot)))
+    motion, toppra = _pieces(timed)
+    run.figures = {**limit_ratios(cell, csv), "T": float(csv.t[-1]), "T_motion": motion, "cpu": cpu}
+    run.figures["T/T*toppra"] = motion / toppra
+    run.figures["held"] = held_fraction(cell, csv)
+    if reference:
+        from tcmpc.timelaw.transcription import task_reference
+
+        started = time.process_time()
+        smooth = task_reference(cell, plan, timed)
+        run.figures["reference_cpu"] = time.process_time() - started
+        smooth_motion = sum(r.duration for refs in smooth.pieces for r in refs)
+        run.figures["T/T*smooth"] = motion / smooth_motion
+        run.figures["task T/T*smooth"] = float(csv.t[-1]) / smooth.duration
+        run.figures["reference_grid"] = max(r.grid for refs in smooth.pieces for r in refs)
+    return run
+
+
+COLUMNS = ("velocity", "torque", "acceleration", "jerk", "torque_rate", "T/T*toppra", "T/T*smooth", "held", "cpu")
+
+
+def _row(run: Run) -> str:
+    head = f"{run.example:<22}{run.method:<10}{run.seed:>4}"
+    if run.failure is not None:
+        return f"{head}  {run.failure}"
+    cells = [f"{run.figures.get(c, float('nan')):>12.4f}" for c in COLUMNS]
+    return head + f"{run.figures['T']:>9.3f}" + "".join(cells)
+
+
+def rate_table(name: str, rates: list[float]) -> tuple[list[dict], float]:
+    """The example timed on one plan (its own method, seed 0) at each output rate; the spread of its durations in
+    periods of the coarsest rate."""
     task, _ = lint_file(str(EXAMPLES / f"{name}.yaml"))
     cell = build_workcell(task)
     plan = plan_task(cell, 0)
@@ -102,81 +221,77 @@ def rate_table(name: str, rates: list[float]) -> list[dict]:
         rows.append({"example": name, "rate": rate, "T": timed.duration, "cpu": time.process_time() - started})
         print(f"{name:<22}{rate:>8g} Hz  T = {timed.duration:.4f} s  (time law CPU {rows[-1]['cpu']:.2f} s)")
     durations = [r["T"] for r in rows]
-    coarsest = 1.0 / min(rates)
+    spread = (max(durations) - min(durations)) * min(rates)
     print(
-        f"{name}: durations spread {max(durations) - min(durations):.4f} s = "
-        f"{(max(durations) - min(durations)) / coarsest:.2f} periods at {min(rates):g} Hz"
+        f"{name}: durations spread {max(durations) - min(durations):.4f} s = {spread:.2f} periods at {min(rates):g} Hz"
     )
-    return rows
+    return rows, spread
+
+
+def _properties(runs: list[Run], spreads: dict[str, float], reference: bool) -> list[tuple[str, bool, str]]:
+    """Each property: its name, whether it holds, the figure that says so."""
+    measured = [r for r in runs if r.failure is None]
+    out = [("every run timed", all(r.failure is None for r in runs), f"{len(measured)} of {len(runs)}")]
+    for key in ("velocity", "torque", "acceleration", "jerk", "torque_rate"):
+        worst = max((r.figures[key] for r in measured), default=0.0)
+        out.append((f"{key} <= limit at every sample", worst <= RATIO_BOUND, f"largest ratio {worst:.4f}"))
+    if reference:
+        worst = max((r.figures["T/T*smooth"] for r in measured), default=0.0)
+        out.append((f"T <= {REFERENCE_BOUND} T*_smooth", worst <= REFERENCE_BOUND, f"largest {worst:.4f}"))
+    held = [r.figures["held"] for r in measured if not np.isnan(r.figures["held"])]
+    if held:
+        out.append((f"targets held >= {HELD_BOUND:.0%}", min(held) >= HELD_BOUND, f"smallest {min(held):.3f}"))
+    for name, spread in spreads.items():
+        out.append((f"{name}: durations within one period", spread <= 1.0 + 1e-9, f"{spread:.2f} periods"))
+    for example in sorted({r.example for r in measured}):
+        cpu = statistics.median(r.figures["cpu"] for r in measured if r.example == example)
+        out.append((f"{example}: time law CPU <= {CPU_BOUND} s (median)", cpu <= CPU_BOUND, f"{cpu:.2f} s"))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--methods", nargs="+", default=["dynamic", "kinematic"])
-    parser.add_argument("--examples", nargs="+", default=["whiteboard_smooth", "whiteboard_nonsmooth"])
-    parser.add_argument("--law", choices=["smoothed", "rate_limited"], default="smoothed")
-    parser.add_argument("--json", type=Path)
+    parser.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 (default 10)")
+    parser.add_argument("--methods", nargs="+", default=["kinematic", "dynamic"])
+    parser.add_argument("--examples", nargs="+", default=sorted(p.stem for p in EXAMPLES.glob("*.yaml")))
+    parser.add_argument("--reference", action="store_true", help="also T*_smooth (slow)")
     parser.add_argument("--rates", nargs="*", type=float, default=[250.0, 500.0, 1000.0, 4000.0])
-    parser.add_argument("--cyclic", default="cyclic_circle")
+    parser.add_argument("--cyclic", nargs="*", default=["cyclic_circle"])
+    parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
-    rows = []
-    print(
-        f"{'example':<22}{'method':<10}{'seed':>4}{'pieces':>7}{'T* [s]':>9}{'T [s]':>9}{'T/T*':>8}{'T0/T*':>8}"
-        f"{'toppra [s]':>11}{'casadi [s]':>11}{'step ratio':>11}{'acc':>7}{'jerk':>7}{'rate':>7}{'held':>7}"
-    )
+    single_threaded()
+    print(f"{'example':<22}{'method':<10}{'seed':>4}{'T [s]':>9}" + "".join(f"{c:>12}" for c in COLUMNS))
+    runs: list[Run] = []
     for name in args.examples:
-        task, diagnostics = lint_file(str(EXAMPLES / f"{name}.yaml"))
-        task = dataclasses.replace(task, time_law=dataclasses.replace(task.time_law, law=args.law))
+        task, _ = lint_file(str(EXAMPLES / f"{name}.yaml"))
         cell = build_workcell(task)
         for method in args.methods:
             for seed in range(args.seeds):
-                plan = plan_task(cell, seed, method=method)
-                if not plan.ok:
-                    print(f"{name:<22}{method:<10}{seed:>4}  no plan: {plan.failed.message}")
-                    continue
-                reference = time_task(cell, plan, reference_only=True)
-                started = time.perf_counter()
-                smooth = time_task(cell, plan)
-                elapsed = time.perf_counter() - started
-                optimal = time_task(cell, plan, smoothing=0.0)
-                pieces = [p for sp in smooth.subproblems for p in sp.pieces]
-                t_star = sum(p.time_optimal for p in pieces)
-                t = sum(p.duration for p in pieces)
-                t0 = sum(p.duration for sp in optimal.subproblems for p in sp.pieces)
-                row = {
-                    "example": name,
-                    "method": method,
-                    "seed": seed,
-                    "pieces": len(pieces),
-                    "T_star": t_star,
-                    "T": t,
-                    "ratio": t / t_star,
-                    "ratio_smoothing_0": t0 / t_star,
-                    "toppra_time": sum(p.toppra_time for p in pieces),
-                    "casadi_time": sum(p.casadi_time for p in pieces),
-                    "time_law_time": elapsed,
-                    "step_ratio": largest_step(reference, cell.robot) / largest_step(smooth, cell.robot),
-                }
-                joined = join(smooth, cell.robot)
-                row["acceleration_ratio"], row["jerk_ratio"], row["torque_rate_ratio"] = rate_ratios(cell, joined)
-                row["held"] = held_from_csv(cell, joined)
-                rows.append(row)
-                print(
-                    f"{name:<22}{method:<10}{seed:>4}{row['pieces']:>7}{t_star:>9.3f}{t:>9.3f}{row['ratio']:>8.4f}"
-                    f"{row['ratio_smoothing_0']:>8.4f}{row['toppra_time']:>11.3f}{row['casadi_time']:>11.3f}"
-                    f"{row['step_ratio']:>11.1f}{row['acceleration_ratio']:>7.2f}{row['jerk_ratio']:>7.2f}"
-                    f"{row['torque_rate_ratio']:>7.2f}{row['held']:>7.3f}"
-                )
-    keys = ("ratio", "ratio_smoothing_0", "step_ratio", "toppra_time", "casadi_time", "time_law_time")
-    for key in (*keys, "acceleration_ratio", "jerk_ratio", "torque_rate_ratio", "held"):
-        values = [r[key] for r in rows if not np.isnan(r[key])]
+                run = run_one(cell, name, method, seed, args.reference)
+                if run is None:
+                    print(f"{name:<22}{method:<10}  does not apply")
+                    break
+                runs.append(run)
+                print(_row(run), flush=True)
+    measured = [r for r in runs if r.failure is None]
+    for key in (*COLUMNS, "task T/T*smooth", "reference_cpu", "reference_grid"):
+        values = [r.figures[key] for r in measured if key in r.figures and not np.isnan(r.figures[key])]
         if values:
             print(f"median {key}: {statistics.median(values):.4f} (min {min(values):.4f}, max {max(values):.4f})")
-    rates = rate_table(args.cyclic, args.rates) if args.rates else []
+    rates, spreads = [], {}
+    if args.rates:
+        for name in args.cyclic:
+            rows, spreads[name] = rate_table(name, args.rates)
+            rates += rows
+    properties = _properties(runs, spreads, args.reference)
+    for name, holds, figure in properties:
+        print(f"{'PASS' if holds else 'FAIL'}  {name}: {figure}")
     if args.json:
-        args.json.write_text(json.dumps({"runs": rows, "rates": rates}, indent=2))
-    return 0
+        records = [
+            {"example": r.example, "method": r.method, "seed": r.seed, "failure": r.failure, **r.figures} for r in runs
+        ]
+        args.json.write_text(json.dumps({"runs": records, "rates": rates}, indent=2))
+    return 0 if all(holds for _, holds, _ in properties) else 1
 
 
 if __name__ == "__main__":

@@ -126,6 +126,7 @@ class Options:
     record_times: bool = False
     force: bool = False
     seeds: tuple[int, ...] | None = None  # a seed portfolio: each seed is built, the best kept (tcmpc.portfolio)
+    reference: bool = False  # T*_smooth in plan.json (tcmpc.timelaw.transcription): slow
 
     def keywords(self) -> dict[str, Any]:
         """The options as `tcmpc.build.build`'s keyword arguments (the fields are named as its parameters)."""

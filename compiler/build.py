@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tcmpc.compliance import compliant_references
 from tcmpc.errors import OptionOutOfRange, TargetRefused, TcmpcError, UsageError
@@ -39,6 +40,9 @@ from tcmpc.timelaw.speed import held_targets
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate, CertificateUnsupported, certify
 from tcmpc.verify.folder import verify_folder
+
+if TYPE_CHECKING:
+    from tcmpc.timelaw.transcription import TaskReference
 
 __all__ = ["build", "export", "verify_folder"]
 
@@ -96,8 +100,9 @@ def export(
     formats: tuple[str, ...],
     task_text: bytes,
     planning_time: float | None,
+    reference: TaskReference | None = None,
 ) -> list[str]:
-    """Write every requested file and plan.json into an existing empty folder."""
+    """Write every requested file and plan.json into an existing empty folder (with T*_smooth if `reference`)."""
     from tcmpc.backends.c_arrays import write_c
     from tcmpc.backends.csv_ import write_csv
     from tcmpc.backends.fmu import write_fmu
@@ -125,7 +130,9 @@ def export(
     if "replay" in formats:
         written += write_replay(cell, tr, folder)
     files = {name: {"sha256": sha256(folder / name), "bytes": (folder / name).stat().st_size} for name in written}
-    content = manifest(cell, plan, timed, tr, certificate, columns(tr), files, sha256_text(task_text), planning_time)
+    content = manifest(
+        cell, plan, timed, tr, certificate, columns(tr), files, sha256_text(task_text), planning_time, reference
+    )
     write_manifest(folder, content)
     return written
 
@@ -342,6 +349,7 @@ def _write_folder(
     formats: tuple[str, ...],
     task_path: str | Path,
     planning_time: float | None,
+    reference: TaskReference | None,
 ) -> list[str]:
     """Export into a staging folder beside `out`, then move it into place; on any failure nothing is changed."""
     staging = out.parent / f".{out.name}.tmp-{os.getpid()}"
@@ -354,7 +362,9 @@ def _write_folder(
         raise UsageError(f"{out}: cannot write the plan folder there ({exc.strerror})") from None
     try:
         task_text = Path(task_path).read_bytes()
-        written = export(cell, plan, timed, trajectory, certificate, staging, formats, task_text, planning_time)
+        written = export(
+            cell, plan, timed, trajectory, certificate, staging, formats, task_text, planning_time, reference
+        )
         replace_folder(staging, out)
     except OSError as exc:
         with _signals_deferred():
@@ -377,6 +387,22 @@ def _person_summary(name: str, figures: dict) -> str:
     )
 
 
+def _reference(cell: Workcell, plan: TaskPlan, timed: TimedTask, log: Log) -> TaskReference:
+    """T*_smooth of the timed task.
+
+    Raises:
+        NoPlanFound: the transcription finds no minimum-time law on a piece (exit 3).
+    """
+    from tcmpc.timelaw.transcription import ReferenceFailed, task_reference
+
+    try:
+        smooth = task_reference(cell, plan, timed)
+    except ReferenceFailed as exc:
+        raise NoPlanFound(f"no reference minimum time (--reference): {exc}") from None
+    log(f"reference T*_smooth {smooth.duration:.3f} s: T / T*_smooth = {timed.duration / smooth.duration:.4f}")
+    return smooth
+
+
 def build(
     task_path: str | Path,
     out: str | Path,
@@ -387,13 +413,16 @@ def build(
     rate: float | None = None,
     record_times: bool = False,
     force: bool = False,
+    reference: bool = False,
     log: Log = lambda _: None,
     progress=None,
 ) -> BuildResult:
     """Compile a task file into a plan folder.
 
     `out` must be missing, an empty folder or a plan folder (its files are replaced), unless `force`. `seed`,
-    `time_limit` [s] and `rate` [Hz] override the task's settings and must be within the same ranges.
+    `time_limit` [s] and `rate` [Hz] override the task's settings and must be within the same ranges. With
+    `reference`, T*_smooth (`tcmpc.timelaw.transcription`: the minimum time under every limit) is computed for
+    every piece and recorded in plan.json; it is slow.
 
     Raises:
         UsageError: the task file is missing, an argument is out of range, or `out` cannot be written or is refused
@@ -455,7 +484,17 @@ def build(
         )
     if certificate.people:
         log("people: " + "; ".join(_person_summary(name, f) for name, f in certificate.people.items()))
+    smooth = _reference(cell, plan, timed, log) if reference else None
     written = _write_folder(
-        cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
+        cell,
+        plan,
+        timed,
+        trajectory,
+        certificate,
+        out,
+        formats,
+        task_path,
+        planning_time if record_times else None,
+        smooth,
     )
     return BuildResult(out, cell, plan, timed, trajectory, certificate, tuple(written), planning_time)

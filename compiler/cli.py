@@ -484,6 +484,12 @@ _SAMPLE_CHECKS = ("continuity of q", "continuity of q-dot", "force at a transiti
     help="Record wall-clock planning times in plan.json (then two builds differ in that field).",
 )
 @click.option(
+    "--reference",
+    is_flag=True,
+    help="Also compute T*_smooth, the minimum time of every piece under every limit (a direct transcription "
+    "solved by IPOPT: slow), and record it in plan.json as reference_duration.",
+)
+@click.option(
     "-j",
     "--jobs",
     type=click.IntRange(min=1),
@@ -515,6 +521,7 @@ def build(
     formats: tuple[str, ...] | None,
     rate: float | None,
     record_times: bool,
+    reference: bool,
     jobs: int | None,
     scheduler: str | None,
     no_cache: bool,
@@ -532,7 +539,7 @@ def build(
 
     if seed is not None and seeds is not None:
         raise UsageError("--seed and --seeds both given: --seed N builds with one seed, --seeds LIST keeps the best")
-    options = Options(seed, time_limit, formats, rate, record_times, force, seeds)
+    options = Options(seed, time_limit, formats, rate, record_times, force, seeds, reference)
     if len(tasks) > 1 or Path(tasks[0]).is_dir():
         _build_many(tasks, Path(out), options, jobs, not no_cache, quiet, scheduler)
     elif seeds is not None:

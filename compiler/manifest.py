@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from tcmpc.timelaw.speed import HELD_FRACTION, HOLD_BAND, held_targets, tip_spee
 from tcmpc.trajectory import Trajectory
 from tcmpc.verify import Certificate
 from tcmpc.verify.plan_file import FILE, FORMAT, TASK_COPY, expand_runs, read_manifest, sha256
+
+if TYPE_CHECKING:
+    from tcmpc.timelaw.transcription import TaskReference
 
 __all__ = ["FILE", "FORMAT", "TASK_COPY", "expand_runs", "manifest", "read_manifest", "sha256", "write_manifest"]
 
@@ -74,11 +78,14 @@ def manifest(
     files: dict[str, str],
     task_sha256: str,
     planning_time: float | None,
+    reference: TaskReference | None = None,
 ) -> dict:
-    """The manifest's content (deterministic unless a planning time is recorded)."""
+    """The manifest's content (deterministic unless a planning time is recorded); with `reference`, T*_smooth of
+    the task and of every piece (`reference_duration`)."""
     task, robot = cell.task, cell.robot
     subproblems = []
-    for sub, result, timing in zip(cell.subproblems, plan.results, timed.subproblems):
+    smooth = reference.pieces if reference is not None else tuple(() for _ in timed.subproblems)
+    for sub, result, timing, smooth_pieces in zip(cell.subproblems, plan.results, timed.subproblems, smooth):
         subproblems.append(
             {
                 "index": sub.index + 1,
@@ -98,8 +105,9 @@ def manifest(
                         "law": p.law,
                         "grid": p.grid,
                         "ipopt_status": p.status,
+                        **({"reference_duration": r.duration, "reference_grid": r.grid} if r is not None else {}),
                     }
-                    for p in timing.pieces
+                    for p, r in zip(timing.pieces, smooth_pieces or (None,) * len(timing.pieces))
                 ],
             }
         )
@@ -133,6 +141,7 @@ def manifest(
         "samples": len(tr),
         "duration": tr.duration,
         "time_optimal_duration": timed.time_optimal_duration,
+        **({"reference_duration": reference.duration} if reference is not None else {}),
         "planner": {
             "method": plan.method,
             "seed": plan.seed,
