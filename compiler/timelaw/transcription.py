@@ -16,10 +16,11 @@ q' u + 3 q'' lambda-dot lambda-ddot + q''' lambda-dot^3 and torque rate A' lambd
 B' lambda-dot^3 + 2 B lambda-dot lambda-ddot + C' lambda-dot (' = d/d lambda, the interpolants' own derivatives).
 Rest at both ends (lambda-dot = lambda-ddot = 0, so the torques leave and reach the holding torques C).
 
-Solved by IPOPT to TOLERANCE, warm-started from toppra's law (through a moving average, stretched to the
-acceleration limits); N starts at one interval per FIRST_STEP (20 ms) of the warm start, at least MIN_GRID (100), and
-is doubled up to MAX_GRID (1600), at most GRIDS_SOLVED (3) grids, until T changes by less than CONVERGED (0.1 %); `SmoothReference.converged` says
-whether it did. Limits hold at the nodes; between them the law is the exact constant-jerk motion. Slow: it is the
+Solved by IPOPT to TOLERANCE (1e-9, also on the constraint violation, the limits scaled to 1), warm-started from
+toppra's law (through a moving average, stretched to the acceleration limits). N starts at one interval per
+FIRST_STEP (20 ms) of toppra's duration, at least MIN_GRID (100), and is doubled (at most GRIDS_SOLVED grids, up to
+MAX_GRID intervals) until T changes by less than CONVERGED (0.1 %); `SmoothReference.converged` says whether it
+did. The limits hold at the nodes; between them the law is the exact constant-jerk motion. Slow: it is the
 yardstick of the benchmark and of `tcmpc build --reference`, not part of a build's law.
 """
 

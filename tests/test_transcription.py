@@ -1,0 +1,106 @@
+"""T*_smooth by direct transcription: its law holds every limit at its nodes, is never faster than toppra's, is
+slower under a stricter limit, and `tcmpc build --reference` records it."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tcmpc.plan.result import PlannedPath
+from tcmpc.timelaw.coefficients import path_dynamics
+from tcmpc.timelaw.geometric import JointPath, split_pieces
+from tcmpc.timelaw.piece import prepare_piece
+from tcmpc.timelaw.reference import TimeOptimal
+from tcmpc.timelaw.transcription import piece_reference, smooth_reference
+
+pytestmark = pytest.mark.slow
+
+
+def _piece(s_end: float = 0.1) -> JointPath:
+    """A short joint path on the board example's first segment: two joints turn by 0.5 and -0.3 rad as s runs."""
+    fraction = np.linspace(0.0, 1.0, 20)
+    q = fraction[:, None] * np.array([[0.5, -0.3, 0.0, 0.0, 0.0, 0.0]]) + np.array([[0.0, 0.6, 0.0, -1.2, 0.0, 0.3]])
+    rest = np.zeros(len(q), dtype=bool)
+    rest[[0, -1]] = True
+    (piece,) = split_pieces(PlannedPath(s_end * fraction, q, fraction, rest))
+    assert isinstance(piece, JointPath)
+    return piece
+
+
+@pytest.fixture(scope="module")
+def solved(smooth_cell):
+    piece = _piece()
+    sub = smooth_cell.subproblems[0]
+    prepared = prepare_piece(smooth_cell, sub, piece, "piece", 1e-3)
+    return piece, prepared, piece_reference(smooth_cell, sub, piece, prepared)
+
+
+def test_the_minimum_time_holds_every_limit_at_its_nodes_and_is_no_faster_than_toppra(smooth_cell, solved):
+    piece, prepared, reference = solved
+    law = reference.law
+    assert reference.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert reference.duration >= prepared.reference.duration * (1 - 1e-6)
+    assert law.lam[0] == pytest.approx(0.0, abs=1e-9) and law.lam[-1] == pytest.approx(piece.length, rel=1e-9)
+    assert np.abs(law.lamd[[0, -1]]).max() < 1e-9 and np.abs(law.lamdd[[0, -1]]).max() < 1e-6
+    # The limits recomputed at the nodes from the joint path and the path dynamics, not from the interpolants.
+    lam = np.clip(law.lam, 0.0, piece.length)
+    dynamics = path_dynamics(
+        smooth_cell.robot,
+        smooth_cell.task,
+        smooth_cell.path,
+        smooth_cell.forces,
+        smooth_cell.subproblems[0],
+        piece,
+        lam,
+    )
+    tau = dynamics.A * law.lamdd[:, None] + dynamics.B * (law.lamd**2)[:, None] + dynamics.C
+    assert np.all(np.abs(tau) <= dynamics.tau_max * (1 + 1e-3))
+    assert np.all(law.lamd**2 <= dynamics.xmax * (1 + 1e-3))
+    q1, q2, q3 = (piece.q(lam, k) for k in (1, 2, 3))
+    qdd = q1 * law.lamdd[:, None] + q2 * (law.lamd**2)[:, None]
+    assert np.all(np.abs(qdd) <= dynamics.acceleration_max * (1 + 1e-3))
+    for ends in (slice(0, -1), slice(1, None)):
+        ld, ldd = law.lamd[ends, None], law.lamdd[ends, None]
+        jerk = q1[ends] * law.jerk[:, None] + 3 * q2[ends] * ld * ldd + q3[ends] * ld**3
+        assert np.all(np.abs(jerk) <= dynamics.jerk_max[ends] * (1 + 1e-2))
+    # Between two nodes the torques change at a rate the limit bounds somewhere between them.
+    rates = np.abs(np.diff(tau, axis=0)) / law.h
+    assert np.all(rates <= np.minimum(dynamics.torque_rate_max[1:], dynamics.torque_rate_max[:-1]) * (1 + 1e-2))
+
+
+def test_the_grid_is_refined_until_the_minimum_time_settles(solved):
+    _, _, reference = solved
+    assert len(reference.history) >= 2
+    assert reference.grid == reference.history[-1][0] and reference.duration == reference.history[-1][1]
+    assert [n for n, _ in reference.history] == sorted(n for n, _ in reference.history)
+
+
+def test_a_stricter_jerk_limit_or_a_longer_path_takes_longer(smooth_cell, solved):
+    piece, prepared, reference = solved
+    sub = smooth_cell.subproblems[0]
+    lam = np.linspace(0.0, piece.length, 801)
+    cell = smooth_cell
+    dynamics = path_dynamics(cell.robot, cell.task, cell.path, cell.forces, sub, piece, lam, cell.limits)
+    warm = TimeOptimal(np.interp(lam, prepared.lam, prepared.reference.x), prepared.reference.duration, 0.0)
+    assert dynamics.jerk_max is not None
+    stricter = smooth_reference(replace(dynamics, jerk_max=dynamics.jerk_max / 4), piece.q(lam, 3), warm)
+    assert stricter.duration > reference.duration * 1.01
+    longer = _piece(0.2)
+    longer_prepared = prepare_piece(cell, sub, longer, "piece", 1e-3)
+    assert piece_reference(cell, sub, longer, longer_prepared).duration > reference.duration
+
+
+def test_build_reference_records_t_smooth_in_plan_json(examples_dir, tmp_path):
+    from tcmpc.build import build
+
+    result = build(examples_dir / "cyclic_circle.yaml", tmp_path / "plan", formats=("csv",), reference=True)
+    record = json.loads((tmp_path / "plan" / "plan.json").read_text())
+    pieces = [p for sp in record["subproblems"] for p in sp["pieces"]]
+    assert pieces and all(p["reference_duration"] >= p["time_optimal_duration"] * (1 - 1e-6) for p in pieces)
+    motion = sum(p["duration"] for p in pieces)
+    smooth = sum(p["reference_duration"] for p in pieces)
+    assert record["reference_duration"] == pytest.approx(result.timed.duration - motion + smooth)
+    assert record["time_optimal_duration"] <= record["reference_duration"] * (1 + 1e-6)
