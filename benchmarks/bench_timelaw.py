@@ -204,7 +204,7 @@ def _row(run: Run) -> str:
     head = f"{run.example:<22}{run.method:<10}{run.seed:>4}"
     if run.failure is not None:
         return f"{head}  {run.failure}"
-    cells = [f"{run.figures.get(c, float('nan')):>12.4f}" for c in COLUMNS]
+    cells = [f"{run.figures.get(c, float('nan')):>13.4f}" for c in COLUMNS]
     return head + f"{run.figures['T']:>9.3f}" + "".join(cells)
 
 
@@ -260,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
     single_threaded()
-    print(f"{'example':<22}{'method':<10}{'seed':>4}{'T [s]':>9}" + "".join(f"{c:>12}" for c in COLUMNS))
+    print(f"{'example':<22}{'method':<10}{'seed':>4}{'T [s]':>9}" + "".join(f"{c:>13}" for c in COLUMNS))
     runs: list[Run] = []
     for name in args.examples:
         task, _ = lint_file(str(EXAMPLES / f"{name}.yaml"))

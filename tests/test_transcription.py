@@ -19,13 +19,16 @@ from tcmpc.timelaw.transcription import piece_reference, smooth_reference
 pytestmark = pytest.mark.slow
 
 
-def _piece(s_end: float = 0.1) -> JointPath:
-    """A short joint path on the board example's first segment: two joints turn by 0.5 and -0.3 rad as s runs."""
+def _piece(turn: float = 1.0) -> JointPath:
+    """A short joint path on the board example's first segment: two joints turn by 0.5 and -0.3 rad (times `turn`)
+    as s runs over 0.1 m."""
     fraction = np.linspace(0.0, 1.0, 20)
-    q = fraction[:, None] * np.array([[0.5, -0.3, 0.0, 0.0, 0.0, 0.0]]) + np.array([[0.0, 0.6, 0.0, -1.2, 0.0, 0.3]])
+    q = turn * fraction[:, None] * np.array([[0.5, -0.3, 0.0, 0.0, 0.0, 0.0]]) + np.array(
+        [[0.0, 0.6, 0.0, -1.2, 0.0, 0.3]]
+    )
     rest = np.zeros(len(q), dtype=bool)
     rest[[0, -1]] = True
-    (piece,) = split_pieces(PlannedPath(s_end * fraction, q, fraction, rest))
+    (piece,) = split_pieces(PlannedPath(0.1 * fraction, q, fraction, rest))
     assert isinstance(piece, JointPath)
     return piece
 
@@ -78,17 +81,18 @@ def test_the_grid_is_refined_until_the_minimum_time_settles(solved):
     assert [n for n, _ in reference.history] == sorted(n for n, _ in reference.history)
 
 
-def test_a_stricter_jerk_limit_or_a_longer_path_takes_longer(smooth_cell, solved):
+def test_stricter_rate_limits_or_a_longer_path_take_longer(smooth_cell, solved):
     piece, prepared, reference = solved
     sub = smooth_cell.subproblems[0]
     lam = np.linspace(0.0, piece.length, 801)
     cell = smooth_cell
     dynamics = path_dynamics(cell.robot, cell.task, cell.path, cell.forces, sub, piece, lam, cell.limits)
     warm = TimeOptimal(np.interp(lam, prepared.lam, prepared.reference.x), prepared.reference.duration, 0.0)
-    assert dynamics.jerk_max is not None
-    stricter = smooth_reference(replace(dynamics, jerk_max=dynamics.jerk_max / 4), piece.q(lam, 3), warm)
+    assert dynamics.jerk_max is not None and dynamics.torque_rate_max is not None
+    stricter_limits = replace(dynamics, jerk_max=dynamics.jerk_max / 4, torque_rate_max=dynamics.torque_rate_max / 4)
+    stricter = smooth_reference(stricter_limits, piece.q(lam, 3), warm)
     assert stricter.duration > reference.duration * 1.01
-    longer = _piece(0.2)
+    longer = _piece(1.5)
     longer_prepared = prepare_piece(cell, sub, longer, "piece", 1e-3)
     assert piece_reference(cell, sub, longer, longer_prepared).duration > reference.duration
 
