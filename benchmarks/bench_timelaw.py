@@ -194,6 +194,8 @@ def run_one(cell: Workcell, name: str, method: str, seed: int, reference: bool) 
         run.figures["T/T*smooth"] = motion / smooth_motion
         run.figures["task T/T*smooth"] = float(csv.t[-1]) / smooth.duration
         run.figures["reference_grid"] = max(r.grid for refs in smooth.pieces for r in refs)
+        # 1 when every piece's T*_smooth changed by less than 0.1 % on the last refinement of its grid.
+        run.figures["reference_converged"] = float(all(r.converged for refs in smooth.pieces for r in refs))
     return run
 
 
@@ -274,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
                 runs.append(run)
                 print(_row(run), flush=True)
     measured = [r for r in runs if r.failure is None]
-    for key in (*COLUMNS, "task T/T*smooth", "reference_cpu", "reference_grid"):
+    for key in (*COLUMNS, "task T/T*smooth", "reference_cpu", "reference_grid", "reference_converged"):
         values = [r.figures[key] for r in measured if key in r.figures and not np.isnan(r.figures[key])]
         if values:
             print(f"median {key}: {statistics.median(values):.4f} (min {min(values):.4f}, max {max(values):.4f})")
