@@ -233,12 +233,12 @@ def rate_table(name: str, rates: list[float]) -> tuple[list[dict], float]:
 def _properties(runs: list[Run], spreads: dict[str, float], reference: bool) -> list[tuple[str, bool, str]]:
     """Each property: its name, whether it holds, the figure that says so."""
     measured = [r for r in runs if r.failure is None]
-    out = [("every run timed", all(r.failure is None for r in runs), f"{len(measured)} of {len(runs)}")]
-    for key in ("velocity", "torque", "acceleration", "jerk", "torque_rate"):
-        worst = max((r.figures[key] for r in measured), default=0.0)
+    out = [("every run timed", all(r.failure is None for r in runs), f"{len(measured)} of {len(runs)}")] if runs else []
+    for key in ("velocity", "torque", "acceleration", "jerk", "torque_rate") if measured else ():
+        worst = max(r.figures[key] for r in measured)
         out.append((f"{key} <= limit at every sample", worst <= RATIO_BOUND, f"largest ratio {worst:.4f}"))
-    if reference:
-        worst = max((r.figures["T/T*smooth"] for r in measured), default=0.0)
+    if reference and measured:
+        worst = max(r.figures["T/T*smooth"] for r in measured)
         out.append((f"T <= {REFERENCE_BOUND} T*_smooth", worst <= REFERENCE_BOUND, f"largest {worst:.4f}"))
     held = [r.figures["held"] for r in measured if not np.isnan(r.figures["held"])]
     if held:
@@ -255,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 (default 10)")
     parser.add_argument("--methods", nargs="+", default=["kinematic", "dynamic"])
-    parser.add_argument("--examples", nargs="+", default=sorted(p.stem for p in EXAMPLES.glob("*.yaml")))
+    parser.add_argument("--examples", nargs="*", default=sorted(p.stem for p in EXAMPLES.glob("*.yaml")))
     parser.add_argument("--reference", action="store_true", help="also T*_smooth (slow)")
     parser.add_argument("--rates", nargs="*", type=float, default=[250.0, 500.0, 1000.0, 4000.0])
     parser.add_argument("--cyclic", nargs="*", default=["cyclic_circle"])
