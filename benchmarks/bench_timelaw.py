@@ -203,7 +203,7 @@ COLUMNS = ("velocity", "torque", "acceleration", "jerk", "torque_rate", "T/T*top
 
 
 def _row(run: Run) -> str:
-    head = f"{run.example:<22}{run.method:<10}{run.seed:>4}"
+    head = f"{run.example:<24}{run.method:<10}{run.seed:>4}"
     if run.failure is not None:
         return f"{head}  {run.failure}"
     cells = [f"{run.figures.get(c, float('nan')):>13.4f}" for c in COLUMNS]
@@ -262,7 +262,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
     single_threaded()
-    print(f"{'example':<22}{'method':<10}{'seed':>4}{'T [s]':>9}" + "".join(f"{c:>13}" for c in COLUMNS))
+    print(f"{'example':<24}{'method':<10}{'seed':>4}{'T [s]':>9}" + "".join(f"{c:>13}" for c in COLUMNS))
     runs: list[Run] = []
     for name in args.examples:
         task, _ = lint_file(str(EXAMPLES / f"{name}.yaml"))
@@ -271,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
             for seed in range(args.seeds):
                 run = run_one(cell, name, method, seed, args.reference)
                 if run is None:
-                    print(f"{name:<22}{method:<10}  does not apply")
+                    print(f"{name:<24}{method:<10}  does not apply")
                     break
                 runs.append(run)
                 print(_row(run), flush=True)
