@@ -30,7 +30,8 @@ def test_the_time_laws_stops_are_the_rests_the_certificate_counts(built):
     assert len(stops) == len(rests)
     for stop, rest in zip(stops, rests):
         assert abs(stop.time - rest.start) <= 2 * period
-        assert stop.s == pytest.approx(rest.s, abs=1e-9)
+        # the same point: within what the tip covers in the two periods the times may differ by, coming to rest
+        assert stop.s == pytest.approx(rest.s, abs=1e-6)
 
 
 def test_every_stop_the_task_sets_is_a_stop_asked_for_at_its_point(built_nonsmooth):

@@ -82,9 +82,9 @@ def test_every_check_passes_on_the_built_trajectory_and_certify_lists_them_in_or
     certificate = certify(cell, tr)
     assert certificate.passed, certificate.failures
     assert certificate.checks == tuple(r.name for r in certificate.results)
-    # closure applies to cyclic tasks only; acceleration, jerk and torque rate where the task sets their limits;
-    # separation where there are people
-    assert len(certificate.results) == len(CHECKS) - 5
+    # closure applies to cyclic tasks only, separation where there are people; acceleration, jerk and torque rate
+    # wherever the robot has such limits (the built-in LWR-IV has all three)
+    assert len(certificate.results) == len(CHECKS) - 2
     for result in certificate.results:
         assert_passes(result)
 
