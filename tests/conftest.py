@@ -117,30 +117,39 @@ def nonsmooth_cell(nonsmooth_task):
     return build_workcell(nonsmooth_task)
 
 
+def build_example(tmp_path_factory, name: str):
+    """An example built into a fresh folder: (BuildResult, folder)."""
+    from tcmpc.build import build
+
+    folder = tmp_path_factory.mktemp(name) / "plan"
+    return build(EXAMPLES / f"{name}.yaml", folder), folder
+
+
+def example_cell(name: str):
+    """The workcell of an example, which lints clean."""
+    from tcmpc.lint.driver import lint_file
+    from tcmpc.model.workcell import build_workcell
+
+    task, diagnostics = lint_file(str(EXAMPLES / f"{name}.yaml"))
+    assert task is not None and not diagnostics
+    return build_workcell(task)
+
+
 @pytest.fixture(scope="session")
 def built_smooth(tmp_path_factory):
     """whiteboard_smooth built once for the whole session: (BuildResult, folder)."""
-    from tcmpc.build import build
-
-    folder = tmp_path_factory.mktemp("smooth") / "plan"
-    return build(EXAMPLES / "whiteboard_smooth.yaml", folder), folder
+    return build_example(tmp_path_factory, "whiteboard_smooth")
 
 
 @pytest.fixture(scope="session")
 def built_nonsmooth(tmp_path_factory):
-    from tcmpc.build import build
-
-    folder = tmp_path_factory.mktemp("nonsmooth") / "plan"
-    return build(EXAMPLES / "whiteboard_nonsmooth.yaml", folder), folder
+    return build_example(tmp_path_factory, "whiteboard_nonsmooth")
 
 
 @pytest.fixture(scope="session")
 def built_cyclic(tmp_path_factory):
     """cyclic_circle (the fastest example to build) built once for the whole session: (BuildResult, folder)."""
-    from tcmpc.build import build
-
-    folder = tmp_path_factory.mktemp("cyclic") / "plan"
-    return build(EXAMPLES / "cyclic_circle.yaml", folder), folder
+    return build_example(tmp_path_factory, "cyclic_circle")
 
 
 @pytest.fixture(scope="session")

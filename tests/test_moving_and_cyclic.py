@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import EXAMPLES, task_variant
+from conftest import EXAMPLES, example_cell, task_variant
 
 from tcmpc.build import build
 from tcmpc.lint.driver import lint_file
@@ -17,9 +17,7 @@ CROSSING = 0.3  # s where the path crosses the part's line [m]
 
 @pytest.fixture(scope="module")
 def moving_cell():
-    task, diagnostics = lint_file(str(EXAMPLES / "moving_obstacle.yaml"))
-    assert task is not None and not diagnostics
-    return build_workcell(task)
+    return example_cell("moving_obstacle")
 
 
 def assert_the_part_has_passed(cell, t: float) -> None:
@@ -72,9 +70,7 @@ def test_moving_obstacle_build_keeps_its_clearance_at_every_time(tmp_path, movin
 
 @pytest.fixture(scope="module")
 def cyclic_cell():
-    task, diagnostics = lint_file(str(EXAMPLES / "cyclic_circle.yaml"))
-    assert task is not None and not diagnostics
-    return build_workcell(task)
+    return example_cell("cyclic_circle")
 
 
 @pytest.mark.slow

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import EXAMPLES
+from conftest import EXAMPLES, example_cell
 
 from tcmpc.lint.driver import lint_file
 from tcmpc.model.kinematics import Kinematics
@@ -117,9 +117,7 @@ def test_a_run_back_along_the_path_is_cut_into_a_reconfiguration_at_rest(smooth_
 
 @pytest.fixture(scope="module")
 def wipe_cell():
-    task, diagnostics = lint_file(str(EXAMPLES / "cyclic_wipe.yaml"))
-    assert task is not None and not diagnostics
-    return build_workcell(task)
+    return example_cell("cyclic_wipe")
 
 
 @pytest.mark.slow

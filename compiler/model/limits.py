@@ -106,7 +106,13 @@ class PathLimits:
         torque-rate limits less the torque margin. The references a build exports are corrected after the law (the
         compliant surfaces' depth and stand-off, `tcmpc.compliance`), which changes their derivatives a little, and
         feedback needs room on these limits as on the others; the certificate checks the limits themselves."""
-        acceleration, jerk, torque_rate = self.rates_along(segments)
+        return self.with_margins(*self.rates_along(segments))
+
+    def with_margins(
+        self, acceleration: np.ndarray, jerk: np.ndarray, torque_rate: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Acceleration [rad/s^2], jerk [rad/s^3] and torque-rate [Nm/s] limits less the time law's margins (the
+        velocity margin on the first two, the torque margin on the last)."""
         kinematic = 1.0 - self.velocity_margin
         return acceleration * kinematic, jerk * kinematic, torque_rate * (1.0 - self.torque_margin)
 

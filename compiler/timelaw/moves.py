@@ -91,12 +91,13 @@ def joint_move(
     """
     robot = cell.robot
     # The move's own limits, never beyond the robot's, less the time law's margins (as `PathLimits.time_law_rates`).
-    kinematic = 1.0 - cell.task.time_law.velocity_margin
-    velocity = robot.limits.velocity * kinematic
-    acceleration = np.minimum(move.acceleration * DEG, robot.limits.acceleration * kinematic)
-    jerk = np.minimum(move.jerk * DEG, robot.limits.jerk * kinematic)
+    velocity = robot.limits.velocity * (1.0 - cell.task.time_law.velocity_margin)
+    acceleration, jerk, torque_rate = cell.limits.with_margins(
+        robot.limits.acceleration, robot.limits.jerk, robot.full_limits.torque_rate
+    )
+    acceleration = np.minimum(move.acceleration * DEG, acceleration)
+    jerk = np.minimum(move.jerk * DEG, jerk)
     model, fdata = robot.full_model, robot.full_model.createData()
-    torque_rate = robot.full_limits.torque_rate * (1.0 - cell.task.time_law.torque_margin)
     for _ in range(RATE_TRIES):
         times, q, qd, qdd = _ruckig_move(q_from, q_to, velocity, acceleration, jerk, period, label)
         qf, vf, af = robot.q_full(q), robot.v_full(qd), robot.v_full(qdd)
