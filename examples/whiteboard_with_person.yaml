@@ -43,10 +43,11 @@ scene:
   humans:
     - name: colleague                   # a standing adult of 1.75 m (the default figure), facing the board
       pose: {xyz: [0.45, 1.55, -0.75], rpy: [0, 0, -90]}
-    - name: visitor                     # walks along y behind the robot at 1.2 m/s, behind its base at t = 0.75 s
-      motion:
-        - {t: 0.0, xyz: [-1.1, -0.9, -0.75], rpy: [0, 0, 90]}
-        - {t: 2.0, xyz: [-1.1, 1.5, -0.75], rpy: [0, 0, 90]}
+    - name: visitor                     # talks with the colleague, then walks off at 1.2 m/s: past the path's
+      motion:                           # end and along the corridor behind the robot's base
+        - {t: 1.2, xyz: [0.1, 1.3, -0.75], rpy: [0, 0, 180]}
+        - {t: 2.2, xyz: [-1.1, 1.3, -0.75], rpy: [0, 0, 180]}
+        - {t: 4.533, xyz: [-1.1, -1.5, -0.75], rpy: [0, 0, -90]}
 
 task:
   start: [0.45, -0.30, 0.50]

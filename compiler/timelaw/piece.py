@@ -23,7 +23,7 @@ from .geometric import JointPath
 from .rated import RatedLaw, TimeWindows, rate_limited_law, safe_fraction
 from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
 from .sampling import node_times, periods, sample_at, sample_law
-from .separation import separation_ratios
+from .separation import separation_ratios, walker_xmax
 from .speed import speed_ratio
 from .windows import free_windows
 
@@ -42,6 +42,12 @@ WIDTH_INTERVALS = 4
 #: excess and this safety factor, and the law solved again, at most this many times.
 TIGHTEN_TRIES = 8
 TIGHTEN_SAFETY = 0.99
+#: With moving people, each solved law's grid points are placed at the law's own times, the people where they are
+#: then, and the bound on lambda-dot^2 their separation sets there joins the grid's (`separation.walker_xmax`), at
+#: most this many times; the bound only ever comes down, so every round's law is no faster than the one before.
+WALKER_ROUNDS = 4
+#: Relative excess over the moving people's bound at a grid point that starts another round (round-off only).
+WALKER_SLACK = 1e-6
 #: When the corrections do not settle, the law is slowed down uniformly in steps of this factor, up to MAX_STRETCH.
 STRETCH_STEP, MAX_STRETCH = 1.01, 3.0
 
@@ -224,13 +230,15 @@ class PieceRequest:
 
 @dataclass(frozen=True)
 class _Grid:
-    """The grid of the law on the joint path, its path dynamics and toppra's law on it, and the factor (<= 1) on
-    the torque and velocity limits at each grid point that the corrections have lowered them by."""
+    """The grid of the law on the joint path, its path dynamics and toppra's law on it, the factor (<= 1) on
+    the torque and velocity limits at each grid point that the corrections have lowered them by, and the bound on
+    lambda-dot^2 the moving people set at the grid points [rad^2/s^2] (inf where none)."""
 
     lam: np.ndarray
     dynamics: PathDynamics
     reference: TimeOptimal
     tighten: np.ndarray
+    walkers: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -385,9 +393,8 @@ def _solve(
         TimeLawInfeasible: IPOPT fails from both starts.
     """
     dynamics = grid.dynamics
-    tightened = replace(
-        dynamics, tau_max=dynamics.tau_max * grid.tighten[:, None], xmax=dynamics.xmax * grid.tighten**2
-    )
+    xmax = np.minimum(dynamics.xmax, grid.walkers) * grid.tighten**2
+    tightened = replace(dynamics, tau_max=dynamics.tau_max * grid.tighten[:, None], xmax=xmax)
     window, delay0 = windows if windows is not None else (None, 0.0)
     t_ref = grid.reference.duration
     solved = rate_limited_law(
@@ -400,6 +407,18 @@ def _solve(
         what = " and keeps the planned path clear of the moving obstacles" if window is not None else ""
         raise TimeLawInfeasible(f"{request.label}: no timing holds every limit{what} (IPOPT: {solved.status})")
     return solved
+
+
+def _walker_bound(cell: Workcell, request: PieceRequest, grid: _Grid, solved: RatedLaw) -> np.ndarray | None:
+    """The grid's bound from the moving people lowered to theirs at the solved law's own times, if the law goes
+    faster than that somewhere; None if it keeps it (or there are no moving people)."""
+    lam = grid.lam
+    times = request.start_time + solved.delay + node_times(lam, solved.x)
+    q = request.joint_path.q(lam)
+    bound = walker_xmax(cell, q, grid.dynamics.q_prime, times, grid.dynamics.xmax)
+    if bound is None or not np.any(solved.x > bound * (1.0 + WALKER_SLACK)):
+        return None
+    return np.minimum(grid.walkers, bound)
 
 
 def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[TrajectoryPart, PieceTiming, float]:
@@ -419,16 +438,23 @@ def time_piece(cell: Workcell, request: PieceRequest, law: LawOptions) -> tuple[
     prepared = request.prepared or prepare_piece(cell, request.sub, request.joint_path, request.label, law.period)
     if law.reference_only:
         return prepared.part, _reference_timing(prepared), 0.0
-    grid = _Grid(prepared.lam, prepared.dynamics, prepared.reference, np.ones(len(prepared.lam)))
+    n = len(prepared.lam)
+    grid = _Grid(prepared.lam, prepared.dynamics, prepared.reference, np.ones(n), np.full(n, np.inf))
     width, spacing = average_width(grid.lam, grid.reference)
     fraction, acceleration_factor = safe_fraction(width, spacing), 1.0
     moving = bool(cell.scene.moving)
     windows = _moving_windows(cell, request, grid.lam, width) if moving else None
     warm = _planned_speed(request.joint_path, grid.lam) if moving else _warm_start(grid)
-    solve_time = 0.0
-    for _ in range(TIGHTEN_TRIES):
+    solve_time, rounds = 0.0, 0
+    for _ in range(TIGHTEN_TRIES + WALKER_ROUNDS):
         solved = _solve(request, grid, warm, fraction, acceleration_factor, windows)
         solve_time += solved.solve_time
+        if rounds < WALKER_ROUNDS:
+            walkers = _walker_bound(cell, request, grid, solved)
+            if walkers is not None:
+                rounds += 1
+                grid, warm = replace(grid, walkers=walkers), np.minimum(solved.x, walkers)
+                continue
         sampled = _sample_piece(cell, request, law, grid.lam, solved.x, width, moving)
         ratio = _ratios(cell, sampled.part, request.start_time + solved.delay)
         over = np.flatnonzero(ratio > 1.0 + CHECK_SLACK)

@@ -177,18 +177,20 @@ class SeparationMonitor:
                     ratios[i] = max(ratios[i], min(ratio, RATIO_CAP))
         return ratios
 
-    def allowed_x(self, q: np.ndarray, q_prime: np.ndarray, below: float) -> float:
-        """The largest lambda-dot^2 [rad^2/s^2] at which every body's speed towards every standing person at active
-        q [rad] moving along q' [rad/rad] keeps its bound, at most `below` (the other limits'); a body whose
-        bounding sphere shows it allows at least as much is not measured."""
+    def allowed_x(self, q: np.ndarray, q_prime: np.ndarray, below: float, t: float | None = None) -> float:
+        """The largest lambda-dot^2 [rad^2/s^2] at which every body's speed towards every person at active q [rad]
+        moving along q' [rad/rad] keeps its bound, at most `below` (the other limits'): the standing people's
+        (t None), or the moving people's where they are at absolute time t [s]. A body whose bounding sphere shows
+        it allows at least as much is not measured."""
         placed = self._placed(q, q_prime)
         best = below
         for person, parts in self.people:
-            if person.moving:
-                continue  # at the law's own times: the sampled check
-            placements = [_transform(part.pose) for part, _ in parts]
+            if person.moving != (t is not None):
+                continue
+            where = [part.placement(0.0 if t is None else t) for part, _ in parts]
+            placements = [_transform(M) for M in where]
             geometries = [g for _, g in parts]
-            centres = np.array([part.pose.translation for part, _ in parts])
+            centres = np.array([M.translation for M in where])
             gaps = self._gaps(placed, centres, np.array([part.bounding_radius() for part, _ in parts]))
             rest, lever, keep = person.rest_distance, max(person.speed_lever, 1e-9), 1.0 - SEPARATION_RESERVE
             # Nearest bodies first: the bound at a sphere's distance is no larger, and the speed towards the person
@@ -201,9 +203,15 @@ class SeparationMonitor:
                     continue
                 d, gain = self._approach(body, placements, geometries, gaps[b])
                 if gain <= 0.0 or d <= rest:
-                    continue  # moving away, or within S_p(0), which the planner's clearance does not allow
+                    continue  # moving away, or within S_p(0): the moving obstacles' windows keep the robot out
                 best = min(best, ((d - rest) / lever * keep / gain) ** 2)
         return best
+
+
+def _with_neighbours(x: np.ndarray) -> np.ndarray:
+    """A grid point's bound held at its neighbours too (x is linear in lambda between them, and the sampled law's
+    moving average lags behind it)."""
+    return np.minimum(x, np.minimum(np.r_[x[1:], x[-1]], np.r_[x[0], x[:-1]]))
 
 
 def separation_xmax(task: tm.Task, robot: Robot, q: np.ndarray, q_prime: np.ndarray, xmax: np.ndarray) -> np.ndarray:
@@ -216,8 +224,22 @@ def separation_xmax(task: tm.Task, robot: Robot, q: np.ndarray, q_prime: np.ndar
         return xmax
     monitor = SeparationMonitor(robot, people)
     x = np.array([monitor.allowed_x(q[k], q_prime[k], float(xmax[k])) for k in range(len(q))])
-    lowered = np.minimum(x, np.minimum(np.r_[x[1:], x[-1]], np.r_[x[0], x[:-1]]))
-    return np.minimum(xmax, lowered)
+    return np.minimum(xmax, _with_neighbours(x))
+
+
+def walker_xmax(
+    cell: Workcell, q: np.ndarray, q_prime: np.ndarray, times: np.ndarray, xmax: np.ndarray
+) -> np.ndarray | None:
+    """`xmax`, the largest lambda-dot^2 the other limits allow at the grid points of one joint path [rad^2/s^2],
+    lowered where a body's speed towards a moving person would exceed its bound with the grid points passed at
+    absolute `times` [s] (active q [rad] and q' [rad/rad] there, shapes (n, nq)): shape (n,); None without moving
+    people."""
+    people = tuple(p for p in cell.scene.people if p.moving)
+    if not people:
+        return None
+    monitor = SeparationMonitor(cell.robot, people)
+    x = np.array([monitor.allowed_x(q[k], q_prime[k], float(xmax[k]), float(times[k])) for k in range(len(q))])
+    return np.minimum(xmax, _with_neighbours(x))
 
 
 def separation_ratios(cell: Workcell, part: TrajectoryPart, start: float) -> np.ndarray:
