@@ -15,8 +15,16 @@ from tcmpc.model.people import (
     robot_stopping_time,
 )
 from tcmpc.model.scene import build_scene
+from tcmpc.model.workcell import build_workcell
 from tcmpc.task.loader import parse_task
-from tcmpc.timelaw.separation import SEPARATION_RESERVE, SeparationMonitor, separation_xmax
+from tcmpc.timelaw.moves import joint_move
+from tcmpc.timelaw.separation import (
+    SEPARATION_RESERVE,
+    SeparationMonitor,
+    separation_ratios,
+    separation_xmax,
+    walker_xmax,
+)
 
 BASE = (EXAMPLES / "whiteboard_smooth.yaml").read_text()
 SCENE_END = "      normal: [-1, 0, 0]\n"
@@ -166,3 +174,49 @@ def test_the_time_law_s_bound_leaves_moving_people_to_the_check_at_the_law_s_own
     q = np.deg2rad(task.robot.q_init)[lwr.active_index][None, :]
     xmax = np.array([4.0])
     assert separation_xmax(task, lwr, q, np.ones_like(q), xmax) is xmax
+
+
+def test_the_walker_s_bound_at_the_law_s_times_is_a_standing_person_s_where_the_walker_is_then(lwr):
+    walk = "    - name: walker\n      motion: [{t: 0, xyz: [0.45, 1.2, -0.75]}, {t: 2, xyz: [0.45, 1.6, -0.75]}]\n"
+    cell = build_workcell(loaded(with_humans(walk)))
+    rng = np.random.default_rng(1)
+    q_init = np.deg2rad(cell.task.robot.q_init)[cell.robot.active_index]
+    q = q_init + rng.normal(0.0, 0.2, (12, len(q_init)))
+    q_prime = rng.normal(0.0, 1.0, q.shape)
+    xmax = np.full(len(q), np.inf)
+    bounds = {}
+    for t, y in ((0.0, 1.2), (1.0, 1.4), (2.0, 1.6)):
+        bound = walker_xmax(cell, q, q_prime, np.full(len(q), t), xmax)
+        standing = loaded(with_humans(f"    - {{name: walker, pose: {{xyz: [0.45, {y}, -0.75]}}}}\n"))
+        np.testing.assert_allclose(bound, separation_xmax(standing, cell.robot, q, q_prime, xmax), rtol=1e-9)
+        bounds[t] = bound
+    # Walking away, the walker allows the robot more at every grid point.
+    assert np.all(bounds[0.0] <= bounds[1.0]) and np.all(bounds[1.0] <= bounds[2.0])
+    assert np.any(bounds[0.0] < bounds[2.0])
+    assert walker_xmax(build_workcell(loaded(with_humans(STANDING))), q, q_prime, np.zeros(len(q)), xmax) is None
+
+
+def test_a_move_towards_a_person_is_slowed_down_until_every_sample_keeps_its_bound():
+    text = BASE.replace(
+        "  start: [0.45, -0.30, 0.50]", "  start: [0.45, -0.30, 0.50]\n  retract: {q: [-40, -10, 0, 90, 0, -60]}"
+    )
+    alone = build_workcell(loaded(text))
+    near = build_workcell(
+        loaded(
+            with_humans("    - {name: guest, pose: {xyz: [0.3, -1.3, -0.75]}}\n").replace(
+                "  start: [0.45, -0.30, 0.50]",
+                "  start: [0.45, -0.30, 0.50]\n  retract: {q: [-40, -10, 0, 90, 0, -60]}",
+            )
+        )
+    )
+    robot, move = alone.robot, alone.task.task.retract
+    assert move is not None
+    q_from, q_home = robot.to_model_units(alone.task.robot.q_init), robot.to_model_units(move.q)
+    fast = joint_move(alone, q_from, q_home, move, 0.001, "retract", s=0.0, segment=0)
+    slowed = joint_move(near, q_from, q_home, move, 0.001, "retract", s=0.0, segment=0)
+    # Timed without the guest, the move goes faster towards them than their separation allows; with them, it is
+    # slowed down until no sample does.
+    assert separation_ratios(near, fast, 0.0).max() > 1.0
+    assert separation_ratios(near, slowed, 0.0).max() <= 1.0
+    assert slowed.t[-1] > fast.t[-1]
+    np.testing.assert_allclose(slowed.q[-1], fast.q[-1], atol=1e-12)

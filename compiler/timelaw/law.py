@@ -279,7 +279,17 @@ def _end(
         parts = _followed_by(parts, lag, release)
     if task.task.retract is not None:
         q_home = cell.robot.to_model_units(task.task.retract.q)
-        retract = joint_move(cell, q_end, q_home, task.task.retract, period, "retract", s=last.s_end, segment=last.last)
+        retract = joint_move(
+            cell,
+            q_end,
+            q_home,
+            task.task.retract,
+            period,
+            "retract",
+            s=last.s_end,
+            segment=last.last,
+            t_offset=_clock(parts, period),  # the moving obstacles and people where they are when it starts
+        )
         parts = [*parts, retract]
     return parts
 
