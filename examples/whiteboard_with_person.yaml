@@ -1,12 +1,13 @@
 # yaml-language-server: $schema=../schemas/task.schema.json
 #
 # The smooth whiteboard task (whiteboard_smooth.yaml) with people in the cell. A colleague stands beside the
-# board, facing it; a visitor walks past behind the robot from t = 0 to 2 s. The robot keeps ISO/TS 15066's
-# protective separation distance S_p from both at every sample: every robot body stays 0.63 m (S_p at rest, with
-# the default parameters: v_h = 1.6 m/s, T_r = 0.1 s, T_s from the robot's limits, Z_d = 0.05 m, Z_r = 0.01 m)
-# from each person, and its speed towards a person is bounded by the distance left above that, divided by
-# T_r + T_s / 2. Here both people stay far enough that the bound holds at full speed; 20 cm closer, the colleague
-# slows the same path down (tests/test_separation.py).
+# board, facing it; a visitor who stood talking with them walks off at t = 1.2 s at 1.2 m/s, past the end of the
+# path and along the corridor behind the robot's base. The robot keeps ISO/TS 15066's protective separation
+# distance S_p from both at every sample: every robot body stays 0.63 m (S_p at rest, with the default
+# parameters: v_h = 1.6 m/s, T_r = 0.1 s, T_s from the robot's limits, Z_d = 0.05 m, Z_r = 0.01 m) from each
+# person, and its speed towards a person is bounded by the distance left above that, divided by T_r + T_s / 2.
+# The last arc moves the tool towards the visitor as they pass: the time law slows it down there (at the
+# visitor's own times); 20 cm closer, the colleague slows the same path down further (tests/test_separation.py).
 # The people stand on the floor, 0.75 m below the table top (the world frame is on the table).
 tcmpc: 1
 name: whiteboard-with-person

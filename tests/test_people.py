@@ -212,8 +212,8 @@ def test_a_move_towards_a_person_is_slowed_down_until_every_sample_keeps_its_bou
     robot, move = alone.robot, alone.task.task.retract
     assert move is not None
     q_from, q_home = robot.to_model_units(alone.task.robot.q_init), robot.to_model_units(move.q)
-    fast = joint_move(alone, q_from, q_home, move, 0.001, "retract", s=0.0, segment=0)
-    slowed = joint_move(near, q_from, q_home, move, 0.001, "retract", s=0.0, segment=0)
+    fast = joint_move(alone, q_from, q_home, move, 0.004, "retract", s=0.0, segment=0)
+    slowed = joint_move(near, q_from, q_home, move, 0.004, "retract", s=0.0, segment=0)
     # Timed without the guest, the move goes faster towards them than their separation allows; with them, it is
     # slowed down until no sample does.
     assert separation_ratios(near, fast, 0.0).max() > 1.0

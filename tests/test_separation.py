@@ -13,6 +13,7 @@ import dataclasses
 import pytest
 from conftest import EXAMPLES, task_variant
 
+from tcmpc.backends.separation import fastest_approach
 from tcmpc.build import build
 from tcmpc.compliance import compliant_references
 from tcmpc.join import join
@@ -30,6 +31,8 @@ EXAMPLE = EXAMPLES / "whiteboard_with_person.yaml"
 COLLEAGUE = "pose: {xyz: [0.45, 1.55, -0.75], rpy: [0, 0, -90]}"
 #: The colleague 20 cm closer to the path's end.
 CLOSER = "pose: {xyz: [0.45, 1.35, -0.75], rpy: [0, 0, -90]}"
+#: The visitor's walk 20 cm closer to the path's end and the robot's side.
+VISITOR_CLOSER = {"[0.1, 1.3, -0.75]": "[0.1, 1.1, -0.75]", "[-1.1, 1.3, -0.75]": "[-1.1, 1.1, -0.75]"}
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +48,8 @@ def without_people(built):
     return compliant_references(cell, join(time_task(cell, built.plan), cell.robot))
 
 
-def closer_cell(tmp_path):
-    task, diagnostics = load_task(task_variant(EXAMPLE, tmp_path, {COLLEAGUE: CLOSER}))
+def closer_cell(tmp_path, edits=None):
+    task, diagnostics = load_task(task_variant(EXAMPLE, tmp_path, edits or {COLLEAGUE: CLOSER}))
     assert task is not None, diagnostics
     return build_workcell(task)
 
@@ -61,21 +64,15 @@ def test_the_example_builds_and_its_certificate_checks_every_person(built):
         assert figures["protective_distance"] > 0.6  # S_p is at least its value at rest, 0.63 m here
 
 
-def test_moved_20_cm_closer_the_colleague_fails_the_certificate_of_the_plan_made_for_it(built, tmp_path):
-    result = check_separation(check_context(closer_cell(tmp_path), built.trajectory))
-    assert result is not None and not result.passed
-    failure = result.failures[0]
-    assert "colleague" in failure.subject and "below S_p" in failure.requirement
-    assert result.worst < 0
-
-
-def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down_where_it_must(built, tmp_path):
+def test_moved_20_cm_closer_the_colleague_slows_the_same_path_down_further(built, tmp_path):
     cell = closer_cell(tmp_path)
     trajectory = compliant_references(cell, join(time_task(cell, built.plan), cell.robot))
-    # The plan made for the colleague where they stand breaks S_p of the closer one; the same path retimed for the
-    # closer one holds it (the whole duration need not grow: the law is a local optimum of its own problem).
-    assert not check_separation(check_context(cell, built.trajectory)).passed
+    # The same path retimed for the closer colleague keeps their S_p and approaches them more slowly than the plan
+    # made for them where they stand (measured against the closer colleague in both).
     assert certify(cell, trajectory).passed
+    assert fastest_approach(cell, trajectory, "colleague", 1.5) < fastest_approach(
+        cell, built.trajectory, "colleague", 1.5
+    )
 
 
 def test_a_person_far_away_passes_the_check_and_one_near_fails_it_naming_the_worst_case(built, without_people):
@@ -93,3 +90,22 @@ def test_a_person_far_away_passes_the_check_and_one_near_fails_it_naming_the_wor
     assert figures["margin_min"] == pytest.approx(figures["distance"] - figures["protective_distance"])
     assert figures["protective_distance"] > 0.63 and figures["body"] in near.where.subject
     assert near.where.time == figures["time"]
+
+
+def test_the_plan_slows_down_where_the_visitor_walks_past(built, without_people):
+    cell = built.cell
+    # The same path timed without people goes faster towards the visitor than their separation allows; timed
+    # with them, it keeps it, and its largest speed towards them while within 1.5 m is lower.
+    result = check_separation(check_context(cell, without_people))
+    assert result is not None and not result.passed
+    assert any("visitor" in failure.subject for failure in result.failures)
+    assert fastest_approach(cell, built.trajectory, "visitor", 1.5) < fastest_approach(
+        cell, without_people, "visitor", 1.5
+    )
+    assert built.trajectory.duration > without_people.duration
+
+
+def test_moved_20_cm_closer_the_visitor_fails_the_certificate_of_the_plan_made_for_it(built, tmp_path):
+    result = check_separation(check_context(closer_cell(tmp_path, VISITOR_CLOSER), built.trajectory))
+    assert result is not None and not result.passed
+    assert any("visitor" in failure.subject for failure in result.failures)

@@ -44,7 +44,8 @@ TIGHTEN_TRIES = 8
 TIGHTEN_SAFETY = 0.99
 #: With moving people, each solved law's grid points are placed at the law's own times, the people where they are
 #: then, and the bound on lambda-dot^2 their separation sets there joins the grid's (`separation.walker_xmax`), at
-#: most this many times; the bound only ever comes down, so every round's law is no faster than the one before.
+#: most this many times; the bound only ever comes down (a grid point once bounded stays bounded), and the rounds
+#: end when a law keeps it at its own times. The sampled check below remains the guard.
 WALKER_ROUNDS = 4
 #: Relative excess over the moving people's bound at a grid point that starts another round (round-off only).
 WALKER_SLACK = 1e-6

@@ -10,10 +10,11 @@ ISO/TS 15066's protective separation distance allows v_bp <= (d_bp - S_p(0)) / (
 Before the law is solved (`separation_xmax`), along the joint path v = q' lambda-dot, so a standing person's
 bound is one on x = lambda-dot^2 at every grid point: x <= (bound(d_bp) / (n . J_b q'))^2, next to the joint
 velocity limits. A moving person's bound depends on when the law passes each point, which is not known before it
-is solved, and is left to the check below. A bound at times fixed beforehand makes the law crawl past every point
-the walker comes near, though the law timed by itself passes it before or after the walker: with a walker 1.0 m
-behind the base of the people example, its law took 5.1 s with the bound over the walker's whole track, 6.0 s and
-9.7 s with it within 0.2 s of the planner's times or at them exactly, and 0.95 s with the check alone.
+is solved (`walker_xmax`): a law is solved, its grid points placed at its own absolute times, the moving people
+where they are then, and the same bound on x at those grid points joins the grid's before the law is solved again
+(`piece.WALKER_ROUNDS`). A bound at times fixed beforehand (the walker's whole track, or the planner's times) made
+the law crawl past every point the walker comes near, though the law timed by itself passes it before or after
+the walker; at the law's own times only the points the walker is near when the law passes them are bounded.
 
 After the law is solved (`separation_ratios`), its samples are checked at their own absolute times: the ratio of
 v_bp to the bound, the largest over bodies and people, joins the joint velocity and torque ratios that the piece's
