@@ -7,7 +7,7 @@
 # parameters: v_h = 1.6 m/s, T_r = 0.1 s, T_s from the robot's limits, Z_d = 0.05 m, Z_r = 0.01 m) from each
 # person, and its speed towards a person is bounded by the distance left above that, divided by T_r + T_s / 2.
 # The last arc moves the tool towards the visitor as they pass: the time law slows it down there (at the
-# visitor's own times); 20 cm closer, the colleague slows the same path down further (tests/test_separation.py).
+# visitor's own times); walking 20 cm closer, the visitor breaks S_p along this plan (tests/test_separation.py).
 # The people stand on the floor, 0.75 m below the table top (the world frame is on the table).
 tcmpc: 1
 name: whiteboard-with-person
