@@ -421,3 +421,18 @@ def test_a_rest_between_two_pieces_is_added_with_the_reason_the_pieces_give(s_se
     found = between_pieces(first, second, dwell_between=False)
     assert found is reason and not found.asked
     assert between_pieces(first, second, dwell_between=True) is StopReason.PLANNER_DWELL
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["kinematic", "dynamic"])
+def test_every_sample_is_within_the_limits_less_the_time_laws_margins(smooth_cell, smooth_plan, method):
+    # The law's constraints bound the velocities and torques less the task's margins: its samples hold those too,
+    # not only the full limits (the dynamic planner's path brings the velocities right up to them).
+    plan = smooth_plan if method == "kinematic" else plan_task(smooth_cell, 0, method=method)
+    tr = join(time_task(smooth_cell, plan), smooth_cell.robot)
+    margins = smooth_cell.task.time_law
+    velocity, torque = smooth_cell.limits.along(tr.segment)
+    active = smooth_cell.robot.active_index
+    assert margins.velocity_margin > 0 and margins.torque_margin > 0
+    assert np.all(np.abs(tr.qd[:, active]) <= velocity * (1 - margins.velocity_margin) * (1 + 1e-9))
+    assert np.all(np.abs(tr.tau) <= torque * (1 - margins.torque_margin) * (1 + 1e-9))

@@ -18,7 +18,7 @@ from tcmpc.model.split import Subproblem
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import TrajectoryPart
 
-from .coefficients import PathDynamics, path_dynamics, segment_limits, segments_of, static_torque_violation
+from .coefficients import PathDynamics, path_dynamics, segments_of, static_torque_violation
 from .geometric import JointPath
 from .rated import RatedLaw, TimeWindows, rate_limited_law, safe_fraction
 from .reference import TimeLawInfeasible, TimeOptimal, time_optimal
@@ -112,8 +112,16 @@ def _sample(
     return TrajectoryPart(label, times, s, qf, vf, af, tau, cell.path(s), force, segments, rest)
 
 
+def _held_limits(cell: Workcell, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The velocity (active joints) [rad/s] and torque (every joint) [Nm] limits every sample holds, at samples on
+    the given segments: less the time law's margins, as the law's constraints bound them (without the velocity's
+    reserve for the grid, which is for the samples between grid points)."""
+    velocity, torque = cell.limits.along(segments)
+    return velocity * (1.0 - cell.limits.velocity_margin), cell.limits.time_law_torque(torque)
+
+
 def _violation(cell: Workcell, part: TrajectoryPart) -> str | None:
-    velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
+    velocity, torque = _held_limits(cell, part.segment)
     active = cell.robot.active_index
     over_v = np.abs(part.qd[:, active]) > velocity * (1 + CHECK_SLACK)
     over_t = np.abs(part.tau) > torque * (1 + CHECK_SLACK)
@@ -139,8 +147,9 @@ def _speed_ratio(cell: Workcell, part: TrajectoryPart) -> np.ndarray:
 
 def _ratios(cell: Workcell, part: TrajectoryPart, start: float = 0.0) -> np.ndarray:
     """Per sample, the largest |tau| / tau_M and |q-dot| / q-dot_M over the joints, the tool speed over its bound and
-    the speeds towards the people over their bounds (`separation`; the part starts at absolute time `start` [s])."""
-    velocity, torque = segment_limits(cell.task, cell.robot, part.segment)
+    the speeds towards the people over their bounds (`separation`; the part starts at absolute time `start` [s]);
+    torque and velocity limits less the time law's margins (`_held_limits`)."""
+    velocity, torque = _held_limits(cell, part.segment)
     active = cell.robot.active_index
     joints = np.maximum(
         np.max(np.abs(part.tau) / torque, axis=1), np.max(np.abs(part.qd[:, active]) / velocity, axis=1)
