@@ -257,6 +257,34 @@ def test_the_law_bounds_each_intervals_rates_by_its_fraction_of_the_limits(smoot
 
 
 @pytest.mark.slow
+def test_the_law_solved_with_the_far_constraints_left_out_holds_every_one_and_is_the_full_problems(
+    smooth_cell, smooth_plan, monkeypatch
+):
+    from tcmpc.timelaw import rated
+    from tcmpc.timelaw.piece import prepare_piece
+
+    piece = split_pieces(smooth_plan.results[0].path)[0]
+    prepared = prepare_piece(smooth_cell, smooth_cell.subproblems[0], piece, "piece", 1e-3)
+    dynamics, reference = prepared.dynamics, prepared.reference
+    assert dynamics.q_second is not None and dynamics.acceleration_max is not None
+    law = rated.rate_limited_law(dynamics, reference.duration, 0.25 * reference.x, 0.3)
+    assert law.ok, law.status
+    x = law.x
+    u = np.diff(x) / (2 * np.diff(dynamics.lam))
+    for k in (slice(None, -1), slice(1, None)):  # at both ends of every interval
+        tau = dynamics.A[k] * u[:, None] + dynamics.B[k] * x[k, None] + dynamics.C[k]
+        acc = dynamics.q_prime[k] * u[:, None] + dynamics.q_second[k] * x[k, None]
+        assert np.all(np.abs(tau) <= dynamics.tau_max[k] * (1 + 1e-6))
+        assert np.all(np.abs(acc) <= dynamics.acceleration_max[k] * (1 + 1e-6))
+    assert np.all(x <= dynamics.xmax * (1 + 1e-6))
+    # Every constraint given to IPOPT from the start: the same law.
+    monkeypatch.setattr(rated, "ACTIVE", 0.0)
+    full = rated.rate_limited_law(dynamics, reference.duration, 0.25 * reference.x, 0.3)
+    assert full.ok, full.status
+    assert law.duration == pytest.approx(full.duration, rel=1e-6)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("lag", [0.0, 0.4e-3, 0.999e-3])
 def test_a_force_build_up_that_began_between_two_samples(nonsmooth_cell, nonsmooth_plan, lag):
     from tcmpc.model.forces import smoothstep

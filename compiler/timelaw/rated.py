@@ -12,7 +12,8 @@ rest) by `fraction` times the limit times dt_k: the change over any window of W 
 averaged torques are not exactly averages of the law's (they are nonlinear in lambda-dot), so the sampled law is
 measured at every output sample afterwards (`piece`) and `fraction` lowered where it is not within a rate limit.
 With moving obstacles each grid point must also be passed inside its free time window, and the piece may wait at
-rest before it starts. IPOPT solves it; one solver is built per grid size (and kind) and reused.
+rest before it starts. IPOPT solves it: the NLP is built once per grid size (and kind), and IPOPT's solver for the
+constraints in play at each solve (`rate_limited_law`).
 """
 
 from __future__ import annotations
@@ -34,6 +35,10 @@ _NO_BOUND = 1e8
 #: IPOPT's iterations per solve: it converges in 30 to 80 on the examples; one that has not by far is restarted from
 #: a slower law (`piece`) rather than left to run on.
 MAX_ITERATIONS = 300
+#: IPOPT is given the optional constraints within this fraction of their bounds (`rate_limited_law`), at most
+#: MAX_ROUNDS times per law (the last with every constraint). Either changes the CPU time only, not the law.
+ACTIVE = 0.2
+MAX_ROUNDS = 6
 
 
 @dataclass(frozen=True)
@@ -61,7 +66,12 @@ class RatedLaw:
 
     @property
     def ok(self) -> bool:
-        return self.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        return status_ok(self.status)
+
+
+def status_ok(status: str) -> bool:
+    """Whether IPOPT's return status is a solution."""
+    return status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 def safe_fraction(width: float, spacing: float) -> float:
@@ -70,148 +80,154 @@ def safe_fraction(width: float, spacing: float) -> float:
     return width / (2.0 * (width + 2.0 * spacing))
 
 
-def _rate_constraints(opti: ca.Opti, start, end, holding, limit, roots, dlam, fraction, n: int) -> None:
-    """Each interval's own change of a value (start -> end), the step at its end and the step from rest at the
-    first, times the interval's duration 2 dlam / (roots_k + roots_k+1), within 2 fraction limit dlam."""
-    cols = start.shape[1]
-    sums = ca.repmat(roots[:-1] + roots[1:], 1, cols)
-    allowed = 2 * fraction * ca.fmin(limit[:-1, :], limit[1:, :]) * ca.repmat(dlam, 1, cols)
-    steps = ca.vertcat(start[1:, :] - end[:-1, :], holding[1] - end[n - 1, :])
-    first = (start[0, :] - holding[0]) * sums[0, :]
-    for change in ((end - start) * sums, steps * sums):
-        opti.subject_to(opti.bounded(ca.vec(-allowed), ca.vec(change), ca.vec(allowed)))
-    opti.subject_to(opti.bounded(-allowed[0, :], first, allowed[0, :]))
+def _interval_ends(P, Q, R0, R1, x, u):
+    """P u + Q x + R at the start and at the end of every interval: two (n, cols) expressions."""
+    cols = P.shape[1]
+    left = P[:-1, :] * ca.repmat(u, 1, cols) + Q[:-1, :] * ca.repmat(x[:-1], 1, cols) + R0
+    right = P[1:, :] * ca.repmat(u, 1, cols) + Q[1:, :] * ca.repmat(x[1:], 1, cols) + R1
+    return left, right
 
 
-class _RatedSolver:
+def _rate_rows(left, right, holding, sums, n: int) -> list:
+    """Each interval's own change of a value (left -> right), the step at its end and the step from rest at the
+    first, each times the sum of the roots at the interval's ends (the interval lasts 2 dlam / that sum)."""
+    steps = ca.vertcat(left[1:, :] - right[:-1, :], holding[1] - right[n - 1, :])
+    first = (left[0, :] - holding[0]) * sums[0, :]
+    return [ca.vec((right - left) * sums), ca.vec(steps * sums), ca.vec(first)]
+
+
+class _Problem:
+    """The law's NLP on grids of n intervals, m joints (nq of them active), every constraint in one vector g(w, p)
+    whose bounds depend on the limits alone (`_bounds`): w = x (and the wait before the piece with time windows),
+    p = (A, B, C, q', q'', dlam, t_ref and with windows the piece's earliest start). Symbolic (CasADi MX); the
+    solvers for subsets of its constraints are built from it."""
+
     def __init__(self, n: int, m: int, nq: int, windows: bool) -> None:
-        started = time.perf_counter()
-        opti = ca.Opti()
-        x = opti.variable(n + 1)
-        A, B, C, tau_max, rate_max = (opti.parameter(n + 1, m) for _ in range(5))
-        q1, q2, acc_max, jerk_max = (opti.parameter(n + 1, nq) for _ in range(4))
-        xmax = opti.parameter(n + 1)
-        dlam = opti.parameter(n)
-        t_ref = opti.parameter()
-        fraction = opti.parameter()
+        x = ca.MX.sym("x", n + 1)
+        A, B, C = (ca.MX.sym(name, n + 1, m) for name in "ABC")
+        q1, q2 = ca.MX.sym("q1", n + 1, nq), ca.MX.sym("q2", n + 1, nq)
+        dlam, t_ref = ca.MX.sym("dlam", n), ca.MX.sym("t_ref")
         u = (x[1:] - x[:-1]) / (2 * dlam)
         roots = ca.sqrt(ca.fmax(x, 0) + _EPS)  # IPOPT may try x slightly below 0: keep the roots real
-        opti.subject_to(x[0] == 0)
-        opti.subject_to(x[n] == 0)
-        opti.subject_to(opti.bounded(0, x, xmax))
-
-        def ends(P, Q, R, k):
-            """The value P u + Q x + R at the start (k = 0) or end (k = 1) of every interval."""
-            if k == 0:
-                return P[:-1, :] * ca.repmat(u, 1, P.shape[1]) + Q[:-1, :] * ca.repmat(x[:-1], 1, P.shape[1]) + R[0]
-            return P[1:, :] * ca.repmat(u, 1, P.shape[1]) + Q[1:, :] * ca.repmat(x[1:], 1, P.shape[1]) + R[1]
-
-        left, right = ends(A, B, (C[:-1, :], C[1:, :]), 0), ends(A, B, (C[:-1, :], C[1:, :]), 1)
-        acc_left, acc_right = ends(q1, q2, (0, 0), 0), ends(q1, q2, (0, 0), 1)
-        opti.subject_to(opti.bounded(ca.vec(-tau_max[:-1, :]), ca.vec(left), ca.vec(tau_max[:-1, :])))
-        opti.subject_to(opti.bounded(ca.vec(-tau_max[1:, :]), ca.vec(right), ca.vec(tau_max[1:, :])))
-        opti.subject_to(opti.bounded(ca.vec(-acc_max[:-1, :]), ca.vec(acc_left), ca.vec(acc_max[:-1, :])))
-        opti.subject_to(opti.bounded(ca.vec(-acc_max[1:, :]), ca.vec(acc_right), ca.vec(acc_max[1:, :])))
-        _rate_constraints(opti, left, right, (C[0, :], C[n, :]), rate_max, roots, dlam, fraction, n)
+        left, right = _interval_ends(A, B, C[:-1, :], C[1:, :], x, u)
+        acc_left, acc_right = _interval_ends(q1, q2, 0, 0, x, u)
+        pair = roots[:-1] + roots[1:]
         zeros = ca.DM.zeros(1, nq)
-        _rate_constraints(opti, acc_left, acc_right, (zeros, zeros), jerk_max, roots, dlam, fraction, n)
-        duration = ca.sum1(2 * dlam / (roots[:-1] + roots[1:]))
-        self.windows: tuple[ca.MX, ca.MX, ca.MX, ca.MX] | None = None
-        objective = duration / t_ref
+        rows = [ca.vec(left), ca.vec(right), ca.vec(acc_left), ca.vec(acc_right)]
+        rows += _rate_rows(left, right, (C[0, :], C[n, :]), ca.repmat(pair, 1, m), n)
+        rows += _rate_rows(acc_left, acc_right, (zeros, zeros), ca.repmat(pair, 1, nq), n)
+        duration = ca.sum1(2 * dlam / pair)
+        params = [ca.vec(A), ca.vec(B), ca.vec(C), ca.vec(q1), ca.vec(q2), dlam, t_ref]
+        w, objective = x, duration / t_ref
         if windows:
             # Each grid point must be passed while its configuration is free of the moving obstacles; the piece may
             # wait at rest before it starts.
-            delay = opti.variable()
-            lo, hi, start = opti.parameter(n + 1), opti.parameter(n + 1), opti.parameter()
-            times = start + delay + ca.vertcat(0, ca.cumsum(2 * dlam / (roots[:-1] + roots[1:])))
-            opti.subject_to(delay >= 0)
-            opti.subject_to(opti.bounded(lo, times, hi))
-            self.windows = (delay, lo, hi, start)
-            objective = (duration + delay) / t_ref
-        opti.minimize(objective)
-        opti.solver(
+            delay, start = ca.MX.sym("delay"), ca.MX.sym("start")
+            rows.append(start + delay + ca.vertcat(0, ca.cumsum(2 * dlam / pair)))
+            params.append(start)
+            w, objective = ca.vertcat(x, delay), (duration + delay) / t_ref
+        self.n, self.m, self.nq, self.windows = n, m, nq, windows
+        self.w, self.p, self.f = w, ca.vertcat(*params), objective
+        self.g = ca.vertcat(*rows)
+        self.constraints = ca.Function("g", [self.w, self.p], [self.g])
+        # The torques' and the jerks' rows may be left out while far from their bounds (`rate_limited_law`); the
+        # accelerations and torque rates bound the law's shape from one interval to the next and are always in.
+        sizes = [(n * m, True)] * 2 + [(n * nq, False)] * 2 + [(n * m, False)] * 2 + [(m, False)]
+        sizes += [(n * nq, True)] * 2 + [(nq, True)]
+        self.optional = np.concatenate([np.full(size, optional) for size, optional in sizes])
+        #: The time windows' rows (last in g) are always in, and are not ratios to a limit.
+        self.windows_rows = np.arange(len(self.optional), self.g.shape[0])
+
+    def parameters(self, dynamics: PathDynamics, t_ref: float, windows: TimeWindows | None) -> np.ndarray:
+        """p for `dynamics` (in `__init__`'s order)."""
+        assert dynamics.q_second is not None
+        matrices = (dynamics.A, dynamics.B, dynamics.C, dynamics.q_prime, dynamics.q_second)
+        parts = [np.ravel(a, order="F") for a in matrices] + [np.diff(dynamics.lam), np.array([t_ref])]
+        if windows is not None:
+            parts.append(np.array([windows.start]))
+        return np.concatenate(parts)
+
+    def solver(self, rows: np.ndarray) -> Any:
+        """IPOPT on the constraints `rows` of g alone."""
+        nlp = {"x": self.w, "p": self.p, "f": self.f, "g": self.g[rows.tolist()] if len(rows) else ca.MX(0, 1)}
+        return ca.nlpsol(
+            "rated",
             "ipopt",
-            {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
-            {"tol": 1e-9, "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": MAX_ITERATIONS},
+            nlp,
+            {
+                "print_time": False,
+                "ipopt": {
+                    "print_level": 0,
+                    "sb": "yes",
+                    "tol": 1e-9,
+                    "acceptable_tol": 1e-6,
+                    "mu_strategy": "adaptive",
+                    "max_iter": MAX_ITERATIONS,
+                },
+            },
         )
-        self.opti, self.x = opti, x
-        self.params = (A, B, C, tau_max, rate_max, q1, q2, acc_max, jerk_max, xmax, dlam, t_ref, fraction)
-        self.build_time = time.perf_counter() - started
-        self._fresh = True
-
-    def solve(
-        self,
-        dynamics: PathDynamics,
-        t_ref: float,
-        x0: np.ndarray,
-        fraction: float,
-        acceleration_factor: float,
-        windows: TimeWindows | None,
-        delay0: float,
-    ) -> RatedLaw:
-        A, B, C, tau_max, rate_max, q1, q2, acc_max, jerk_max, xmax, dlam, t, frac = self.params
-        assert dynamics.q_second is not None and dynamics.acceleration_max is not None
-        assert dynamics.jerk_max is not None and dynamics.torque_rate_max is not None
-        opti = self.opti
-        for parameter, value in (
-            (A, dynamics.A),
-            (B, dynamics.B),
-            (C, dynamics.C),
-            (tau_max, dynamics.tau_max),
-            (rate_max, np.minimum(dynamics.torque_rate_max, _NO_BOUND)),
-            (q1, dynamics.q_prime),
-            (q2, dynamics.q_second),
-            (acc_max, np.minimum(dynamics.acceleration_max * acceleration_factor, _NO_BOUND)),
-            (jerk_max, np.minimum(dynamics.jerk_max, _NO_BOUND)),
-            (xmax, np.minimum(dynamics.xmax, 1e8)),
-            (dlam, np.diff(dynamics.lam)),
-            (t, t_ref),
-            (frac, fraction),
-        ):
-            opti.set_value(parameter, value)
-        opti.set_initial(self.x, x0)
-        if self.windows is not None:
-            assert windows is not None
-            delay, lo, hi, start = self.windows
-            opti.set_value(lo, np.maximum(windows.lo, -1e9))
-            opti.set_value(hi, np.minimum(windows.hi, 1e9))
-            opti.set_value(start, windows.start)
-            opti.set_initial(delay, delay0)
-        delay_var = None if self.windows is None else self.windows[0]
-        x, stats, elapsed, delay_value = solve_for_x(opti, self.x, delay_var)
-        build_time, self._fresh = (self.build_time if self._fresh else 0.0), False
-        status = str(stats.get("return_status", "unknown"))
-        iterations = int(stats.get("iter_count", -1))
-        return RatedLaw(x, duration_of(dynamics.lam, x), status, iterations, elapsed, build_time, delay_value)
 
 
-def solve_for_x(
-    opti: ca.Opti, x_var: ca.MX, delay: ca.MX | None = None
-) -> tuple[np.ndarray, dict[str, Any], float, float]:
-    """Solve `opti` for the law x = s-dot^2 on its grid: x (>= 0, at rest at both ends), IPOPT's stats, the solve
-    time [s] and, with `delay`, its value [s] (>= 0; 0 when IPOPT fails, which leaves x at its last iterate)."""
-    started = time.perf_counter()
-    delay_value = 0.0
-    try:
-        solution = opti.solve()
-        x = np.asarray(solution.value(x_var), dtype=float).ravel()
-        stats = solution.stats()
-        if delay is not None:
-            delay_value = max(float(solution.value(delay)), 0.0)
-    except RuntimeError:
-        stats = opti.stats()
-        x = np.asarray(opti.debug.value(x_var), dtype=float).ravel()
-    elapsed = time.perf_counter() - started
-    x = np.maximum(x, 0.0)
-    x[0] = x[-1] = 0.0
-    return x, stats, elapsed, delay_value
+def _bounds(
+    dynamics: PathDynamics, fraction: float, acceleration_factor: float, windows: TimeWindows | None
+) -> np.ndarray:
+    """The bound of every row of g: each row within +- its bound (the time windows' rows, last, are not in it)."""
+    assert dynamics.acceleration_max is not None and dynamics.jerk_max is not None
+    assert dynamics.torque_rate_max is not None
+    dlam = np.diff(dynamics.lam)[:, None]
+
+    def ends(limit: np.ndarray) -> list[np.ndarray]:
+        return [np.ravel(limit[:-1], order="F"), np.ravel(limit[1:], order="F")]
+
+    def rates(limit: np.ndarray) -> list[np.ndarray]:
+        allowed = 2 * fraction * np.minimum(limit[:-1], limit[1:]) * dlam
+        return [np.ravel(allowed, order="F"), np.ravel(allowed, order="F"), allowed[0]]
+
+    acceleration = np.minimum(dynamics.acceleration_max * acceleration_factor, _NO_BOUND)
+    parts = ends(dynamics.tau_max) + ends(acceleration)
+    parts += rates(np.minimum(dynamics.torque_rate_max, _NO_BOUND)) + rates(np.minimum(dynamics.jerk_max, _NO_BOUND))
+    return np.concatenate(parts)
 
 
 @lru_cache(maxsize=8)
-def rated_solver(n: int, m: int, nq: int, windows: bool = False) -> _RatedSolver:
-    """The solver for grids of n intervals, m joints (nq of them active), with time windows or not (built on first
+def _problem(n: int, m: int, nq: int, windows: bool) -> _Problem:
+    """The NLP for grids of n intervals, m joints (nq of them active), with time windows or not (built on first
     use, then reused)."""
-    return _RatedSolver(n, m, nq, windows)
+    return _Problem(n, m, nq, windows)
+
+
+def _solve_rows(
+    problem: _Problem,
+    rows: np.ndarray,
+    p: np.ndarray,
+    bounds: np.ndarray,
+    xmax: np.ndarray,
+    w0: np.ndarray,
+    windows: TimeWindows | None,
+) -> tuple[np.ndarray, dict[str, Any], float]:
+    """IPOPT on the rows `rows` of g from w0: w (x >= 0, at rest at both ends), IPOPT's stats and the CPU time of
+    building the solver [s] (wall clock)."""
+    started = time.perf_counter()
+    solver = problem.solver(rows)
+    build_time = time.perf_counter() - started
+    n = problem.n
+    lbx, ubx = np.zeros(len(w0)), np.concatenate([np.minimum(xmax, _NO_BOUND), [np.inf] * (len(w0) - n - 1)])
+    ubx[0] = ubx[n] = 0.0
+    lbg, ubg = -bounds, bounds.copy()
+    if windows is not None:
+        lbg = np.concatenate([lbg, np.maximum(windows.lo, -1e9)])
+        ubg = np.concatenate([ubg, np.minimum(windows.hi, 1e9)])
+    solution = solver(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg[rows], ubg=ubg[rows])
+    w = np.asarray(solution["x"], dtype=float).ravel()
+    w[: n + 1] = np.maximum(w[: n + 1], 0.0)
+    w[0] = w[n] = 0.0
+    w[n + 1 :] = np.maximum(w[n + 1 :], 0.0)
+    return w, solver.stats(), build_time
+
+
+def _ratios(problem: _Problem, w: np.ndarray, p: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """|g| over its bound, row by row (the time windows' rows left out), at w."""
+    return np.abs(np.asarray(problem.constraints(w, p), dtype=float).ravel()[: len(scale)]) * scale
 
 
 def rate_limited_law(
@@ -226,7 +242,37 @@ def rate_limited_law(
     """The minimum-time law on one joint path's grid under every limit, each rate bounded per grid interval by
     `fraction` of its limit (see the module), the accelerations by `acceleration_factor` of theirs; `windows` keeps
     each grid point inside the times its configuration is free of the moving obstacles (`delay0` [s]: the wait
-    before the piece to start IPOPT from)."""
+    before the piece to start IPOPT from).
+
+    The torques and jerks are mostly far from their limits: IPOPT is given those within ACTIVE of their bounds at
+    its start (and every acceleration and torque-rate bound), and the law it returns is checked against all of
+    them; those it exceeds, and those within ACTIVE of their bounds there, are added and IPOPT restarted from it,
+    until it holds every one. A law that holds every constraint and is optimal with some of them left out is
+    optimal with all of them: the law is the same, from a smaller problem.
+    """
     nq = dynamics.q_prime.shape[1]
-    solver = rated_solver(dynamics.n, dynamics.A.shape[1], nq, windows is not None)
-    return solver.solve(dynamics, t_ref, x_warm, fraction, acceleration_factor, windows, delay0)
+    problem = _problem(dynamics.n, dynamics.A.shape[1], nq, windows is not None)
+    p = problem.parameters(dynamics, t_ref, windows)
+    bounds = _bounds(dynamics, fraction, acceleration_factor, windows)
+    scale = 1.0 / np.maximum(bounds, 1e-300)
+    w = np.concatenate([x_warm, [delay0]]) if windows is not None else np.asarray(x_warm, dtype=float)
+    chosen = ~problem.optional | (_ratios(problem, w, p, scale) >= ACTIVE)
+    iterations, solve_time, build_time = 0, 0.0, 0.0
+    for round_ in range(MAX_ROUNDS):
+        if round_ == MAX_ROUNDS - 1:
+            chosen[:] = True  # the last round holds every constraint whatever the rounds before found
+        rows = np.concatenate([np.flatnonzero(chosen), problem.windows_rows])
+        started = time.perf_counter()
+        w, stats, built = _solve_rows(problem, rows, p, bounds, dynamics.xmax, w, windows)
+        solve_time += time.perf_counter() - started - built
+        build_time += built
+        status = str(stats.get("return_status", "unknown"))
+        iterations += int(stats.get("iter_count", 0))
+        if not status_ok(status):
+            break
+        ratio = _ratios(problem, w, p, scale)
+        if not np.any(ratio[~chosen] > 1.0):
+            break
+        chosen |= ratio >= ACTIVE
+    x, delay = w[: dynamics.n + 1], (float(w[-1]) if windows is not None else 0.0)
+    return RatedLaw(x, duration_of(dynamics.lam, x), status, iterations, solve_time, build_time, delay)
