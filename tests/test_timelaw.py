@@ -456,7 +456,7 @@ def test_a_rest_between_two_pieces_is_added_with_the_reason_the_pieces_give(s_se
 def test_every_sample_is_within_the_limits_less_the_time_laws_margins(smooth_cell, smooth_plan, method):
     # The law's constraints bound the velocities and torques less the task's margins: its samples hold those too,
     # not only the full limits (the dynamic planner's path brings the velocities right up to them).
-    plan = smooth_plan if method == "kinematic" else plan_task(smooth_cell, 0, method=method)
+    plan = smooth_plan if method == "kinematic" else plan_task(smooth_cell, 0, method=method, time_limit=600.0)
     tr = join(time_task(smooth_cell, plan), smooth_cell.robot)
     margins = smooth_cell.task.time_law
     velocity, torque = smooth_cell.limits.along(tr.segment)
