@@ -282,6 +282,9 @@ def test_the_law_solved_with_the_far_constraints_left_out_holds_every_one_and_is
     full = rated.rate_limited_law(dynamics, reference.duration, 0.25 * reference.x, 0.3)
     assert full.ok, full.status
     assert law.duration == pytest.approx(full.duration, rel=1e-6)
+    # Time windows that close before they open: no law, said so, not an exception from the solver.
+    closed = rated.TimeWindows(np.full(len(x), 2.0), np.full(len(x), 1.0), 0.0)
+    assert not rated.rate_limited_law(dynamics, reference.duration, x, 0.3, windows=closed).ok
 
 
 @pytest.mark.slow

@@ -205,8 +205,8 @@ def _solve_rows(
     w0: np.ndarray,
     windows: TimeWindows | None,
 ) -> tuple[np.ndarray, dict[str, Any], float]:
-    """IPOPT on the rows `rows` of g from w0: w (x >= 0, at rest at both ends), IPOPT's stats and the CPU time of
-    building the solver [s] (wall clock)."""
+    """IPOPT on the rows `rows` of g from w0: w (x >= 0, at rest at both ends), IPOPT's stats and the time building
+    the solver took [s] (wall clock)."""
     started = time.perf_counter()
     solver = problem.solver(rows)
     build_time = time.perf_counter() - started
@@ -217,7 +217,10 @@ def _solve_rows(
     if windows is not None:
         lbg = np.concatenate([lbg, np.maximum(windows.lo, -1e9)])
         ubg = np.concatenate([ubg, np.minimum(windows.hi, 1e9)])
-    solution = solver(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg[rows], ubg=ubg[rows])
+    try:
+        solution = solver(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg[rows], ubg=ubg[rows])
+    except RuntimeError as exc:  # bounds no law can meet (a time window that closes before it opens)
+        return np.asarray(w0, dtype=float), {"return_status": f"Invalid_Problem: {str(exc).splitlines()[-1]}"}, 0.0
     w = np.asarray(solution["x"], dtype=float).ravel()
     w[: n + 1] = np.maximum(w[: n + 1], 0.0)
     w[0] = w[n] = 0.0
