@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
-
 import numpy as np
 
 from tcmpc.model.collision import DISTANCE_TOLERANCE
@@ -34,15 +32,9 @@ class Rejection:
         return (self.cause, self.subject, self.segment)
 
 
-class _Anchor(NamedTuple):
-    """The end of the last motion checked: q [rad], t [s], segment, and each active pair's spare distance there
-    (how much further than required it is at least) [m]. A NamedTuple: one is made per checked motion, and a
-    frozen dataclass costs 3x more to make."""
-
-    q: np.ndarray
-    t: float
-    segment: int
-    spare: np.ndarray
+#: How many checked configurations keep their spare distances for motions that start there (the tree's vertices
+#: and the samples a refinement checks again): the oldest is forgotten first.
+SPARE_MEMORY = 4096
 
 
 def robot_reach(robot: Robot) -> float:
@@ -70,7 +62,7 @@ class SampleChecker:
         self.resolution = problem.world.resolution
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
-        self._anchor: _Anchor | None = None
+        self._spares: dict[tuple[int, float, bytes], np.ndarray] = {}
         times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
         self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
@@ -90,20 +82,13 @@ class SampleChecker:
         by at most its motion bound times the joint step (plus the obstacle's speed times the time step), so the
         next query waits until some pair can have used its spare distance up (plus the `slack` that every queried
         configuration keeps). q_to itself keeps the slack too (it passes `configuration` as before, and the time
-        law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there.
+        law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there (the last SPARE_MEMORY checked ends are
+        remembered, so extensions from any recent tree vertex start without a query).
         """
         world = self.world
         profile = world.distance_profile(segment)
-        anchor = self._anchor
-        if (
-            anchor is not None
-            and anchor.segment == segment
-            and (anchor.t == t_from or not self.moving)
-            # Equal bytes are equal values, and 20x cheaper to compare than array_equal, which decides otherwise.
-            and (anchor.q.tobytes() == q_from.tobytes() or np.array_equal(anchor.q, q_from))
-        ):
-            spare = anchor.spare
-        else:
+        spare = self._spares.get(self._key(q_from, t_from, segment))
+        if spare is None:
             spare = np.maximum(world.free_distances(q_from, segment, t_from, self.data), 0.0)
         rate = profile.motion @ np.abs(q_to - q_from)
         if self.moving and min(t_to, self.motion_end) > max(t_from, self.motion_start):
@@ -114,7 +99,7 @@ class SampleChecker:
         while True:
             left = spare - rate * (1.0 - a)
             if all_true(left >= slack):
-                self._anchor = _Anchor(q_to.copy(), t_to, segment, left)
+                self._remember(q_to, t_to, segment, left)
                 return None
             moving = rate > 0.0
             a = min(1.0, a + float(np.min((spare[moving] + slack) / rate[moving])))
@@ -123,12 +108,22 @@ class SampleChecker:
                 self.deadline.check()
             free = world.free_distances(q_from + a * (q_to - q_from), segment, t_from + a * (t_to - t_from), self.data)
             if any_true(free < slack):
-                self._anchor = None
                 return Rejection("collision", profile.labels[int(np.argmin(free))], segment, s)
             if a >= 1.0:
-                self._anchor = _Anchor(q_to.copy(), t_to, segment, free)
+                self._remember(q_to, t_to, segment, free)
                 return None
             spare = free
+
+    def _key(self, q: np.ndarray, t: float, segment: int) -> tuple[int, float, bytes]:
+        # Equal bytes are equal values (and hashing them is cheap); the time only matters while obstacles move.
+        return (segment, t if self.moving else 0.0, q.tobytes())
+
+    def _remember(self, q: np.ndarray, t: float, segment: int, spare: np.ndarray) -> None:
+        """Keep the spare distances at a checked configuration for the motions that will start there."""
+        spares = self._spares
+        if len(spares) >= SPARE_MEMORY:
+            del spares[next(iter(spares))]
+        spares[self._key(q, t, segment)] = spare
 
     def configuration(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
         """Check one configuration alone (joint limits and collision)."""
