@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 
 from tcmpc.model.collision import DISTANCE_TOLERANCE
@@ -63,6 +64,8 @@ class SampleChecker:
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
         self._spares: dict[tuple[int, float, bytes], np.ndarray] = {}
+        self._last_motion: tuple[int, float, float, bytes, bytes] | None = None
+        self._last_hit: str | None = None
         times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
         self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
@@ -82,9 +85,21 @@ class SampleChecker:
         by at most its motion bound times the joint step (plus the obstacle's speed times the time step), so the
         next query waits until some pair can have used its spare distance up (plus the `slack` that every queried
         configuration keeps). q_to itself keeps the slack too (it passes `configuration` as before, and the time
-        law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there (the last SPARE_MEMORY checked ends are
-        remembered, so extensions from any recent tree vertex start without a query).
+        law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there (the
+        last SPARE_MEMORY checked ends are remembered, so extensions from any recent tree vertex start without a
+        query), and the motion checked last is not checked again (a refinement checks each step from both ends).
         """
+        motion = (segment, t_from, t_to, q_from.tobytes(), q_to.tobytes())
+        if motion == self._last_motion:
+            return None if self._last_hit is None else Rejection("collision", self._last_hit, segment, s)
+        rejection = self._advance(q_from, q_to, t_from, t_to, segment, s)
+        self._last_motion, self._last_hit = motion, None if rejection is None else rejection.subject
+        return rejection
+
+    def _advance(
+        self, q_from: np.ndarray, q_to: np.ndarray, t_from: float, t_to: float, segment: int, s: float
+    ) -> Rejection | None:
+        """`collision` by conservative advancement."""
         world = self.world
         profile = world.distance_profile(segment)
         spare = self._spares.get(self._key(q_from, t_from, segment))
