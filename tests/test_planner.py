@@ -545,3 +545,64 @@ def test_a_checked_motion_keeps_every_pair_clear_between_its_checks(smooth_cell)
             free = world.free_distances(problem.q_start + a * (q_to - problem.q_start), segment, 0.0)
             assert free.min() >= -1e-12
     assert accepted > 0
+
+
+class _CountingWorld:
+    """The cell's collision world with its distance queries counted."""
+
+    def __init__(self, world):
+        self.world, self.queries = world, 0
+
+    def __getattr__(self, name):
+        return getattr(self.world, name)
+
+    def free_distances(self, *args):
+        self.queries += 1
+        return self.world.free_distances(*args)
+
+
+def test_motions_from_a_checked_configuration_start_from_its_remembered_distances(smooth_cell):
+    problem, _, checker = _start(smooth_cell)
+    checker.world = counting = _CountingWorld(smooth_cell.world)
+    segment, q0 = int(problem.segment[0]), problem.q_start
+    rng = np.random.default_rng(7)
+    ends = [q0 + rng.normal(size=q0.shape) * 1e-3 for _ in range(3)]
+    assert checker.collision(q0, ends[0], 0.0, 0.0, segment, 0.0) is None
+    assert checker.collision(q0, ends[1], 0.0, 0.0, segment, 0.0) is None  # q0 was checked: no query for it
+    for end in ends[:2]:  # and every tree vertex reached stays remembered, not only the last one
+        assert checker.collision(end, ends[2], 0.0, 0.0, segment, 0.0) is None
+    assert counting.queries == 1
+
+
+def test_a_motion_checked_again_gives_the_same_answer_without_a_query(smooth_cell):
+    problem, _, checker = _start(smooth_cell)
+    checker.world = counting = _CountingWorld(smooth_cell.world)
+    segment, q0 = int(problem.segment[0]), problem.q_start
+    rng = np.random.default_rng(9)
+    for _ in range(50):  # a motion into an obstacle
+        far = q0 + rng.normal(size=q0.shape) * 1.0
+        first = checker.collision(q0, far, 0.0, 0.0, segment, 0.1)
+        if first is not None:
+            break
+    assert first is not None and first.cause == "collision"
+    queries = counting.queries
+    again = checker.collision(q0, far, 0.0, 0.0, segment, 0.2)
+    assert again is not None and (again.subject, again.s) == (first.subject, 0.2) and counting.queries == queries
+
+
+def test_chained_checked_motions_keep_every_pair_clear_all_along(smooth_cell):
+    problem, _, checker = _start(smooth_cell)
+    world = smooth_cell.world
+    segment = int(problem.segment[0])
+    rng = np.random.default_rng(8)
+    vertices, accepted = [problem.q_start], 0
+    for _ in range(60):
+        q_from = vertices[int(rng.integers(len(vertices)))]  # extend from any vertex, as a tree does
+        q_to = q_from + rng.normal(size=q_from.shape) * 0.05
+        if checker.collision(q_from, q_to, 0.0, 0.0, segment, 0.0) is not None:
+            continue
+        vertices.append(q_to)
+        accepted += 1
+        for a in np.linspace(0.0, 1.0, 41):
+            assert world.free_distances(q_from + a * (q_to - q_from), segment, 0.0).min() >= -1e-12
+    assert accepted > 10

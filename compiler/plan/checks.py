@@ -105,6 +105,7 @@ class SampleChecker:
         spare = self._spares.get(self._key(q_from, t_from, segment))
         if spare is None:
             spare = np.maximum(world.free_distances(q_from, segment, t_from, self.data), 0.0)
+            self._remember(q_from, t_from, segment, spare)
         rate = profile.motion @ np.abs(q_to - q_from)
         if self.moving and min(t_to, self.motion_end) > max(t_from, self.motion_start):
             # Obstacles only move between their first and last waypoints.
