@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,7 +64,7 @@ class SampleChecker:
         self.resolution = problem.world.resolution
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
-        self._spares: dict[tuple[int, float, bytes], np.ndarray] = {}
+        self._spares: OrderedDict[tuple[int, float, bytes], np.ndarray] = OrderedDict()
         self._last_motion: tuple[int, float, float, bytes, bytes] | None = None
         self._last_hit: str | None = None
         times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
@@ -89,23 +90,31 @@ class SampleChecker:
         last SPARE_MEMORY checked ends are remembered, so extensions from any recent tree vertex start without a
         query), and the motion checked last is not checked again (a refinement checks each step from both ends).
         """
-        motion = (segment, t_from, t_to, q_from.tobytes(), q_to.tobytes())
+        at_from, at_to = q_from.tobytes(), q_to.tobytes()
+        motion = (segment, t_from, t_to, at_from, at_to)
         if motion == self._last_motion:
             return None if self._last_hit is None else Rejection("collision", self._last_hit, segment, s)
-        rejection = self._advance(q_from, q_to, t_from, t_to, segment, s)
+        rejection = self._advance(q_from, q_to, t_from, t_to, segment, s, (at_from, at_to))
         self._last_motion, self._last_hit = motion, None if rejection is None else rejection.subject
         return rejection
 
     def _advance(
-        self, q_from: np.ndarray, q_to: np.ndarray, t_from: float, t_to: float, segment: int, s: float
+        self,
+        q_from: np.ndarray,
+        q_to: np.ndarray,
+        t_from: float,
+        t_to: float,
+        segment: int,
+        s: float,
+        at: tuple[bytes, bytes],
     ) -> Rejection | None:
-        """`collision` by conservative advancement."""
+        """`collision` by conservative advancement (`at`: q_from's and q_to's bytes, the memory's keys)."""
         world = self.world
         profile = world.distance_profile(segment)
-        spare = self._spares.get(self._key(q_from, t_from, segment))
+        spare = self._spares.get(self._key(at[0], t_from, segment))
         if spare is None:
             spare = np.maximum(world.free_distances(q_from, segment, t_from, self.data), 0.0)
-            self._remember(q_from, t_from, segment, spare)
+            self._remember(at[0], t_from, segment, spare)
         rate = profile.motion @ np.abs(q_to - q_from)
         if self.moving and min(t_to, self.motion_end) > max(t_from, self.motion_start):
             # Obstacles only move between their first and last waypoints.
@@ -115,7 +124,7 @@ class SampleChecker:
         while True:
             left = spare - rate * (1.0 - a)
             if all_true(left >= slack):
-                self._remember(q_to, t_to, segment, left)
+                self._remember(at[1], t_to, segment, left)
                 return None
             moving = rate > 0.0
             a = min(1.0, a + float(np.min((spare[moving] + slack) / rate[moving])))
@@ -126,19 +135,20 @@ class SampleChecker:
             if any_true(free < slack):
                 return Rejection("collision", profile.labels[int(np.argmin(free))], segment, s)
             if a >= 1.0:
-                self._remember(q_to, t_to, segment, free)
+                self._remember(at[1], t_to, segment, free)
                 return None
             spare = free
 
-    def _key(self, q: np.ndarray, t: float, segment: int) -> tuple[int, float, bytes]:
+    def _key(self, q: bytes, t: float, segment: int) -> tuple[int, float, bytes]:
         # Equal bytes are equal values (and hashing them is cheap); the time only matters while obstacles move.
-        return (segment, t if self.moving else 0.0, q.tobytes())
+        return (segment, t if self.moving else 0.0, q)
 
-    def _remember(self, q: np.ndarray, t: float, segment: int, spare: np.ndarray) -> None:
+    def _remember(self, q: bytes, t: float, segment: int, spare: np.ndarray) -> None:
         """Keep the spare distances at a checked configuration for the motions that will start there."""
         spares = self._spares
         if len(spares) >= SPARE_MEMORY:
-            del spares[next(iter(spares))]
+            # An OrderedDict forgets its oldest in O(1); a dict's first key is found past every slot deleted before.
+            spares.popitem(last=False)
         spares[self._key(q, t, segment)] = spare
 
     def configuration(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
