@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
@@ -34,15 +34,9 @@ class Rejection:
         return (self.cause, self.subject, self.segment)
 
 
-class _Anchor(NamedTuple):
-    """The end of the last motion checked: q [rad], t [s], segment, and each active pair's spare distance there
-    (how much further than required it is at least) [m]. A NamedTuple: one is made per checked motion, and a
-    frozen dataclass costs 3x more to make."""
-
-    q: np.ndarray
-    t: float
-    segment: int
-    spare: np.ndarray
+#: How many checked configurations keep their spare distances for motions that start there (the tree's vertices
+#: and the samples a refinement checks again): the oldest is forgotten first.
+SPARE_MEMORY = 4096
 
 
 def robot_reach(robot: Robot) -> float:
@@ -70,7 +64,9 @@ class SampleChecker:
         self.resolution = problem.world.resolution
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
-        self._anchor: _Anchor | None = None
+        self._spares: OrderedDict[tuple[int, float, bytes], np.ndarray] = OrderedDict()
+        self._last_motion: tuple[int, float, float, bytes, bytes] | None = None
+        self._last_hit: str | None = None
         times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
         self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
@@ -90,21 +86,35 @@ class SampleChecker:
         by at most its motion bound times the joint step (plus the obstacle's speed times the time step), so the
         next query waits until some pair can have used its spare distance up (plus the `slack` that every queried
         configuration keeps). q_to itself keeps the slack too (it passes `configuration` as before, and the time
-        law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there.
+        law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there (the
+        last SPARE_MEMORY checked ends are remembered, so extensions from any recent tree vertex start without a
+        query), and the motion checked last is not checked again (a refinement checks each step from both ends).
         """
+        at_from, at_to = q_from.tobytes(), q_to.tobytes()
+        motion = (segment, t_from, t_to, at_from, at_to)
+        if motion == self._last_motion:
+            return None if self._last_hit is None else Rejection("collision", self._last_hit, segment, s)
+        rejection = self._advance(q_from, q_to, t_from, t_to, segment, s, (at_from, at_to))
+        self._last_motion, self._last_hit = motion, None if rejection is None else rejection.subject
+        return rejection
+
+    def _advance(
+        self,
+        q_from: np.ndarray,
+        q_to: np.ndarray,
+        t_from: float,
+        t_to: float,
+        segment: int,
+        s: float,
+        at: tuple[bytes, bytes],
+    ) -> Rejection | None:
+        """`collision` by conservative advancement (`at`: q_from's and q_to's bytes, the memory's keys)."""
         world = self.world
         profile = world.distance_profile(segment)
-        anchor = self._anchor
-        if (
-            anchor is not None
-            and anchor.segment == segment
-            and (anchor.t == t_from or not self.moving)
-            # Equal bytes are equal values, and 20x cheaper to compare than array_equal, which decides otherwise.
-            and (anchor.q.tobytes() == q_from.tobytes() or np.array_equal(anchor.q, q_from))
-        ):
-            spare = anchor.spare
-        else:
+        spare = self._spares.get(self._key(at[0], t_from, segment))
+        if spare is None:
             spare = np.maximum(world.free_distances(q_from, segment, t_from, self.data), 0.0)
+            self._remember(at[0], t_from, segment, spare)
         rate = profile.motion @ np.abs(q_to - q_from)
         if self.moving and min(t_to, self.motion_end) > max(t_from, self.motion_start):
             # Obstacles only move between their first and last waypoints.
@@ -114,7 +124,7 @@ class SampleChecker:
         while True:
             left = spare - rate * (1.0 - a)
             if all_true(left >= slack):
-                self._anchor = _Anchor(q_to.copy(), t_to, segment, left)
+                self._remember(at[1], t_to, segment, left)
                 return None
             moving = rate > 0.0
             a = min(1.0, a + float(np.min((spare[moving] + slack) / rate[moving])))
@@ -123,12 +133,23 @@ class SampleChecker:
                 self.deadline.check()
             free = world.free_distances(q_from + a * (q_to - q_from), segment, t_from + a * (t_to - t_from), self.data)
             if any_true(free < slack):
-                self._anchor = None
                 return Rejection("collision", profile.labels[int(np.argmin(free))], segment, s)
             if a >= 1.0:
-                self._anchor = _Anchor(q_to.copy(), t_to, segment, free)
+                self._remember(at[1], t_to, segment, free)
                 return None
             spare = free
+
+    def _key(self, q: bytes, t: float, segment: int) -> tuple[int, float, bytes]:
+        # Equal bytes are equal values (and hashing them is cheap); the time only matters while obstacles move.
+        return (segment, t if self.moving else 0.0, q)
+
+    def _remember(self, q: bytes, t: float, segment: int, spare: np.ndarray) -> None:
+        """Keep the spare distances at a checked configuration for the motions that will start there."""
+        spares = self._spares
+        if len(spares) >= SPARE_MEMORY:
+            # An OrderedDict forgets its oldest in O(1); a dict's first key is found past every slot deleted before.
+            spares.popitem(last=False)
+        spares[self._key(q, t, segment)] = spare
 
     def configuration(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
         """Check one configuration alone (joint limits and collision)."""
