@@ -5,8 +5,8 @@ obstacle, moving obstacles placed at each sample's time, computed with coal on t
 Bodies fixed to the base are left out against static obstacles (nothing in the plan can change that distance; the
 planner and the certificate leave them out too). What each distance must keep: `scene.clearance`, except the tool
 from the obstacle of a contact surface on the contact segment and the free segments next to it: there its tip may
-touch, even tilted, so the tool's distance is its shaft's (the tool without its last CONTACT_TIP_ALLOWANCE towards
-the tip), which must stay out of the obstacle (0), as the planner and the certificate check it.
+touch, so the tool's distance is signed (negative when it goes in) and must stay above -CONTACT_PENETRATION, as the
+planner and the certificate check it.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from tcmpc.constants import CONTACT_PENETRATION
 from tcmpc.model.collision import obstacle_geometry
 from tcmpc.model.robot import TOOL_BODY, body_labels
 from tcmpc.model.workcell import Workcell
@@ -25,8 +26,8 @@ from tcmpc.trajectory import Trajectory
 
 @dataclass(frozen=True)
 class ObstacleClearance:
-    """One obstacle's distances [m] at the sampled times t [s], shape (n,); `tool` (the shaft's where the tip may
-    touch) and its requirement are None without a tool body. `arm` is all inf when no arm body is checked against
+    """One obstacle's distances [m] at the sampled times t [s], shape (n,); `tool` (signed: negative where the tool
+    goes in) and its requirement are None without a tool body. `arm` is all inf when no arm body is checked against
     the obstacle."""
 
     name: str
@@ -62,8 +63,6 @@ def clearances(cell: Workcell, trajectory: Trajectory, most: int) -> list[Obstac
     tool_distance = np.full((len(obstacles), len(rows)), np.nan)
     q_active = trajectory.q[:, robot.active_index]
     shapes = [obstacle_geometry(o) for o in obstacles]
-    world = cell.world
-    shaft = world.geometry.geometryObjects[world.shaft_index] if world.shaft_index is not None else None
     touched = [_touched(cell, int(trajectory.segment[row])) for row in rows]
     for i, row in enumerate(rows):
         pin.forwardKinematics(robot.model, data, q_active[row])
@@ -74,8 +73,6 @@ def clearances(cell: Workcell, trajectory: Trajectory, most: int) -> list[Obstac
             for b, body in enumerate(objects):
                 if body.parentJoint == 0 and not obstacle.moving:
                     continue
-                if b == tool and shaft is not None and touched[i] == obstacle.name:
-                    body = shaft
                 placed = data.oMi[body.parentJoint] * body.placement
                 d = coal.distance(
                     body.geometry,
@@ -94,7 +91,9 @@ def clearances(cell: Workcell, trajectory: Trajectory, most: int) -> list[Obstac
     for k, obstacle in enumerate(obstacles):
         tool_required = None
         if tool is not None:
-            tool_required = np.array([0.0 if name == obstacle.name else cell.scene.clearance for name in touched])
+            tool_required = np.array(
+                [-CONTACT_PENETRATION if name == obstacle.name else cell.scene.clearance for name in touched]
+            )
         out.append(
             ObstacleClearance(
                 obstacle.name,

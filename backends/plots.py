@@ -252,12 +252,12 @@ def _plot_clearance(cell: Workcell, tr: Trajectory, path: Path) -> None:
             fig.name("arm links (closest)", arm)
         if item.tool is not None:
             (tool,) = ax.plot(item.t, item.tool * 1e3, lw=1.1, color="tab:green")
-            fig.name("tool (its shaft where the tip may touch)", tool)
+            fig.name("tool (signed: below 0 where it goes in)", tool)
         (required,) = ax.plot(item.t, np.full(len(item.t), item.required * 1e3), **_LIMIT)
         fig.name(f"required clearance ({item.required * 1e3:g} mm)", required)
         if item.tool_required is not None and (item.tool_required != item.required).any():
             (touch,) = ax.plot(item.t, item.tool_required * 1e3, color="tab:green", lw=0.9, ls="--")
-            fig.name("required of the tool (0 where its tip may touch)", touch)
+            fig.name("required of the tool (a small depth where its tip may touch)", touch)
         ax.set_ylabel(f"{item.name}\n[mm]", fontsize=8.5)
         ax.set_ylim(bottom=-0.05 * ax.get_ylim()[1])  # a requirement of 0 stays visible
         ax.tick_params(labelsize=8)

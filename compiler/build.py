@@ -339,6 +339,12 @@ def _write_folder(
     return written
 
 
+def _tilt_text(largest: dict) -> str:
+    """One segment's largest tool tilt for the build's summary, e.g. "segment 2 11.8 deg (bound 15 deg)"."""
+    bound = f" (bound {largest['max_tilt']:g} deg)" if largest["max_tilt"] is not None else ""
+    return f"segment {largest['segment']} {largest['value']:.1f} deg{bound}"
+
+
 def build(
     task_path: str | Path,
     out: str | Path,
@@ -407,6 +413,8 @@ def build(
         f"certificate passed: task error {certificate.task_error_max.value:.2e} m, clearance margin "
         f"{certificate.clearance_min.value * 1000:.1f} mm"
     )
+    if certificate.tool_tilt_max:
+        log("largest tool tilt: " + ", ".join(_tilt_text(d) for d in certificate.tool_tilt_max))
     written = _write_folder(
         cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )

@@ -94,6 +94,11 @@ MAX_IK_POINTS = 200
 #: per start, 17 starts); when they are spent, the remaining points are left to the planner.
 MAX_IK_ITERATIONS = 2000
 
+#: Deepest the tool's collision shape may go into the obstacle of its contact surface [m], on a contact segment and
+#: on the free segments that lead to and from it (where the tip reaches the surface). The tip presses on the
+#: surface; a tilted flat-ended tool would dig its rim in: the tool may touch, never dig deeper than this.
+CONTACT_PENETRATION = 0.5e-3
+
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").
 Q_INIT_TOLERANCE = 1e-3

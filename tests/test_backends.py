@@ -233,11 +233,11 @@ def test_contact_shading_covers_every_sample_that_presses(built_nonsmooth, nonsm
 
 @pytest.mark.slow
 def test_clearances_keep_what_the_certificate_requires(plan, smooth_cell):
-    """The certificate passed, so every plotted distance keeps its requirement; in contact, the tool's shaft is
-    within its allowance of the board (the tip is on it)."""
+    """The certificate passed, so every plotted distance keeps its requirement; in contact, the tool touches the
+    board (the tip is on it) and goes no deeper into it than CONTACT_PENETRATION."""
     from tcmpc.backends.clearance import clearances
     from tcmpc.backends.plots import contact_spans
-    from tcmpc.model.collision import CONTACT_TIP_ALLOWANCE
+    from tcmpc.constants import CONTACT_PENETRATION
 
     result, _ = plan
     tr = result.trajectory
@@ -250,5 +250,5 @@ def test_clearances_keep_what_the_certificate_requires(plan, smooth_cell):
     board = found["whiteboard"]
     [span] = contact_spans(tr, smooth_cell)
     inside = (board.t > span.start) & (board.t < span.end)
-    assert inside.any() and np.all(board.tool[inside] <= CONTACT_TIP_ALLOWANCE)
+    assert inside.any() and np.all(np.abs(board.tool[inside]) <= CONTACT_PENETRATION + 1e-6)
     assert np.all(found["lamp"].tool_required == smooth_cell.scene.clearance)

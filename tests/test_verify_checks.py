@@ -15,6 +15,7 @@ from conftest import EXAMPLES
 from tcmpc.verify import CHECKS, certify
 from tcmpc.verify.clearance import check_clearance
 from tcmpc.verify.closure import check_closure
+from tcmpc.verify.contact_depth import check_contact_depth
 from tcmpc.verify.context import check_context
 from tcmpc.verify.continuity import check_continuity
 from tcmpc.verify.frozen_joints import check_frozen_joints
@@ -166,6 +167,38 @@ def test_clearance(smooth):
     wider = dataclasses.replace(ctx, scene=dataclasses.replace(cell.scene, clearance=cell.scene.clearance + 0.05))
     failure = only_failure(check_clearance(wider), "clearance")
     assert " / " in failure.subject and 0 < failure.value <= 0.05 + 1e-9
+
+
+def test_contact_depth(smooth):
+    from tcmpc.constants import CONTACT_PENETRATION
+    from tcmpc.model.tool_axis import solve_axis_ik
+
+    cell, tr = smooth
+    result = check_contact_depth(check_context(cell, tr))
+    assert_passes(result)
+    assert 0 <= result.worst <= CONTACT_PENETRATION
+    # One contact sample posed with the tip where it is but the tool tilted 40 deg from the board's normal: its rim
+    # goes into the board deeper than allowed, and the certificate fails the plan there.
+    k = int(np.flatnonzero(tr.segment == 1)[len(np.flatnonzero(tr.segment == 1)) // 2])
+    robot = cell.robot
+    a = np.radians(40.0)
+    q, error, _ = solve_axis_ik(
+        robot, ctx_tip(cell, tr, k), np.array([np.cos(a), 0.0, -np.sin(a)]), tr.q[k, robot.active_index]
+    )
+    assert error < 1e-9
+
+    def pose(value):
+        value[k, robot.active_index] = q
+
+    bad = tampered(tr, q=pose)
+    failure = only_failure(check_contact_depth(check_context(cell, bad)), "tool depth in the contact obstacle")
+    assert failure.time == tr.t[k] and failure.value > CONTACT_PENETRATION and "whiteboard" in failure.subject
+    assert any(f.requirement == "tool depth in the contact obstacle" for f in certify(cell, bad).failures)
+
+
+def ctx_tip(cell, tr, k: int) -> np.ndarray:
+    """The tool tip at sample k [m]."""
+    return cell.robot.tip_position(tr.q[k, cell.robot.active_index])
 
 
 def test_rest(smooth):

@@ -2,11 +2,12 @@
 
 Every robot body keeps `scene.clearance` from every obstacle (a coal security margin, so a collision query is a
 clearance query; the margin carries half the check resolution, so the clearance holds between checks too).
-Two exceptions, both about the tool tip touching a contact surface by design:
-- on a contact segment, and on the free segments right before and after it, the tool is checked against the
-  surface's obstacle with no margin and without its last CONTACT_TIP_ALLOWANCE towards the tip (the "shaft"), so
-  the tip may touch the surface, tilted, but the tool may not go into it;
-- every other body keeps the clearance from that obstacle as everywhere else.
+One exception, about the tool touching a contact surface by design: on a contact segment, and on the free segments
+right before and after it (where the tip reaches the surface), the tool is not held to the clearance from the
+surface's obstacle; instead its collision shape may go into that obstacle by at most CONTACT_PENETRATION
+(`contact_penetration`, coal's signed distance between the two shapes), so that a tilted flat-ended tool may not
+dig its rim in. Every other body keeps the clearance from that obstacle as everywhere else, and the tool from every
+other obstacle.
 Bodies fixed to the base are not checked against static obstacles (nothing could change that); they are checked
 against moving ones. Self-collision pairs are listed by `self_collision_pairs`.
 
@@ -25,14 +26,12 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from tcmpc.constants import CONTACT_PENETRATION
 from tcmpc.task import model as tm
 
 from .robot import TOOL_BODY, Robot, body_labels, self_collision_pairs
 from .scene import Scene, SceneObstacle
 
-#: Length of the tool, from its tip, that may touch a contact surface's obstacle [m] (at most half the tool).
-CONTACT_TIP_ALLOWANCE = 0.02
-SHAFT = "tool shaft"
 #: Largest displacement of any point of the robot between two collision checks of the planner [m] (at most half
 #: the clearance). Every pair is checked with its distance plus half of it, so that between two checked
 #: configurations no point comes closer than the required distance.
@@ -58,23 +57,6 @@ def obstacle_geometry(obstacle: SceneObstacle) -> coal.CollisionGeometry:
     if s.kind == "cylinder":
         return coal.Cylinder(s.radius, 2 * s.half_length)
     return coal.Capsule(s.radius, 2 * s.half_length)
-
-
-def _shaft(robot: Robot) -> pin.GeometryObject | None:
-    tool = next((o for o in robot.geometry.geometryObjects if o.name == TOOL_BODY), None)
-    if tool is None or not isinstance(tool.geometry, (coal.Cylinder, coal.Capsule)):
-        return None
-    g = tool.geometry
-    half = g.halfLength
-    cut = min(CONTACT_TIP_ALLOWANCE, half)
-    # The tool runs along its placement's z axis towards the tip: keep the flange end, drop `cut` at the tip end.
-    shape = (
-        coal.Cylinder(g.radius, 2 * half - cut)
-        if isinstance(g, coal.Cylinder)
-        else coal.Capsule(g.radius, max(2 * half - cut, 1e-6))
-    )
-    placement = tool.placement * pin.SE3(np.eye(3), np.array([0.0, 0.0, -cut / 2]))
-    return pin.GeometryObject(SHAFT, tool.parentJoint, tool.parentFrame, placement, shape)
 
 
 def _bounding_radius(geometry: coal.CollisionGeometry) -> float:
@@ -162,8 +144,6 @@ class CollisionWorld:
         gm = robot.geometry.copy()
         labels = body_labels(robot)
         n_robot = len(labels)
-        shaft = _shaft(robot)
-        self.shaft_index = gm.addGeometryObject(shaft) if shaft is not None else None
         self.tool_index = labels.index(TOOL_BODY) if TOOL_BODY in labels else None
         self.obstacle_index: dict[str, int] = {}
         for obstacle in scene.obstacles:
@@ -181,8 +161,6 @@ class CollisionWorld:
                 if robot.geometry.geometryObjects[i].parentJoint == 0 and not obstacle.moving:
                     continue
                 pairs.append(Pair(i, k, f"{labels[i]} / {obstacle.name}", scene.clearance + slack))
-            if self.shaft_index is not None:
-                pairs.append(Pair(self.shaft_index, k, f"{SHAFT} / {obstacle.name}", slack))
         self.pairs = pairs
         for p in pairs:
             gm.addCollisionPair(pin.CollisionPair(p.first, p.second))
@@ -196,6 +174,7 @@ class CollisionWorld:
         self._distance_profiles: dict[int, tuple[DistanceProfile, list[Any]]] = {}
         self._segments = task.task.path
         self._surface_obstacle = {name: s.obstacle for name, s in scene.surfaces.items()}
+        self._depth_request = coal.DistanceRequest()
 
     def touching_obstacle(self, segment: int) -> str | None:
         """The obstacle the tool tip may touch on this segment (its own contact surface's, or a neighbour's)."""
@@ -214,11 +193,8 @@ class CollisionWorld:
             touched_index = self.obstacle_index.get(touched) if touched else None
             for k, p in enumerate(self.pairs):
                 data.collisionRequests[k].security_margin = p.margin
-                is_shaft = p.first == self.shaft_index
-                is_tool_touch = touched_index is not None and p.second == touched_index and p.first == self.tool_index
-                active = (not is_shaft and not is_tool_touch) or (is_shaft and p.second == touched_index)
-                if not active:
-                    data.deactivateCollisionPair(k)
+                if touched_index is not None and p.second == touched_index and p.first == self.tool_index:
+                    data.deactivateCollisionPair(k)  # the tool's depth into it is checked on its own
             self._profiles[segment] = data
         return self._profiles[segment]
 
@@ -282,8 +258,44 @@ class CollisionWorld:
         for idx, obstacle in self.moving:
             gd.oMg[idx] = obstacle.placement(t)
         if not pin.computeCollisions(self.geometry, gd, True):
-            return None
+            return self._too_deep(segment, gd)
         for k, result in enumerate(gd.collisionResults):
             if result.isCollision():
                 return self.pairs[k].label
         return "unknown pair"
+
+    def _too_deep(self, segment: int, gd: pin.GeometryData) -> str | None:
+        """The label of the tool's contact pair when the tool is deeper than CONTACT_PENETRATION in it (gd placed)."""
+        touched = self.touching_obstacle(segment)
+        if touched is None or self.tool_index is None:
+            return None
+        if self._depth(gd, self.obstacle_index[touched]) > CONTACT_PENETRATION:
+            return f"{TOOL_BODY} / {touched} (deeper than {CONTACT_PENETRATION * 1e3:g} mm)"
+        return None
+
+    def _depth(self, gd: pin.GeometryData, obstacle: int) -> float:
+        """How deep the tool's shape is in an obstacle's [m] (0 when apart), with geometry data already placed."""
+        assert self.tool_index is not None
+        objects = self.geometry.geometryObjects
+        d = coal.distance(
+            objects[self.tool_index].geometry,
+            gd.oMg[self.tool_index],
+            objects[obstacle].geometry,
+            gd.oMg[obstacle],
+            self._depth_request,
+            coal.DistanceResult(),
+        )
+        return max(0.0, -float(d))
+
+    def contact_penetration(self, q: np.ndarray, segment: int, t: float = 0.0, data: pin.Data | None = None) -> float:
+        """How deep the tool's collision shape is in the obstacle of the surface it may touch on `segment` at q (active
+        joints) and time t [s] [m]: 0 when apart, or when nothing may be touched there (then the clearance rules)."""
+        touched = self.touching_obstacle(segment)
+        if touched is None or self.tool_index is None:
+            return 0.0
+        data = data if data is not None else self.model.createData()
+        gd = self.geometry_data(segment)
+        pin.updateGeometryPlacements(self.model, data, self.geometry, gd, q)
+        for idx, obstacle in self.moving:
+            gd.oMg[idx] = obstacle.placement(t)
+        return self._depth(gd, self.obstacle_index[touched])

@@ -6,11 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tcmpc.constants import CONTACT_PENETRATION
 from tcmpc.model.collision import DISTANCE_TOLERANCE
 from tcmpc.model.robot import Robot
 
 from .budget import CHECK_EVERY, NEVER, Deadline
 from .problem import Problem
+from .tilt import TiltKeeper
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,7 @@ class SampleChecker:
         self.moving = problem.scene.moving
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
         self._anchor: _Anchor | None = None
+        self.tilt = TiltKeeper(problem.robot, problem.task, problem.scene)
         times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
         self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
@@ -87,6 +90,9 @@ class SampleChecker:
         law's checks of the planned states). The spare distances at q_to carry over to a motion that starts there.
         """
         world = self.world
+        rejection = self.tool_tilt(q_to, segment, s) or self.tool_at_contact(q_to, segment, t_to, s)
+        if rejection is not None:
+            return rejection
         profile = world.distance_profile(segment)
         anchor = self._anchor
         if (
@@ -123,9 +129,26 @@ class SampleChecker:
                 return None
             spare = free
 
+    def tool_tilt(self, q: np.ndarray, segment: int, s: float) -> Rejection | None:
+        """The tool's axis at q within its segment's `tool_axis.max_tilt`."""
+        if not self.tilt.active:
+            return None
+        excess = self.tilt.excess(q, segment)
+        if excess is None:
+            return None
+        return Rejection("tool tilt", "tool axis", segment, s, f"{np.degrees(excess[0]):.1f} deg")
+
+    def tool_at_contact(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
+        """The tool at q no deeper than CONTACT_PENETRATION in the obstacle of the surface it may touch on `segment`
+        (the conservative advancement leaves that pair out: the tip is on the surface, nothing is spare)."""
+        depth = self.world.contact_penetration(q, segment, t, self.data)
+        if depth > CONTACT_PENETRATION:
+            return Rejection("collision", "tool rim in the contact obstacle", segment, s, f"{depth * 1e3:.2f} mm deep")
+        return None
+
     def configuration(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
-        """Check one configuration alone (joint limits and collision)."""
-        rejection = self.joint_limit(q, segment, s)
+        """Check one configuration alone (joint limits, tool tilt and collision)."""
+        rejection = self.joint_limit(q, segment, s) or self.tool_tilt(q, segment, s)
         if rejection is not None:
             return rejection
         hit = self.world.first_collision(q, segment, t, self.data)

@@ -169,7 +169,8 @@ def first_order_edge(
         w = _residual_input(problem, steering, state.q, w, j, m, g, g_next)
         e = problem.y[g] - state.tip
         range_term = state.J_pinv @ (direction * problem.dy[g] + options.kt * e)
-        null_term = w - state.J_pinv @ (state.J @ w)
+        steer = w + checker.tilt.first_order_bias(state.q, state.J, state.J_pinv, int(problem.segment[g]))
+        null_term = steer - state.J_pinv @ (state.J @ steer)
         cap = ratio * float(np.linalg.norm(range_term))
         norm = float(np.linalg.norm(null_term))
         if norm > cap:

@@ -143,6 +143,7 @@ def _visits(
 def _state_at(
     problem: Problem,
     kin: Kinematics,
+    checker: SampleChecker,
     state: KinematicState,
     q_prime: np.ndarray,
     sdot: float,
@@ -161,7 +162,8 @@ def _state_at(
     e_prime = point.dy - state.J @ q_prime
     drift = kin.drift(q, q_prime)
     range_term = state.J_pinv @ (point.ddy - drift + options.kp * e + options.kd * e_prime)
-    null_term = a - state.J_pinv @ (state.J @ a)
+    steer = a + checker.tilt.second_order_bias(q, q_prime, state.J, state.J_pinv, point.segment)
+    null_term = steer - state.J_pinv @ (state.J @ steer)
     cap = options.null_space_ratio * float(np.linalg.norm(range_term))
     norm = float(np.linalg.norm(null_term))
     if norm > cap:
@@ -272,7 +274,7 @@ def second_order_edge(
     for step in range(len(visits) + 1):
         if step % CHECK_EVERY == 0:
             checker.deadline.check()
-        sample = _state_at(problem, kin, state, q_prime, sdot, sddot, point, a_now, s)
+        sample = _state_at(problem, kin, checker, state, q_prime, sdot, sddot, point, a_now, s)
         if isinstance(sample, Rejection):
             return sample
         q_second, qd, qdd, tau = sample

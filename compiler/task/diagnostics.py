@@ -41,6 +41,8 @@ _ALL = [
     Code("TC304", "off-surface", "a contact segment that does not lie on its surface"),
     Code("TC305", "path-in-obstacle", "the free-space part of the path passes through an obstacle"),
     Code("TC306", "open-cycle", "`cyclic: true` but the path does not end at its start"),
+    Code("TC330", "tool-axis-start", "`q_init` tilts the tool's axis beyond the first segment's `tool_axis.max_tilt`"),
+    Code("TC331", "tool-axis-direction", "a `tool_axis` on a free segment without a `direction`"),
     Code("TC401", "force-without-contact", "`force` on a segment without `contact`"),
     Code("TC402", "pulling-force", "a negative force (the tool can only press)"),
     Code("TC403", "force-jump", "the desired force jumps at a junction crossed at nonzero speed"),

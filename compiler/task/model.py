@@ -332,6 +332,24 @@ class SegmentLimits:
 
 
 @dataclass(frozen=True)
+class ToolAxis:
+    """A bound on the tilt of the tool's axis (the tool frame's z axis, from the flange towards the tip)."""
+
+    max_tilt: float = spec(
+        "largest angle between the tool's axis and `direction` at every point of the segment",
+        unit="deg",
+        minimum=0.0,
+        maximum=180.0,
+    )
+    direction: Vec3 | None = spec(
+        "the direction the tool's axis points to, world frame; default on a contact segment: into the surface "
+        "(its inward normal); required on a free segment",
+        default=None,
+        **_DIRECTION,
+    )
+
+
+@dataclass(frozen=True)
 class Segment:
     """One piece of the path y_d(s), from the previous end point."""
 
@@ -344,6 +362,7 @@ class Segment:
     force: Force | None = spec("force pressed into the contact surface (only with `contact`)", default=None)
     stop: bool = spec("the robot comes to rest at the end of this segment", default=False)
     limits: SegmentLimits | None = spec("limits while this segment is executed", default=None)
+    tool_axis: ToolAxis | None = spec("a bound on the tilt of the tool's axis during this segment", default=None)
 
     @property
     def kind(self) -> str:

@@ -23,6 +23,7 @@ from .clearance import NAME as CLEARANCE
 from .clearance import Clearance, check_clearance
 from .closure import NAME as CLOSURE
 from .closure import check_closure
+from .contact_depth import check_contact_depth
 from .context import CheckContext, check_context
 from .continuity import check_continuity
 from .frozen_joints import check_frozen_joints
@@ -33,6 +34,7 @@ from .result import CertificateUnsupported, CheckResult, Failure
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
+from .tool_tilt import check_tool_tilt, largest_tilts
 from .torque import check_torque
 from .torque_consistency import check_torque_consistency
 from .torque_rate import check_torque_rate
@@ -66,6 +68,8 @@ CHECKS: tuple[Check, ...] = (
     check_torque_consistency,
     check_task_error,
     check_clearance,
+    check_contact_depth,
+    check_tool_tilt,
     check_rest,
     check_transition_force,
     check_closure,
@@ -101,6 +105,7 @@ class Certificate:
     velocity_ratio_max: dict
     closure: float | None = None
     checks: tuple[str, ...] = field(default=())
+    tool_tilt_max: tuple[dict, ...] = field(default=())
     results: tuple[CheckResult, ...] = field(default=(), compare=False)
 
     @property
@@ -120,6 +125,8 @@ class Certificate:
         }
         if self.closure is not None:
             out["closure"] = self.closure
+        if self.tool_tilt_max:
+            out["tool_tilt_max"] = [dict(d) for d in self.tool_tilt_max]
         return out
 
 
@@ -152,6 +159,7 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
         _per_joint(ctx, ctx.velocity_ratio),
         closure.worst if closure is not None else None,
         tuple(r.name for r in results),
+        tuple(largest_tilts(ctx)),
         results,
     )
 

@@ -1,9 +1,9 @@
 """Check: clearance to every obstacle (moving ones at their time) and between bodies, with python-fcl.
 
 python-fcl, not the planner's coal checker, and the rule of the task format read here on its own: every robot body
-keeps `scene.clearance` from every obstacle, except that on a contact segment and on the free segments right
-before and after it the tool may touch the surface's obstacle with its last CONTACT_TIP_ALLOWANCE (its "shaft",
-the rest of it, may not go into it). Bodies fixed to the base are not checked against static obstacles. Between
+keeps `scene.clearance` from every obstacle, except the tool from the surface's obstacle on a contact segment and on
+the free segments right before and after it: it may touch it there, and how deep it goes is the contact_depth
+check's. Bodies fixed to the base are not checked against static obstacles. Between
 two samples the configuration is interpolated finely enough that no point of the robot moves more than the check
 step, nor a moving obstacle.
 """
@@ -28,8 +28,6 @@ from .worst import exceeds
 NAME = "clearance to every obstacle (moving ones at their time) and between bodies, with python-fcl"
 #: Most configurations checked between two samples; a trajectory that needs more jumps (a real one needs a few).
 MAX_SUBDIVISIONS = 10_000
-#: Length of the tool, from its tip, that may touch a contact surface's obstacle [m] (at most half the tool).
-CONTACT_TIP_ALLOWANCE = 0.02
 
 
 def _fcl_shape(kind: str, radius: float = 0.0, half_length: float = 0.0, half_extents=(0, 0, 0)):
@@ -74,18 +72,6 @@ class Clearance:
         self.labels = body_labels(robot)
         self.bodies = [(o.parentJoint, o.placement, fcl.CollisionObject(_robot_shape(o.geometry))) for o in objects]
         self.tool = self.labels.index(TOOL_BODY) if TOOL_BODY in self.labels else None
-        self.shaft = None
-        if self.tool is not None:
-            g = objects[self.tool].geometry
-            if type(g).__name__ in ("Cylinder", "Capsule"):
-                cut = min(CONTACT_TIP_ALLOWANCE, g.halfLength)
-                shape = (
-                    fcl.Cylinder(g.radius, 2 * g.halfLength - cut)
-                    if type(g).__name__ == "Cylinder"
-                    else fcl.Capsule(g.radius, max(2 * g.halfLength - cut, 1e-6))
-                )
-                placement = objects[self.tool].placement * pin.SE3(np.eye(3), np.array([0.0, 0.0, -cut / 2]))
-                self.shaft = (objects[self.tool].parentJoint, placement, fcl.CollisionObject(shape))
         self.obstacles = [(o, fcl.CollisionObject(_obstacle_shape(o))) for o in scene.obstacles]
         self.self_pairs = self_collision_pairs(robot)
         self.clearance = scene.clearance
@@ -112,8 +98,6 @@ class Clearance:
         pin.forwardKinematics(self.model, self.data, q)
         for joint, placement, obj in self.bodies:
             self._place(obj, self.data.oMi[joint] * placement)
-        if self.shaft is not None:
-            self._place(self.shaft[2], self.data.oMi[self.shaft[0]] * self.shaft[1])
         touched = self.touched(segment)
         best, where = math.inf, ""
         for obstacle, obj in self.obstacles:
@@ -122,17 +106,10 @@ class Clearance:
                 if joint == 0 and not obstacle.moving:
                     continue
                 if obstacle.name == touched and k == self.tool:
-                    if self.shaft is None:
-                        continue
-                    d, required, label = self._distance(self.shaft[2], obj), 0.0, f"tool shaft / {obstacle.name}"
-                else:
-                    d, required, label = (
-                        self._distance(body, obj),
-                        self.clearance,
-                        f"{self.labels[k]} / {obstacle.name}",
-                    )
-                if d - required < best:
-                    best, where = d - required, label
+                    continue  # the tool may touch it here: check_contact_depth bounds how deep it goes
+                d = self._distance(body, obj)
+                if d - self.clearance < best:
+                    best, where = d - self.clearance, f"{self.labels[k]} / {obstacle.name}"
         for i, j in self.self_pairs:
             d = self._distance(self.bodies[i][2], self.bodies[j][2])
             if d < best:

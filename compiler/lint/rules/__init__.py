@@ -21,6 +21,8 @@ from . import (
     pulling_force,
     q_init_limits,
     q_init_mismatch,
+    tool_axis_direction,
+    tool_axis_start,
     transition_force,
     transition_tangent,
     unknown_joint,
@@ -50,6 +52,8 @@ _MODULES = [
     force_jump,
     transition_force,
     transition_tangent,
+    tool_axis_direction,
+    tool_axis_start,
 ]
 
 RULES = [m.check for m in _MODULES]

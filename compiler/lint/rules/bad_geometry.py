@@ -1,7 +1,7 @@
 """TC201 bad-geometry: a shape with a size below MIN_SIZE (1e-6 m), or a zero normal (shorter than 1e-9).
 
 Checks obstacles, the tool's shape, surface normals and the directions a path segment gives (arc and circle
-normals, a spline's end tangent).
+normals, a spline's end tangent, a tool axis's direction).
 
 Fails:
     - name: lamp
@@ -63,6 +63,15 @@ def check(context: LintContext) -> Iterator[Finding]:
     shape = context.task.robot.tool.shape
     if shape is not None:
         yield from _sizes(shape, ("robot", "tool", "shape"))
+    for i, segment in enumerate(context.task.task.path):
+        axis = segment.tool_axis
+        if axis is not None and axis.direction is not None and np.linalg.norm(axis.direction) < MIN_DIRECTION_NORM:
+            yield Finding(
+                CODE,
+                ("task", "path", i, "tool_axis", "direction"),
+                f"segment {i + 1}'s tool_axis has a zero direction",
+                "give the direction the tool's axis points to",
+            )
     if context.path is None and context.path_error is not None and context.path_error.code == CODE:
         e = context.path_error
         kind = context.task.task.path[e.segment].kind
