@@ -13,6 +13,7 @@ import pinocchio as pin
 from tcmpc.constants import IK_TOLERANCE
 
 from .robot import Robot
+from .tool_axis import solve_axis_ik
 
 _DAMPING = 1e-6
 _MAX_STEP = 0.3  # [rad] per iteration: keeps the iteration inside the basin it starts in
@@ -171,19 +172,29 @@ def reach_ball(robot: Robot) -> tuple[np.ndarray, float]:
 
 
 def initial_configuration(
-    robot: Robot, target: np.ndarray, rng: np.random.Generator, is_free: Callable[[np.ndarray], bool], tries: int = 64
+    robot: Robot,
+    target: np.ndarray,
+    rng: np.random.Generator,
+    is_free: Callable[[np.ndarray], bool],
+    tries: int = 64,
+    axis: np.ndarray | None = None,
 ) -> np.ndarray | None:
     """A configuration with the tip at `target` for a task that leaves q_init out.
 
     Among IK solutions from `tries` random starts that `is_free(q)` accepts (collision-free, regular), the one
     farthest from its joint limits (the smallest margin, as a fraction of each joint's range, largest); None if
-    no start converged to an acceptable solution.
+    no start converged to an acceptable solution. With `axis` (a unit direction: the first segment bounds the
+    tool's axis) every solution also points the tool's axis along it.
     """
     data = robot.model.createData()
     span = robot.limits.upper - robot.limits.lower
     best, best_score = None, -np.inf
     for guess in random_configurations(robot, rng, tries):
-        q, error = solve_position_ik(robot, target, guess, data)
+        if axis is None:
+            q, error = solve_position_ik(robot, target, guess, data)
+        else:
+            q, error, tilt = solve_axis_ik(robot, target, axis, guess, data)
+            error = error if tilt <= IK_TOLERANCE else np.inf
         if error > IK_TOLERANCE or not is_free(q):
             continue
         margin = float(np.min(np.minimum(q - robot.limits.lower, robot.limits.upper - q) / span))

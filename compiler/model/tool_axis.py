@@ -8,6 +8,7 @@ reduce the tilt through the null space; `solve_axis_ik` puts the tip on a point 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,13 +59,18 @@ def axis_bounds(task: tm.Task, scene: Scene) -> tuple[AxisBound | None, ...]:
 
 def tool_axis(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
     """The tool frame's z axis in the world frame at active configuration q (unit)."""
-    pin.framesForwardKinematics(robot.model, data, q)
-    return np.array(data.oMf[robot.tip_frame].rotation[:, 2])
+    pin.forwardKinematics(robot.model, data, q)
+    return np.array(pin.updateFramePlacement(robot.model, data, robot.tip_frame).rotation[:, 2])
 
 
 def tilt(axis: np.ndarray, direction: np.ndarray) -> float:
     """The angle between a unit axis and a unit direction [rad]."""
-    return float(np.arccos(np.clip(float(axis @ direction), -1.0, 1.0)))
+    return math.acos(min(1.0, max(-1.0, float(axis @ direction))))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (numpy's cross costs ten times more on one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def tilt_and_gradient(robot: Robot, data: pin.Data, q: np.ndarray, direction: np.ndarray) -> tuple[float, np.ndarray]:
@@ -75,21 +81,21 @@ def tilt_and_gradient(robot: Robot, data: pin.Data, q: np.ndarray, direction: np
     J = pin.computeFrameJacobian(robot.model, data, q, robot.tip_frame, pin.LOCAL_WORLD_ALIGNED)
     z = np.array(data.oMf[robot.tip_frame].rotation[:, 2])
     angle = tilt(z, direction)
-    sine = float(np.sin(angle))
+    sine = math.sin(angle)
     if sine < _SMALL_SINE:
         return angle, np.zeros(robot.model.nv)
-    gradient: np.ndarray = -(np.cross(z, direction) @ J[3:]) / sine
+    gradient: np.ndarray = -(_cross(z, direction) @ J[3:]) / sine
     return angle, gradient
 
 
 def _turn(z: np.ndarray, direction: np.ndarray, angle: float) -> np.ndarray:
     """The rotation vector that turns the unit z onto the unit direction (any perpendicular axis when opposite)."""
-    axis = np.cross(z, direction)
+    axis = _cross(z, direction)
     norm = float(np.linalg.norm(axis))
     if norm < _SMALL_SINE:
         if angle < np.pi / 2:
             return np.zeros(3)
-        axis = np.cross(z, np.eye(3)[int(np.argmin(np.abs(z)))])
+        axis = _cross(z, np.eye(3)[int(np.argmin(np.abs(z)))])
         norm = float(np.linalg.norm(axis))
     return np.asarray(axis * (angle / norm))
 

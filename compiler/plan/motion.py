@@ -169,12 +169,14 @@ def first_order_edge(
         w = _residual_input(problem, steering, state.q, w, j, m, g, g_next)
         e = problem.y[g] - state.tip
         range_term = state.J_pinv @ (direction * problem.dy[g] + options.kt * e)
-        steer = w + checker.tilt.first_order_bias(state.q, state.J, state.J_pinv, int(problem.segment[g]))
-        null_term = steer - state.J_pinv @ (state.J @ steer)
+        null_term = w - state.J_pinv @ (state.J @ w)
         cap = ratio * float(np.linalg.norm(range_term))
         norm = float(np.linalg.norm(null_term))
         if norm > cap:
             null_term *= cap / norm
+        null_term = checker.tilt.first_order_null(
+            state.q, state.J, state.J_pinv, int(problem.segment[g]), range_term, null_term
+        )
         ds = abs(problem.grid[g_next] - problem.grid[g])
         q_pred = state.q + (range_term + null_term) * ds
         new = project(kin, q_pred, problem.y[g_next])

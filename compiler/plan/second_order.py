@@ -162,12 +162,12 @@ def _state_at(
     e_prime = point.dy - state.J @ q_prime
     drift = kin.drift(q, q_prime)
     range_term = state.J_pinv @ (point.ddy - drift + options.kp * e + options.kd * e_prime)
-    steer = a + checker.tilt.second_order_bias(q, q_prime, state.J, state.J_pinv, point.segment)
-    null_term = steer - state.J_pinv @ (state.J @ steer)
+    null_term = a - state.J_pinv @ (state.J @ a)
     cap = options.null_space_ratio * float(np.linalg.norm(range_term))
     norm = float(np.linalg.norm(null_term))
     if norm > cap:
         null_term *= cap / norm if norm > 0 else 0.0
+    null_term = checker.tilt.second_order_null(q, q_prime, state.J, state.J_pinv, point.segment, range_term, null_term)
     q_second = range_term + null_term
     qd = q_prime * sdot
     qdd = q_second * sdot * sdot + q_prime * sddot

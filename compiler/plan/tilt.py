@@ -2,8 +2,9 @@
 
 The path constraint fixes the tip (a 3D task); the tool's orientation moves in the null space. A state whose tool
 axis is tilted beyond its segment's `max_tilt` is rejected (`SampleChecker.tool_tilt`); above NEAR_BOUND of the
-bound the planners add to their null-space input a term that turns the axis back, so that a random input rarely
-runs into the bound: for the first-order scheme a rate, for the second-order one a spring-damper on the tilt.
+bound the planners correct their null-space term along the direction that turns the axis, so that the tilt falls
+(whatever the random null-space input and the motion along the path would do to it) and a random input rarely runs
+into the bound: for the first-order scheme at a rate, for the second-order one as a critically damped spring.
 """
 
 from __future__ import annotations
@@ -12,13 +13,13 @@ import numpy as np
 
 from tcmpc.model.robot import Robot
 from tcmpc.model.scene import Scene
-from tcmpc.model.tool_axis import AxisBound, axis_bounds, tilt_and_gradient
+from tcmpc.model.tool_axis import AxisBound, axis_bounds, tilt, tilt_and_gradient, tool_axis
 from tcmpc.task import model as tm
 
 #: Fraction of a segment's max_tilt [-] above which the null-space input is turned towards less tilt.
 NEAR_BOUND = 0.6
-#: How fast the first-order bias brings the tilt back below NEAR_BOUND of the bound [1/m of path]; the
-#: second-order bias is the critically damped spring of the same rate (stiffness TILT_RATE^2, damping 2 TILT_RATE).
+#: How fast the first-order correction brings the tilt back below NEAR_BOUND of the bound [1/m of path]; the
+#: second-order one is the critically damped spring of the same rate (stiffness TILT_RATE^2, damping 2 TILT_RATE).
 TILT_RATE = 50.0
 #: A null-space gradient of the tilt smaller than this [rad/rad] cannot turn the axis: no bias.
 _SMALL_GRADIENT = 1e-6
@@ -41,7 +42,7 @@ class TiltKeeper:
         bound = self.bound(segment)
         if bound is None:
             return None
-        angle, _ = tilt_and_gradient(self.robot, self.data, q, bound.direction)
+        angle = tilt(tool_axis(self.robot, self.data, q), bound.direction)
         return (angle, bound.max_tilt) if angle > bound.max_tilt else None
 
     def _null_gradient(
@@ -52,35 +53,53 @@ class TiltKeeper:
         bound = self.bound(segment)
         if bound is None:
             return None
-        angle, gradient = tilt_and_gradient(self.robot, self.data, q, bound.direction)
-        over = angle - NEAR_BOUND * bound.max_tilt
+        # The axis alone is cheap; the gradient needs the Jacobian, only above NEAR_BOUND.
+        over = tilt(tool_axis(self.robot, self.data, q), bound.direction) - NEAR_BOUND * bound.max_tilt
         if over <= 0.0:
             return None
+        _, gradient = tilt_and_gradient(self.robot, self.data, q, bound.direction)
         null = gradient - J_pinv @ (J @ gradient)
         norm2 = float(null @ null)
         if norm2 < _SMALL_GRADIENT**2:
             return None
         return over, null / norm2, gradient
 
-    def first_order_bias(self, q: np.ndarray, J: np.ndarray, J_pinv: np.ndarray, segment: int) -> np.ndarray:
-        """A null-space rate dq/ds [rad/m] that makes the tilt fall at TILT_RATE times its excess over NEAR_BOUND of
-        the bound (zero below it)."""
-        found = self._null_gradient(q, J, J_pinv, segment)
-        if found is None:
-            return np.zeros(len(q))
-        over, direction, _ = found
-        bias: np.ndarray = -TILT_RATE * over * direction
-        return bias
-
-    def second_order_bias(
-        self, q: np.ndarray, q_prime: np.ndarray, J: np.ndarray, J_pinv: np.ndarray, segment: int
+    def first_order_null(
+        self, q: np.ndarray, J: np.ndarray, J_pinv: np.ndarray, segment: int, range_term: np.ndarray, null: np.ndarray
     ) -> np.ndarray:
-        """A null-space acceleration d2q/ds2 [rad/m^2]: a critically damped spring that pulls the tilt below
-        NEAR_BOUND of the bound (zero below it)."""
+        """The null-space term of a first-order step dq/ds = range_term + null [rad/m], corrected above NEAR_BOUND of
+        the bound so that the tilt falls at least at TILT_RATE times its excess over it (unchanged below)."""
         found = self._null_gradient(q, J, J_pinv, segment)
         if found is None:
-            return np.zeros(len(q))
+            return null
         over, direction, gradient = found
-        rate = max(float(gradient @ q_prime), 0.0)  # d(tilt)/ds, damped while the tilt grows
-        bias: np.ndarray = -(TILT_RATE**2 * over + 2.0 * TILT_RATE * rate) * direction
-        return bias
+        return _at_most(null, direction, float(gradient @ (range_term + null)), -TILT_RATE * over)
+
+    def second_order_null(
+        self,
+        q: np.ndarray,
+        q_prime: np.ndarray,
+        J: np.ndarray,
+        J_pinv: np.ndarray,
+        segment: int,
+        range_term: np.ndarray,
+        null: np.ndarray,
+    ) -> np.ndarray:
+        """The null-space term of a second-order step d2q/ds2 = range_term + null [rad/m^2], corrected above
+        NEAR_BOUND of the bound so that the tilt is pulled back at least as by a critically damped spring of rate
+        TILT_RATE (unchanged below)."""
+        found = self._null_gradient(q, J, J_pinv, segment)
+        if found is None:
+            return null
+        over, direction, gradient = found
+        target = -(TILT_RATE**2 * over + 2.0 * TILT_RATE * float(gradient @ q_prime))
+        return _at_most(null, direction, float(gradient @ (range_term + null)), target)
+
+
+def _at_most(null: np.ndarray, direction: np.ndarray, rate: float, target: float) -> np.ndarray:
+    """`null` moved along `direction` (which changes the tilt's rate one for one) so that the rate is at most
+    `target`: unchanged when it already is."""
+    if rate <= target:
+        return null
+    corrected: np.ndarray = null + (target - rate) * direction
+    return corrected
