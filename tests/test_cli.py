@@ -64,7 +64,8 @@ def test_explain_lists_segments_transitions_and_subproblems():
     result = run("lint", "--explain", str(EXAMPLES / "whiteboard_nonsmooth.yaml"))
     assert result.exit_code == 0
     out = result.output
-    assert "1. line   s 0.0000 .. 0.3536 m (0.3536 m), free, stop at end" in out
+    assert "1. line   s 0.0000 .. 0.3536 m (0.3536 m), free, tool axis within 15 deg of [1, 0, 0], stop at end" in out
+    assert "contact board, force up to 10 N, tool axis within 15 deg of the inward normal, stop at end" in out
     assert "s = 0.3536 m after segment 1: nonsmooth, make contact (free -> board), crossed at rest (stop)" in out
     assert "s = 0.6036 m after segment 2: nonsmooth, break contact (board -> free), crossed at rest (stop)" in out
     assert "3. segments 3..3, s 0.6036 .. 0.9571 m" in out

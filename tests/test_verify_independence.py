@@ -65,11 +65,12 @@ def test_verify_never_reads_the_planners_collision_world():
     assert not uses
 
 
-def test_the_contact_allowance_is_the_one_the_task_format_states_for_the_planner_too():
-    from tcmpc.model.collision import CONTACT_TIP_ALLOWANCE as planner
-    from tcmpc.verify.clearance import CONTACT_TIP_ALLOWANCE as certificate
+def test_the_contact_depth_is_the_one_the_task_format_states_for_the_planner_too():
+    from tcmpc.constants import CONTACT_PENETRATION
+    from tcmpc.model.collision import CONTACT_PENETRATION as planner
+    from tcmpc.verify.contact_depth import CONTACT_PENETRATION as certificate
 
-    assert certificate == planner
+    assert certificate == planner == CONTACT_PENETRATION == 0.5e-3
 
 
 def scaled_task(tmp_path):

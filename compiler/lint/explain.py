@@ -54,6 +54,8 @@ def explanation(context: LintContext) -> dict[str, Any]:
                 "contact": segment.contact,
                 "force_max": peak,
                 "stop": bool(segment.stop),
+                "max_tilt": segment.tool_axis.max_tilt if segment.tool_axis is not None else None,
+                "tool_direction": _tool_direction(segment),
             }
         )
     out["segments"] = segments
@@ -98,6 +100,16 @@ def explanation(context: LintContext) -> dict[str, Any]:
     return out
 
 
+def _tool_direction(segment: Any) -> list[float] | str | None:
+    """The direction a segment's tool-axis bound holds the tool to: its own, "inward normal" on a contact, or None."""
+    axis = segment.tool_axis
+    if axis is None:
+        return None
+    if axis.direction is not None:
+        return [float(x) for x in axis.direction]
+    return "inward normal" if segment.contact is not None else None
+
+
 def explain(context: LintContext) -> str:
     """A plain-text account of the task's path, transitions and subproblems, as far as they could be built."""
     return render(explanation(context))
@@ -113,9 +125,17 @@ def render(facts: dict[str, Any]) -> str:
         contact = f"contact {seg['contact']}" if seg["contact"] else "free"
         force = f", force up to {seg['force_max']:g} N" if seg["force_max"] else ""
         stop = ", stop at end" if seg["stop"] else ""
+        axis = ""
+        if seg["max_tilt"] is not None:
+            towards = seg["tool_direction"]
+            if isinstance(towards, list):
+                towards = "[" + ", ".join(f"{x:g}" for x in towards) + "]"
+            else:
+                towards = "the inward normal" if towards else "no direction (TC331)"
+            axis = f", tool axis within {seg['max_tilt']:g} deg of {towards}"
         out.append(
             f"  {seg['index']}. {seg['kind']:<6} s {seg['s_start']:.4f} .. {seg['s_end']:.4f} m "
-            f"({seg['length']:.4f} m), {contact}{force}{stop}"
+            f"({seg['length']:.4f} m), {contact}{force}{axis}{stop}"
         )
     out.append("transition points:")
     if facts["transitions"] is None:
