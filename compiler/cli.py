@@ -729,7 +729,7 @@ def _start_configuration(cell, s: float, rng):
     """A regular, collision-free IK solution with the tip at y_d(s) [rad], or None (as the planner finds one)."""
     from tcmpc.model.ik import initial_configuration
     from tcmpc.model.kinematics import Kinematics
-    from tcmpc.model.tool_axis import axis_bound
+    from tcmpc.model.tool_axis import preferred_axis
 
     kin = Kinematics(cell.robot)
     segment = int(cell.path.segment_index(s))
@@ -738,8 +738,7 @@ def _start_configuration(cell, s: float, rng):
         sigma = kin.pseudoinverse(kin.tip_jacobian(q)[1])[1]
         return not kin.singular(sigma) and cell.world.first_collision(q, segment, 0.0) is None
 
-    bound = axis_bound(cell.task.task.path[segment], cell.scene) if cell.task.task.path else None
-    axis = bound.direction if bound is not None else None
+    axis = preferred_axis(cell.task.task.path[segment], cell.scene) if cell.task.task.path else None
     return initial_configuration(cell.robot, cell.path(s), rng, acceptable, axis=axis)
 
 

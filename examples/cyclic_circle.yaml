@@ -2,7 +2,8 @@
 #
 # A repetitive task: the LWR-IV wipes a circle on the whiteboard, pressing 5 N, over and over. cyclic: true asks
 # for a plan that brings the joints back exactly to q_init, so that it can be repeated without drifting; the
-# pseudoinverse alone would not come back (see `tcmpc plan --method naive`).
+# pseudoinverse alone would not come back (see `tcmpc plan --method naive`). The flat-ended tool may go at most
+# 0.5 mm into the board, so it is held within 2.5 deg of the board's normal.
 tcmpc: 1
 name: cyclic-circle
 
@@ -37,6 +38,7 @@ task:
   path:
     - circle: {center: [0.70, 0.0, 0.50], normal: [1, 0, 0]}
       contact: board
+      tool_axis: {max_tilt: 2.5}   # the flat 10 mm tool held flat: tilted 2.5 deg its rim goes 0.44 mm in
       force: {normal: 5, ramp: 0.05}
 
 planner:

@@ -22,6 +22,7 @@ from tcmpc.verify.frozen_joints import check_frozen_joints
 from tcmpc.verify.joint_limits import check_joint_limits
 from tcmpc.verify.rest import check_rest
 from tcmpc.verify.task_error import check_task_error
+from tcmpc.verify.tool_tilt import check_tool_tilt
 from tcmpc.verify.torque import check_torque
 from tcmpc.verify.torque_consistency import check_torque_consistency
 from tcmpc.verify.transition_force import check_transition_force
@@ -194,6 +195,33 @@ def test_contact_depth(smooth):
     failure = only_failure(check_contact_depth(check_context(cell, bad)), "tool depth in the contact obstacle")
     assert failure.time == tr.t[k] and failure.value > CONTACT_PENETRATION and "whiteboard" in failure.subject
     assert any(f.requirement == "tool depth in the contact obstacle" for f in certify(cell, bad).failures)
+
+
+def test_tool_tilt(smooth):
+    from tcmpc.model.tool_axis import solve_axis_ik
+
+    cell, tr = smooth
+    result = check_tool_tilt(check_context(cell, tr))
+    assert_passes(result)
+    assert result.worst <= 0  # every bounded sample within its max_tilt [deg over it]
+    largest = certify(cell, tr).tool_tilt_max
+    assert [d["segment"] for d in largest] == [1, 2, 3]
+    assert all(0 <= d["value"] <= d["max_tilt"] == 15 for d in largest)
+    # One sample of the contact posed with the tool's axis 20 deg from the board's normal: the check fails there.
+    contact = np.flatnonzero(tr.segment == 1)
+    k = int(contact[len(contact) // 3])
+    robot = cell.robot
+    a = np.radians(20.0)
+    q, error, _ = solve_axis_ik(
+        robot, ctx_tip(cell, tr, k), np.array([np.cos(a), 0.0, -np.sin(a)]), tr.q[k, robot.active_index]
+    )
+    assert error < 1e-9
+
+    def pose(value):
+        value[k, robot.active_index] = q
+
+    failure = only_failure(check_tool_tilt(check_context(cell, tampered(tr, q=pose))), "tool tilt")
+    assert failure.time == tr.t[k] and failure.value == pytest.approx(20.0, abs=1e-4) and failure.limit == 15.0
 
 
 def ctx_tip(cell, tr, k: int) -> np.ndarray:

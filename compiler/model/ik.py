@@ -183,8 +183,8 @@ def initial_configuration(
 
     Among IK solutions from `tries` random starts that `is_free(q)` accepts (collision-free, regular), the one
     farthest from its joint limits (the smallest margin, as a fraction of each joint's range, largest); None if
-    no start converged to an acceptable solution. With `axis` (a unit direction: the first segment bounds the
-    tool's axis) every solution also points the tool's axis along it.
+    no start converged to an acceptable solution. With `axis` (a unit direction: `tool_axis.preferred_axis`) every
+    solution also points the tool's axis along it.
     """
     data = robot.model.createData()
     span = robot.limits.upper - robot.limits.lower

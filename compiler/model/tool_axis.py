@@ -52,6 +52,17 @@ def axis_bound(segment: tm.Segment, scene: Scene) -> AxisBound | None:
     return AxisBound(direction / norm, spec.max_tilt * DEG)
 
 
+def preferred_axis(segment: tm.Segment, scene: Scene) -> np.ndarray | None:
+    """The direction a start configuration points the tool's axis to on `segment` (unit): its bound's, else on a
+    contact segment into the surface (a tool tilted on it would dig in), else None (any)."""
+    bound = axis_bound(segment, scene)
+    if bound is not None:
+        return bound.direction
+    if segment.contact is not None and segment.contact in scene.surfaces:
+        return np.asarray(-scene.surfaces[segment.contact].normal, dtype=float)
+    return None
+
+
 def axis_bounds(task: tm.Task, scene: Scene) -> tuple[AxisBound | None, ...]:
     """`axis_bound` of every segment of the path, in order."""
     return tuple(axis_bound(seg, scene) for seg in task.task.path)

@@ -23,7 +23,7 @@ from .paths import Path, build_path
 from .robot import Robot, load_robot
 from .scene import Scene, build_scene
 from .split import Subproblem, split
-from .tool_axis import axis_bound
+from .tool_axis import preferred_axis
 
 
 class NoStartConfiguration(TcmpcError):
@@ -80,8 +80,8 @@ def start_configuration(cell: Workcell, rng: np.random.Generator) -> np.ndarray:
         sigma = kin.pseudoinverse(kin.tip_jacobian(q)[1])[1]
         return not kin.singular(sigma) and cell.world.first_collision(q, 0, 0.0) is None
 
-    bound = axis_bound(cell.task.task.path[0], cell.scene) if cell.task.task.path else None
-    found = initial_configuration(robot, start, rng, acceptable, axis=bound.direction if bound is not None else None)
+    axis = preferred_axis(cell.task.task.path[0], cell.scene) if cell.task.task.path else None
+    found = initial_configuration(robot, start, rng, acceptable, axis=axis)
     if found is None:
         raise NoStartConfiguration("no collision-free configuration puts the tool tip at task.start; give q_init")
     return found
