@@ -666,7 +666,8 @@ def plan(task: str, seed: int | None, method: str | None, time_limit: float | No
 
 #: Lint codes `tcmpc ik` looks past: those about q_init (what it is for) and the rest of the path, not the start.
 _IK_IGNORES = frozenset(
-    {"TC103", "TC104", "TC302", "TC303", "TC304", "TC305", "TC306", "TC401", "TC402", "TC403", "HM001", "HM002"}
+    ("TC103", "TC104", "TC330")  # about q_init
+    + ("TC302", "TC303", "TC304", "TC305", "TC306", "TC401", "TC402", "TC403", "HM001", "HM002")
 )
 
 
