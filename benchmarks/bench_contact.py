@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--methods", nargs="+", default=["kinematic", "dynamic"])
-    parser.add_argument("--examples", nargs="+", default=["whiteboard_smooth", "whiteboard_nonsmooth"])
+    parser.add_argument("--examples", nargs="*", default=["whiteboard_smooth", "whiteboard_nonsmooth"])
     parser.add_argument("--task", nargs="*", default=[], type=Path, help="other task files to measure as well")
     parser.add_argument("--time-limit", type=float, default=None, help="planning time limit per task [s]")
     parser.add_argument(
