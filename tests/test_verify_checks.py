@@ -206,7 +206,7 @@ def test_tool_tilt(smooth):
     assert result.worst <= 0  # every bounded sample within its max_tilt [deg over it]
     largest = certify(cell, tr).tool_tilt_max
     assert [d["segment"] for d in largest] == [1, 2, 3]
-    assert all(0 <= d["value"] <= d["max_tilt"] == 15 for d in largest)
+    assert all(d["max_tilt"] == pytest.approx(15.0) and 0 <= d["value"] <= d["max_tilt"] for d in largest)
     # One sample of the contact posed with the tool's axis 20 deg from the board's normal: the check fails there.
     contact = np.flatnonzero(tr.segment == 1)
     k = int(contact[len(contact) // 3])
@@ -221,7 +221,8 @@ def test_tool_tilt(smooth):
         value[k, robot.active_index] = q
 
     failure = only_failure(check_tool_tilt(check_context(cell, tampered(tr, q=pose))), "tool tilt")
-    assert failure.time == tr.t[k] and failure.value == pytest.approx(20.0, abs=1e-4) and failure.limit == 15.0
+    assert failure.time == tr.t[k] and failure.value == pytest.approx(20.0, abs=1e-4)
+    assert failure.limit == pytest.approx(15.0)
 
 
 def ctx_tip(cell, tr, k: int) -> np.ndarray:

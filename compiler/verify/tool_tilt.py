@@ -59,7 +59,7 @@ def largest_tilts(ctx: CheckContext) -> list[dict]:
                 "value": float(tilt[k] / DEG),
                 "time": float(tr.t[k]),
                 "s": float(tr.s[k]),
-                "max_tilt": float(bound[k] / DEG) if math.isfinite(bound[k]) else None,
+                "max_tilt": axis.max_tilt if (axis := ctx.task.task.path[index].tool_axis) is not None else None,
             }
         )
     return out
