@@ -4,9 +4,9 @@
 # A KUKA LWR-IV on a table moves its tip in a horizontal plane (z = 0.5 m). The path meets the whiteboard
 # tangentially, runs along it pressing 10 N into it, and leaves it tangentially: both transitions are smooth
 # (zero force and a path tangent to the board there), so the robot crosses them without stopping.
-# The lamp hangs where the forearm of the obvious elbow-up posture would pass: the planner has to move the
-# elbow through the null space to get by. The tool is a marker held within 15 deg of the board's normal
-# (tool_axis) on the whole path; its rounded tip touches the board, never deeper than 0.5 mm into it.
+# The tool is a marker held within 15 deg of the board's normal (tool_axis) on the whole path; its rounded tip
+# touches the board, never deeper than 0.5 mm into it. The lamp hangs above the forearm of the elbow-up posture
+# (the pseudoinverse alone passes it at 6 cm; hung 6 cm lower it would be in the way).
 tcmpc: 1
 name: whiteboard-smooth
 
