@@ -22,7 +22,7 @@ from tcmpc.verify.frozen_joints import check_frozen_joints
 from tcmpc.verify.joint_limits import check_joint_limits
 from tcmpc.verify.rest import check_rest
 from tcmpc.verify.task_error import check_task_error
-from tcmpc.verify.tool_tilt import check_tool_tilt
+from tcmpc.verify.tilt_bound import check_tilt_bound
 from tcmpc.verify.torque import check_torque
 from tcmpc.verify.torque_consistency import check_torque_consistency
 from tcmpc.verify.transition_force import check_transition_force
@@ -201,7 +201,7 @@ def test_tool_tilt(smooth):
     from tcmpc.model.tool_axis import solve_axis_ik
 
     cell, tr = smooth
-    result = check_tool_tilt(check_context(cell, tr))
+    result = check_tilt_bound(check_context(cell, tr))
     assert_passes(result)
     assert result.worst <= 0  # every bounded sample within its max_tilt [deg over it]
     largest = certify(cell, tr).tool_tilt_max
@@ -220,7 +220,7 @@ def test_tool_tilt(smooth):
     def pose(value):
         value[k, robot.active_index] = q
 
-    failure = only_failure(check_tool_tilt(check_context(cell, tampered(tr, q=pose))), "tool tilt")
+    failure = only_failure(check_tilt_bound(check_context(cell, tampered(tr, q=pose))), "tool tilt")
     assert failure.time == tr.t[k] and failure.value == pytest.approx(20.0, abs=1e-4)
     assert failure.limit == pytest.approx(15.0)
 

@@ -33,8 +33,8 @@ from .rest import check_rest
 from .result import CertificateUnsupported, CheckResult, Failure
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
+from .tilt_bound import check_tilt_bound, largest_tilts
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
-from .tool_tilt import check_tool_tilt, largest_tilts
 from .torque import check_torque
 from .torque_consistency import check_torque_consistency
 from .torque_rate import check_torque_rate
@@ -69,7 +69,7 @@ CHECKS: tuple[Check, ...] = (
     check_task_error,
     check_clearance,
     check_contact_depth,
-    check_tool_tilt,
+    check_tilt_bound,
     check_rest,
     check_transition_force,
     check_closure,

@@ -85,7 +85,7 @@ def sample_tilts(ctx: CheckContext) -> tuple[np.ndarray, np.ndarray]:
     return tilt, bound
 
 
-def check_tool_tilt(ctx: CheckContext) -> CheckResult | None:
+def check_tilt_bound(ctx: CheckContext) -> CheckResult | None:
     """worst: the largest tilt over its bound, tilt - max_tilt [deg], over the bounded samples (None when no segment
     bounds the tool's axis)."""
     if all(b is None or not math.isfinite(b[1]) for b in _directions(ctx)):
