@@ -377,6 +377,12 @@ def _person_summary(name: str, figures: dict) -> str:
     )
 
 
+def _tilt_text(largest: dict) -> str:
+    """One segment's largest tool tilt for the build's summary, e.g. "segment 2 11.8 deg (bound 15 deg)"."""
+    bound = f" (bound {largest['max_tilt']:g} deg)" if largest["max_tilt"] is not None else ""
+    return f"segment {largest['segment']} {largest['value']:.1f} deg{bound}"
+
+
 def build(
     task_path: str | Path,
     out: str | Path,
@@ -455,6 +461,8 @@ def build(
         )
     if certificate.people:
         log("people: " + "; ".join(_person_summary(name, f) for name, f in certificate.people.items()))
+    if certificate.tool_tilt_by_segment:
+        log("tool tilt per segment: " + ", ".join(_tilt_text(d) for d in certificate.tool_tilt_by_segment))
     written = _write_folder(
         cell, plan, timed, trajectory, certificate, out, formats, task_path, planning_time if record_times else None
     )

@@ -174,6 +174,9 @@ def first_order_edge(
         norm = float(np.linalg.norm(null_term))
         if norm > cap:
             null_term *= cap / norm
+        null_term = checker.tilt.first_order_null(
+            state.q, state.J, state.J_pinv, int(problem.segment[g]), range_term, null_term
+        )
         ds = abs(problem.grid[g_next] - problem.grid[g])
         q_pred = state.q + (range_term + null_term) * ds
         new = project(kin, q_pred, problem.y[g_next])
