@@ -5,11 +5,15 @@ after it (where the tip reaches the surface), the tool may touch its surface's o
 go into that obstacle by at most CONTACT_PENETRATION: a flat-ended tool tilted on the surface digs its rim in, and
 fails here. The depth is python-fcl's penetration depth of the tool's shape and the obstacle's, at every sample (the
 clearance check leaves that one pair to this check; every other body keeps the clearance from the obstacle).
+A pressing reference sits inside its compliant surface by design, as deep as the surface returns f_d
+(`contact.reference_offset`, the task-error check's reading): the obstacle is moved in along the surface's inward
+normal by that depth first, so that the depth counted is the tool's beyond the surface pressed in under its tip.
 """
 
 from __future__ import annotations
 
 import fcl
+import numpy as np
 import pinocchio as pin
 
 from tcmpc.constants import CONTACT_PENETRATION
@@ -17,6 +21,7 @@ from tcmpc.model.robot import TOOL_BODY, body_labels
 from tcmpc.task import model as tm
 
 from .clearance import _obstacle_shape, _robot_shape
+from .contact import reference_offset
 from .context import CheckContext
 from .result import CheckResult, Failure, Where
 from .tolerances import DISTANCE_TOLERANCE
@@ -53,8 +58,8 @@ def _placed(obj: fcl.CollisionObject, M: pin.SE3) -> fcl.CollisionObject:
 
 
 def check_contact_depth(ctx: CheckContext) -> CheckResult | None:
-    """worst: the deepest the tool goes into its contact surface's obstacle at any sample [m] (None without a tool
-    body or without a contact segment)."""
+    """worst: the deepest the tool goes into its contact surface's obstacle, pressed in as deep as the reference, at
+    any sample [m] (None without a tool body or without a contact segment)."""
     robot, tr = ctx.robot, ctx.trajectory
     labels = body_labels(robot)
     path = ctx.task.task.path
@@ -66,6 +71,7 @@ def check_contact_depth(ctx: CheckContext) -> CheckResult | None:
     obstacles = {o.name: (o, fcl.CollisionObject(_obstacle_shape(o))) for o in ctx.scene.obstacles}
     model, data = robot.model, robot.model.createData()
     q_active = tr.q[:, robot.active_index]
+    pressed = reference_offset(ctx.task, tr.segment, tr.force, tr.period)
     worst, where = 0.0, Where(float(tr.t[0]), float(tr.s[0]), "")
     for k in range(len(tr)):
         touched = touched_obstacle(path, surface_obstacle, int(tr.segment[k]))
@@ -73,9 +79,8 @@ def check_contact_depth(ctx: CheckContext) -> CheckResult | None:
             continue
         obstacle, obj = obstacles[touched]
         pin.forwardKinematics(model, data, q_active[k])
-        depth = penetration_depth(
-            _placed(tool, data.oMi[body.parentJoint] * body.placement), _placed(obj, obstacle.placement(float(tr.t[k])))
-        )
+        surface = pin.SE3(np.eye(3), pressed[k]) * obstacle.placement(float(tr.t[k]))
+        depth = penetration_depth(_placed(tool, data.oMi[body.parentJoint] * body.placement), _placed(obj, surface))
         if depth > worst:
             worst, where = depth, Where(float(tr.t[k]), float(tr.s[k]), f"{TOOL_BODY} / {touched}")
     failures: tuple[Failure, ...] = ()
