@@ -5,7 +5,8 @@
 # tangentially and presses a label on with 10 N over 10 cm before it leaves. The base drives along the shelf while
 # the arm keeps the tip on the path; base and arm share the motion through the redundancy resolution (the base's
 # joints weigh 2: the arm moves first). The base's footprint is a collision body: it keeps clear of the shelf's
-# plinth.
+# plinth. The label presser's flat face may go at most 0.5 mm into the shelf's front, so the tool is held within
+# 2.5 deg of the front's normal on the whole path (tilted 2.5 deg its 10 mm rim goes 0.44 mm in).
 tcmpc: 1
 name: mobile-fetch
 
@@ -48,12 +49,17 @@ task:
   start: [0.7, -1.4, 0.8]
   path:
     - line: {to: [0.7, 1.4, 0.8]}
+      tool_axis: {max_tilt: 2.5, direction: [1, 0, 0]}   # towards the shelf, as on its front
     - arc: {to: [0.8, 1.5, 0.8], center: [0.8, 1.4, 0.8]}
+      tool_axis: {max_tilt: 2.5, direction: [1, 0, 0]}
     - arc: {to: [0.9, 1.6, 0.8], center: [0.8, 1.6, 0.8]}
+      tool_axis: {max_tilt: 2.5, direction: [1, 0, 0]}
     - line: {to: [0.9, 1.7, 0.8]}
       contact: front
+      tool_axis: {max_tilt: 2.5}
       force: {normal: 10, ramp: 0.03}
     - arc: {to: [0.8, 1.8, 0.8], center: [0.8, 1.7, 0.8]}
+      tool_axis: {max_tilt: 2.5, direction: [1, 0, 0]}
 
 planner:
   method: dynamic
