@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 
+from tcmpc.constants import CONTACT_PENETRATION
 from tcmpc.timelaw.law import TimedTask
 from tcmpc.timelaw.stops import Stop
 from tcmpc.verify import Certificate
@@ -74,5 +75,11 @@ def summary_lines(timed: TimedTask, certificate: Certificate, clearance: float) 
     if tilt is not None:
         lines.append(
             f"  largest tool tilt from the contact surface's normal: {math.degrees(tilt.value):.1f} deg ({_at(tilt)})"
+        )
+    depth = certificate.contact_depth_max
+    if depth is not None:
+        lines.append(
+            f"  deepest tool in its contact obstacle: {depth.value * 1000:.2f} mm of {CONTACT_PENETRATION * 1000:g} mm"
+            f" ({_at(depth)})"
         )
     return lines

@@ -79,6 +79,8 @@ def test_the_summary_names_the_stops_every_obstacle_the_ratios_and_the_tilt(buil
     for obstacle in result.cell.scene.obstacles:
         assert any(line.split()[0] == obstacle.name for line in lines)
     assert "torque" in text and "velocity" in text and "tool tilt" in text
+    depth = result.certificate.contact_depth_max
+    assert depth is not None and f"deepest tool in its contact obstacle: {depth.value * 1000:.2f} mm of 0.5 mm" in text
 
 
 def test_progress_does_not_change_the_plan(built_smooth, tmp_path):

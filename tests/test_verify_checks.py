@@ -180,6 +180,7 @@ def test_contact_depth(smooth):
     result = check_contact_depth(check_context(cell, tr))
     assert_passes(result)
     assert 0 <= result.worst <= CONTACT_PENETRATION
+    assert certify(cell, tr).contact_depth_max.value == result.worst
     # One contact sample posed with the tip where it is but the tool tilted 40 deg from the board's normal: its rim
     # goes into the board deeper than allowed, and the certificate fails the plan there.
     k = int(np.flatnonzero(tr.segment == 1)[len(np.flatnonzero(tr.segment == 1)) // 2])

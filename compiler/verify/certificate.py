@@ -24,6 +24,7 @@ from .clearance import Clearance, check_clearance
 from .closure import NAME as CLOSURE
 from .closure import check_closure
 from .contact import pressing_in_place
+from .contact_depth import NAME as CONTACT_DEPTH
 from .contact_depth import check_contact_depth
 from .context import CheckContext, check_context
 from .continuity import check_continuity
@@ -123,6 +124,9 @@ class Certificate:
     torque_rate_ratio_max: Extreme | None = None
     #: The tool's largest tilt from its contact surface's inward normal on contact segments [rad] (None: no contact).
     tool_tilt_max: Extreme | None = None
+    #: The tool's deepest reach into its contact surface's obstacle beyond the pressed-in surface [m] (None: no
+    #: contact or no tool body).
+    contact_depth_max: Extreme | None = None
     #: The rests inside the trajectory (between its first and last samples), from the joint velocities.
     rests: tuple[Rest, ...] = ()
     #: Per person: the smallest distance to the robot [m], the smallest margin d - S_p [m] and where it is.
@@ -150,6 +154,7 @@ class Certificate:
             None if self.torque_rate_ratio_max is None else self.torque_rate_ratio_max.as_dict()
         )
         out["tool_tilt_max"] = None if self.tool_tilt_max is None else self.tool_tilt_max.as_dict()
+        out["contact_depth_max"] = None if self.contact_depth_max is None else self.contact_depth_max.as_dict()
         out["rests"] = [r.as_dict() for r in self.rests]
         if self.people:
             out["people"] = self.people
@@ -205,6 +210,7 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
         {name: Extreme(value, where.time, where.s, where.subject) for name, value, where in clearance.by_subject},
         _largest(by_check.get(TORQUE_RATE)),
         _largest_tilt(ctx),
+        _largest(by_check.get(CONTACT_DEPTH)),
         rests_inside(trajectory, pressing_in_place(ctx.robot, trajectory)),
         dict(by_check[SEPARATION].details) if SEPARATION in by_check else {},
     )
