@@ -16,9 +16,9 @@ robot:
   base: {xyz: [0, 0, 0]}
   tool:
     tip: [0, 0, 0.10]
-    shape: {cylinder: {radius: 0.01, length: 0.10}}
+    shape: {capsule: {radius: 0.01, length: 0.08}}   # a marker: its rounded tip ends at the tool tip
   frozen: {A6: 0}                       # the wrist roll: it moves neither the tip nor the force
-  q_init: [-17.57, -12.77, -16.05, 83.3, -5.78, -62.14]   # A1 A2 E1 A3 A4 A5 [deg]: elbow up, tool pointing down
+  q_init: [3.39, -18.35, -60.13, 111.08, -58.72, 67.97]   # A1 A2 E1 A3 A4 A5 [deg]: elbow up, tool along +x
 
 scene:
   clearance: 0.01
@@ -52,10 +52,13 @@ task:
   start: [0.45, -0.30, 0.50]
   path:
     - arc: {to: [0.70, -0.05, 0.50], center: [0.45, -0.05, 0.50]}
+      tool_axis: {max_tilt: 15, direction: [1, 0, 0]}   # towards the board
     - line: {to: [0.70, 0.20, 0.50]}
       contact: board
+      tool_axis: {max_tilt: 15}             # the marker within 15 deg of the board's normal
       force: {normal: 10, ramp: 0.05}
     - arc: {to: [0.45, 0.45, 0.50], center: [0.45, 0.20, 0.50]}
+      tool_axis: {max_tilt: 15, direction: [1, 0, 0]}   # towards the board
 
 planner:
   method: dynamic
