@@ -3,7 +3,8 @@
 # A repetitive wipe: the LWR-IV wipes a circle of 0.5 m diameter on the whiteboard, pressing 8 N, over and over.
 # The start configuration is left to inverse kinematics at task.start; cyclic: true asks for a plan that brings
 # the joints back exactly to it, so that the wipe can be repeated without drifting. A process engineer expects the
-# tool to go round without stopping: the plan should come to rest only at its start and end.
+# tool to go round without stopping: the plan should come to rest only at its start and end. The flat-ended tool
+# may go at most 0.5 mm into the board, so it is held within 2.5 deg of the board's normal.
 tcmpc: 1
 name: cyclic-wipe
 
@@ -38,6 +39,7 @@ task:
   path:
     - circle: {center: [0.70, 0.0, 0.50], normal: [1, 0, 0]}
       contact: board
+      tool_axis: {max_tilt: 2.5}   # the flat 10 mm tool held flat: tilted 2.5 deg its rim goes 0.44 mm in
       force: {normal: 8, ramp: 0.05}
 
 planner:
