@@ -14,6 +14,7 @@ from tcmpc.join import join
 from tcmpc.model.forces import coulomb_direction, friction_force
 from tcmpc.verify import certify
 from tcmpc.verify.task_error import NAME as TASK_ERROR
+from tcmpc.verify.tolerances import TASK_ERROR_TOLERANCE
 from tcmpc.verify.torque_consistency import NAME as TORQUE_CONSISTENCY
 
 
@@ -59,11 +60,14 @@ def test_references_sit_as_deep_in_the_surface_as_returns_the_force(built, reque
     inside = contact & np.roll(contact, 1) & np.roll(contact, -1)  # p' from samples on the board
     assert inside.sum() > 100
     assert np.abs(returned - pressing)[inside].max() < 0.01 * pressing.max()
-    # Where the force has been steady for 20 time constants b_s / k_s, the depth is f_d / k_s.
+    # Where the force has been steady for 20 time constants b_s / k_s, the depth is f_d / k_s below the timed tip
+    # (which keeps the planner's own task error, well inside the certificate's tolerance, off the board's plane).
     window = int(np.ceil(20 * board.damping / board.stiffness / tr.period))
     steady = [k for k in range(window, len(tr)) if contact[k] and np.ptp(pressing[k - window : k + 1]) == 0.0]
     assert len(steady) > 10
-    assert np.abs(depth[steady] - pressing[steady] / board.stiffness).max() < 1e-9
+    planned, _ = _depth(result.cell, join(result.timed, result.cell.robot))
+    assert np.abs(depth[steady] - planned[steady] - pressing[steady] / board.stiffness).max() < 1e-9
+    assert np.abs(planned[steady]).max() < TASK_ERROR_TOLERANCE
     assert pressing.max() / board.stiffness > 1e-4  # 10 N on 3e4 N/m: 0.33 mm
     # Off the board the reference is the path (the depth relaxes within 30 time constants after contact).
     far = np.flatnonzero(~contact)
