@@ -75,7 +75,7 @@ def test_references_sit_as_deep_in_the_surface_as_returns_the_force(built, reque
     assert np.abs(tr.tip[far[after]] - tr.tip_d[far[after]]).max() < 1e-5
     record = json.loads((folder / "plan.json").read_text())["references"]
     assert record["offset"] is True
-    assert record["max_offset"] == pytest.approx(depth[contact].max(), rel=1e-6)
+    assert record["max_offset"] == pytest.approx((depth - planned)[contact].max(), rel=1e-6)
 
 
 @pytest.mark.slow

@@ -92,14 +92,15 @@ def test_a_target_the_torque_or_velocity_limits_forbid_is_reported_with_the_segm
 
 @pytest.mark.slow
 def test_a_target_too_fast_to_reach_and_leave_on_a_short_segment_is_reported(tmp_path):
-    # The nonsmooth example starts and ends its board segment at rest: with a quarter of the torques, 1 m/s cannot
-    # be reached and left within a tenth of its 0.25 m, though the limits allow holding it.
+    # The nonsmooth example starts and ends its board segment at rest: with a quarter of the torques, 0.5 m/s cannot
+    # be reached and left within a tenth of its 0.25 m, though the limits allow holding it (1 m/s they do not, with
+    # the marker held towards the board).
     task, _ = lint_file(
         str(
             task_variant(
                 EXAMPLES / "whiteboard_nonsmooth.yaml",
                 tmp_path,
-                {"      speed: {target: 0.1}": "      speed: {target: 1.0}\n      limits: {torque_scale: 0.25}"},
+                {"      speed: {target: 0.1}": "      speed: {target: 0.5}\n      limits: {torque_scale: 0.25}"},
             )
         )
     )
