@@ -40,6 +40,10 @@ def test_every_node_remembers_its_position():
     assert (key.line, key.column) == (6, 7)
 
 
+#: Keys of the original design's format that the format has since dropped (the time law holds every limit itself).
+DROPPED_KEYS = ("smoothing",)
+
+
 def test_format_page_example_is_a_valid_task():
     from conftest import TASKS
 
@@ -48,9 +52,10 @@ def test_format_page_example_is_a_valid_task():
     assert diagnostics == [] and task is not None
     assert task.task.path[1].force.normal == 10.0 and task.robot.frozen["A6"] == 0.0
     page = ROOT.parent / "shared" / "design" / "task-format.md"
-    if page.exists():  # the copy must stay the page's example
+    if page.exists():  # the copy must stay the original design page's example, less the keys the format dropped
         text = page.read_text().split("```yaml")[1].split("```")[0]
-        assert copy.split("\n", 2)[2] == text.lstrip("\n")
+        kept = [line for line in text.splitlines(keepends=True) if line.split(":")[0].strip() not in DROPPED_KEYS]
+        assert copy.split("\n", 2)[2] == "".join(kept).lstrip("\n")
 
 
 def test_unknown_key_suggests_the_known_one():
@@ -59,6 +64,13 @@ def test_unknown_key_suggests_the_known_one():
     [d] = diagnostics
     assert (d.code, d.line, d.column) == ("TC002", 4, 3)
     assert "strat" in d.message and d.hint == "did you mean `start`?"
+
+
+@pytest.mark.parametrize("key", ["smoothing: 1.0", "law: smoothed"])
+def test_a_key_the_format_dropped_says_why_and_what_to_do(key):
+    _, diagnostics = parse_task(MINIMAL + f"time_law:\n  {key}\n", "m.yaml")
+    [d] = diagnostics
+    assert d.code == "TC002" and d.hint.startswith("removed: ") and "delete the key" in d.hint
 
 
 @pytest.mark.parametrize("value", [".nan", ".inf", "-.inf", ".NaN"])

@@ -6,7 +6,8 @@ go into that obstacle by at most CONTACT_PENETRATION: a flat-ended tool tilted o
 fails here. The depth is python-fcl's penetration depth of the tool's shape and the obstacle's, at every sample (the
 clearance check leaves that one pair to this check; every other body keeps the clearance from the obstacle).
 A pressing reference sits inside its compliant surface by design, as deep as the surface returns f_d
-(`contact.reference_offset`, the task-error check's reading): the obstacle is moved in along the surface's inward
+(`contact.pressed_offset`, the task-error check's reading without the stand-off on arrival, which only moves
+the tool away): the obstacle is moved in along the surface's inward
 normal by that depth first, so that the depth counted is the tool's beyond the surface pressed in under its tip.
 """
 
@@ -21,7 +22,7 @@ from tcmpc.model.robot import TOOL_BODY, body_labels
 from tcmpc.task import model as tm
 
 from .clearance import _obstacle_shape, _robot_shape
-from .contact import reference_offset
+from .contact import pressed_offset
 from .context import CheckContext
 from .result import CheckResult, Failure, Where
 from .tolerances import DISTANCE_TOLERANCE
@@ -71,7 +72,7 @@ def check_contact_depth(ctx: CheckContext) -> CheckResult | None:
     obstacles = {o.name: (o, fcl.CollisionObject(_obstacle_shape(o))) for o in ctx.scene.obstacles}
     model, data = robot.model, robot.model.createData()
     q_active = tr.q[:, robot.active_index]
-    pressed = reference_offset(ctx.task, tr.segment, tr.force, tr.period)
+    pressed = pressed_offset(ctx.task, tr.segment, tr.force, tr.period)
     worst, where = 0.0, Where(float(tr.t[0]), float(tr.s[0]), "")
     for k in range(len(tr)):
         touched = touched_obstacle(path, surface_obstacle, int(tr.segment[k]))
