@@ -11,6 +11,7 @@ import math
 from collections import Counter
 from typing import TYPE_CHECKING
 
+from tcmpc.constants import CONTACT_PENETRATION
 from tcmpc.verify.certificate import Certificate, Extreme
 
 if TYPE_CHECKING:  # `tcmpc verify` prints the clearances without loading the time law
@@ -84,5 +85,11 @@ def summary_lines(timed: TimedTask, certificate: Certificate, clearance: float) 
     if tilt is not None:
         lines.append(
             f"  largest tool tilt from the contact surface's normal: {math.degrees(tilt.value):.1f} deg ({_at(tilt)})"
+        )
+    depth = certificate.contact_depth_max
+    if depth is not None:
+        lines.append(
+            f"  deepest tool in its contact obstacle: {depth.value * 1000:.2f} mm of {CONTACT_PENETRATION * 1000:g} mm"
+            f" ({_at(depth)})"
         )
     return lines

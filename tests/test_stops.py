@@ -112,7 +112,9 @@ def test_a_run_back_along_the_path_is_cut_into_a_reconfiguration_at_rest(smooth_
     assert np.abs(tips - smooth_cell.path(cut.s)).max() < 1e-6
     np.testing.assert_array_equal(cut.q[-1], path.q[-1])
     stops = added_stops(cut, 0, problem.segment, problem.grid, {}, False)
-    assert stops and all(stop.kind is StopKind.SELF_MOTION for stop in stops)
+    # the turn back became a reconfiguration at rest (the tool-axis correction may leave corners at leaf joins)
+    kinds = {stop.kind for stop in stops}
+    assert StopKind.SELF_MOTION in kinds and StopKind.REVERSAL not in kinds
 
 
 @pytest.fixture(scope="module")

@@ -70,6 +70,8 @@ _ALL = [
         "the path's curvature jumps at a junction crossed faster than the torque-rate limits allow",
         "warning",
     ),
+    Code("TC330", "tool-axis-start", "`q_init` tilts the tool's axis beyond the first segment's `tool_axis.max_tilt`"),
+    Code("TC331", "tool-axis-direction", "a `tool_axis` on a free segment without a `direction`"),
     Code("TC401", "force-without-contact", "`force` on a segment without `contact`"),
     Code("TC402", "pulling-force", "a negative force (the tool can only press)"),
     Code("TC403", "force-jump", "the desired force jumps at a junction crossed at nonzero speed"),

@@ -27,6 +27,8 @@ from . import (
     q_init_mismatch,
     rest_point_blocked,
     rest_point_swept,
+    tool_axis_direction,
+    tool_axis_start,
     transition_force,
     transition_tangent,
     unknown_joint,
@@ -62,6 +64,8 @@ _MODULES = [
     transition_force,
     transition_tangent,
     curvature_jump,
+    tool_axis_direction,
+    tool_axis_start,
 ]
 
 RULES = [m.check for m in _MODULES]
