@@ -75,12 +75,15 @@ def test_the_checker_rejects_a_state_beyond_the_bound_and_keeps_one_within(smoot
     assert checker.collision(posed(smooth_cell, 0.0), posed(smooth_cell, 16.0), 0.0, 0.0, 1, 0.5) == rejection
 
 
-@pytest.mark.parametrize("tilt_deg", [10.0, 14.0])
+@pytest.mark.parametrize("tilt_deg", [9.5, 10.5, 14.0])
 def test_above_near_bound_the_corrected_null_space_term_turns_the_tool_back(smooth_cell, tilt_deg):
     """Whatever the null-space input and the motion along the path, the corrected step lowers the tilt at the rate the
-    correction asks; the correction stays in the null space (the tip's velocity is unchanged)."""
+    correction asks, from FULL_BOUND on, and part of the way between NEAR_BOUND and FULL_BOUND (by a weight that
+    rises from 0, so that the joint path does not turn a corner where the correction sets in); the correction stays
+    in the null space (the tip's velocity is unchanged)."""
+    from tcmpc.model.forces import smoothstep
     from tcmpc.model.kinematics import Kinematics
-    from tcmpc.plan.tilt import NEAR_BOUND, TILT_RATE, TiltKeeper
+    from tcmpc.plan.tilt import FULL_BOUND, NEAR_BOUND, TILT_RATE, TiltKeeper
 
     robot, kin = smooth_cell.robot, Kinematics(smooth_cell.robot)
     keeper = TiltKeeper(robot, smooth_cell.task, smooth_cell.scene)
@@ -90,14 +93,19 @@ def test_above_near_bound_the_corrected_null_space_term_turns_the_tool_back(smoo
     rng = np.random.default_rng(0)
     direction = np.array([1.0, 0.0, 0.0])
     _, gradient = tilt_and_gradient(robot, robot.model.createData(), q, direction)
+    over = tilt_deg * DEG - NEAR_BOUND * 15 * DEG
+    weight = smoothstep(over / ((FULL_BOUND - NEAR_BOUND) * 15 * DEG))
+    assert (weight == 1.0) == (tilt_deg >= FULL_BOUND * 15)
     for _ in range(10):
         range_term = J_pinv @ rng.normal(size=3)
         w = rng.normal(size=robot.nq) * 5
         null = w - J_pinv @ (J @ w)
         corrected = keeper.first_order_null(q, J, J_pinv, 1, range_term, null)
         assert np.allclose(J @ corrected, 0.0, atol=1e-9)
-        over = tilt_deg * DEG - NEAR_BOUND * 15 * DEG
-        assert gradient @ (range_term + corrected) <= -TILT_RATE * over + 1e-4  # posed to 1e-6 rad
+        rate = gradient @ (range_term + null)
+        target = -TILT_RATE * over
+        asked = rate if rate <= target else weight * target + (1.0 - weight) * rate
+        assert gradient @ (range_term + corrected) <= asked + 1e-4  # posed to 1e-6 rad
     below = posed(smooth_cell, 5.0)
     _, J = kin.tip_jacobian(below)
     J_pinv, _ = kin.pseudoinverse(J)
