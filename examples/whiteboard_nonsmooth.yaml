@@ -31,7 +31,7 @@ scene:
       pose: {xyz: [0.71, 0, 0.5]}
     - name: lamp
       cylinder: {radius: 0.06, length: 0.6}
-      pose: {xyz: [0.40, 0.05, 1.02]}
+      pose: {xyz: [0.40, 0.05, 0.965]}
   surfaces:
     - name: board
       obstacle: whiteboard

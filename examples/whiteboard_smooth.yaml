@@ -5,8 +5,8 @@
 # tangentially, runs along it pressing 10 N into it, and leaves it tangentially: both transitions are smooth
 # (zero force and a path tangent to the board there), so the robot crosses them without stopping.
 # The tool is a marker held within 15 deg of the board's normal (tool_axis) on the whole path; its rounded tip
-# touches the board, never deeper than 0.5 mm into it. The lamp hangs above the forearm of the elbow-up posture
-# (the pseudoinverse alone passes it at 6 cm; hung 6 cm lower it would be in the way).
+# touches the board, never deeper than 0.5 mm into it. The lamp hangs where the forearm of the elbow-up posture
+# would pass with the marker held so: the planner has to move the elbow through the null space to get by.
 tcmpc: 1
 name: whiteboard-smooth
 
@@ -33,7 +33,7 @@ scene:
       pose: {xyz: [0.71, 0, 0.5]}
     - name: lamp
       cylinder: {radius: 0.06, length: 0.6}
-      pose: {xyz: [0.40, 0.05, 1.02]}
+      pose: {xyz: [0.40, 0.05, 0.965]}
   surfaces:
     - name: board
       obstacle: whiteboard

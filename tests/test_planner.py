@@ -96,15 +96,10 @@ def test_same_seed_same_path(smooth_cell, kinematic_plans):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("example", ["whiteboard_smooth", "whiteboard_nonsmooth"])
-def test_naive_baseline_fails_on_the_lamp(example, tmp_path):
-    # With the tool held towards the board the pseudoinverse keeps 6 cm from the examples' lamp; hung 6 cm lower, it is
-    # in the forearm's way, and the pseudoinverse alone runs into it.
-    lamp = "      pose: {xyz: [0.40, 0.05, 1.02]}\n"
-    path = task_variant(EXAMPLES / f"{example}.yaml", tmp_path, {lamp: lamp.replace("1.02", "0.96")})
-    task, diagnostics = lint_file(str(path))
-    assert task is not None and not diagnostics
-    plan = plan_task(build_workcell(task), 0, method="naive")
+@pytest.mark.parametrize("cell_name", ["smooth_cell", "nonsmooth_cell"])
+def test_naive_baseline_fails_on_the_lamp(cell_name, request):
+    cell = request.getfixturevalue(cell_name)
+    plan = plan_task(cell, 0, method="naive")
     assert not plan.ok
     failed = plan.failed
     assert failed.status is PlanStatus.INFEASIBLE
