@@ -47,7 +47,8 @@ def fcl_depth(cell, q: np.ndarray) -> float:
 
 @pytest.fixture(scope="module")
 def flat_cell(smooth_task):
-    """The smooth whiteboard task with a flat-ended tool of radius 10 mm: tilted by a, its rim goes 10 mm sin(a) in."""
+    """The smooth whiteboard task with a flat-ended tool of radius 10 mm: tilted by a, its rim goes 10 mm sin(a) in.
+    Without the lamp, which the forearm of the tilted poses reaches."""
     import dataclasses
 
     from tcmpc.model.workcell import build_workcell
@@ -55,7 +56,9 @@ def flat_cell(smooth_task):
 
     tool = dataclasses.replace(smooth_task.robot.tool, shape=ToolShape(cylinder=Cylinder(0.01, 0.10)))
     robot = dataclasses.replace(smooth_task.robot, tool=tool)
-    return build_workcell(dataclasses.replace(smooth_task, robot=robot))
+    obstacles = tuple(o for o in smooth_task.scene.obstacles if o.name != "lamp")
+    scene = dataclasses.replace(smooth_task.scene, obstacles=obstacles)
+    return build_workcell(dataclasses.replace(smooth_task, robot=robot, scene=scene))
 
 
 @pytest.mark.parametrize("tilt_deg", [0.0, 1.0, 10.0, 45.0])
