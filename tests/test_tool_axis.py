@@ -75,7 +75,7 @@ def test_the_checker_rejects_a_state_beyond_the_bound_and_keeps_one_within(smoot
     assert checker.collision(posed(smooth_cell, 0.0), posed(smooth_cell, 16.0), 0.0, 0.0, 1, 0.5) == rejection
 
 
-@pytest.mark.parametrize("tilt_deg", [9.5, 10.5, 14.0])
+@pytest.mark.parametrize("tilt_deg", [7.5, 10.5, 14.0])
 def test_above_near_bound_the_corrected_null_space_term_turns_the_tool_back(smooth_cell, tilt_deg):
     """Whatever the null-space input and the motion along the path, the corrected step lowers the tilt at the rate the
     correction asks, from FULL_BOUND on, and part of the way between NEAR_BOUND and FULL_BOUND (by a weight that

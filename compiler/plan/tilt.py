@@ -21,9 +21,11 @@ from tcmpc.model.tool_axis import AxisBound, axis_bounds, tilt, tilt_and_gradien
 from tcmpc.task import model as tm
 
 #: Fraction of a segment's max_tilt [-] above which the null-space input is turned towards less tilt ...
-NEAR_BOUND = 0.6
-#: ... fully from this fraction on [-] (in between in part, so that the joint path stays smooth).
-FULL_BOUND = 0.8
+NEAR_BOUND = 0.4
+#: ... fully from this fraction on [-] (in between in part, so that the joint path stays smooth). The band ends
+#: where a correction switched on at once began (60 %): above it, a tight bound (panda_wipe's 2.5 deg) leaves the
+#: tree too little room (seed 0: no plan in 15 s CPU against 3 s).
+FULL_BOUND = 0.6
 #: How fast the first-order correction brings the tilt back below NEAR_BOUND of the bound [1/m of path]; the
 #: second-order one is the critically damped spring of the same rate (stiffness TILT_RATE^2, damping 2 TILT_RATE).
 TILT_RATE = 50.0
