@@ -5,6 +5,7 @@
 # at an angle. Huang and McClamroch allow that only with zero velocity at the transition points, so both
 # transitions are stops: the task is solved as three subproblems that start and end at rest, and the 10 N
 # force is built up and released while the robot stands still on the board.
+# The lamp hangs 5.5 cm higher than in whiteboard_smooth.yaml, above the forearm's way with the marker held.
 tcmpc: 1
 name: whiteboard-nonsmooth
 
@@ -31,7 +32,7 @@ scene:
       pose: {xyz: [0.71, 0, 0.5]}
     - name: lamp
       cylinder: {radius: 0.06, length: 0.6}
-      pose: {xyz: [0.40, 0.05, 0.965]}
+      pose: {xyz: [0.40, 0.05, 1.02]}
   surfaces:
     - name: board
       obstacle: whiteboard

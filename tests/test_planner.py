@@ -96,10 +96,17 @@ def test_same_seed_same_path(smooth_cell, kinematic_plans):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cell_name", ["smooth_cell", "nonsmooth_cell"])
-def test_naive_baseline_fails_on_the_lamp(cell_name, request):
-    cell = request.getfixturevalue(cell_name)
-    plan = plan_task(cell, 0, method="naive")
+@pytest.mark.parametrize("example", ["whiteboard_smooth", "whiteboard_nonsmooth"])
+def test_naive_baseline_fails_on_the_lamp(example, tmp_path):
+    # The nonsmooth example hangs its lamp 5.5 cm higher than the smooth one, out of its forearm's way (with the
+    # marker held towards the board, the lamp of the smooth example makes its planning several times slower).
+    high, low = "      pose: {xyz: [0.40, 0.05, 1.02]}\n", "      pose: {xyz: [0.40, 0.05, 0.965]}\n"
+    path = task_variant(
+        EXAMPLES / f"{example}.yaml", tmp_path, {high: low} if example == "whiteboard_nonsmooth" else {}
+    )
+    task, diagnostics = lint_file(str(path))
+    assert task is not None and not diagnostics
+    plan = plan_task(build_workcell(task), 0, method="naive")
     assert not plan.ok
     failed = plan.failed
     assert failed.status is PlanStatus.INFEASIBLE
