@@ -403,6 +403,12 @@ def _reference(cell: Workcell, plan: TaskPlan, timed: TimedTask, log: Log) -> Ta
     return smooth
 
 
+def _tilt_text(largest: dict) -> str:
+    """One segment's largest tool tilt for the build's summary, e.g. "segment 2 11.8 deg (bound 15 deg)"."""
+    bound = f" (bound {largest['max_tilt']:g} deg)" if largest["max_tilt"] is not None else ""
+    return f"segment {largest['segment']} {largest['value']:.1f} deg{bound}"
+
+
 def build(
     task_path: str | Path,
     out: str | Path,
@@ -484,6 +490,8 @@ def build(
         )
     if certificate.people:
         log("people: " + "; ".join(_person_summary(name, f) for name, f in certificate.people.items()))
+    if certificate.tool_tilt_by_segment:
+        log("tool tilt per segment: " + ", ".join(_tilt_text(d) for d in certificate.tool_tilt_by_segment))
     smooth = _reference(cell, plan, timed, log) if reference else None
     written = _write_folder(
         cell,

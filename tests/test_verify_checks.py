@@ -14,12 +14,14 @@ import pytest
 from tcmpc.verify import CHECKS, certify
 from tcmpc.verify.clearance import check_clearance
 from tcmpc.verify.closure import check_closure
+from tcmpc.verify.contact_depth import check_contact_depth
 from tcmpc.verify.context import check_context
 from tcmpc.verify.continuity import check_continuity
 from tcmpc.verify.frozen_joints import check_frozen_joints
 from tcmpc.verify.joint_limits import check_joint_limits
 from tcmpc.verify.rest import check_rest
 from tcmpc.verify.task_error import check_task_error
+from tcmpc.verify.tilt_bound import check_tilt_bound
 from tcmpc.verify.tool_speed import check_tool_speed
 from tcmpc.verify.torque import check_torque
 from tcmpc.verify.torque_consistency import check_torque_consistency
@@ -165,6 +167,67 @@ def test_clearance(smooth):
     wider = dataclasses.replace(ctx, scene=dataclasses.replace(cell.scene, clearance=cell.scene.clearance + 0.05))
     failure = only_failure(check_clearance(wider), "clearance")
     assert " / " in failure.subject and 0 < failure.value <= 0.05 + 1e-9
+
+
+def test_contact_depth(smooth):
+    from tcmpc.constants import CONTACT_PENETRATION
+    from tcmpc.model.tool_axis import solve_axis_ik
+
+    cell, tr = smooth
+    result = check_contact_depth(check_context(cell, tr))
+    assert_passes(result)
+    assert 0 <= result.worst <= CONTACT_PENETRATION
+    assert certify(cell, tr).contact_depth_max.value == result.worst
+    # One contact sample posed with the tip where it is but the tool tilted 40 deg from the board's normal: its rim
+    # goes into the board deeper than allowed, and the certificate fails the plan there.
+    k = int(np.flatnonzero(tr.segment == 1)[len(np.flatnonzero(tr.segment == 1)) // 2])
+    robot = cell.robot
+    a = np.radians(40.0)
+    q, error, _ = solve_axis_ik(
+        robot, ctx_tip(cell, tr, k), np.array([np.cos(a), 0.0, -np.sin(a)]), tr.q[k, robot.active_index]
+    )
+    assert error < 1e-9
+
+    def pose(value):
+        value[k, robot.active_index] = q
+
+    bad = tampered(tr, q=pose)
+    failure = only_failure(check_contact_depth(check_context(cell, bad)), "tool depth in the contact obstacle")
+    assert failure.time == tr.t[k] and failure.value > CONTACT_PENETRATION and "whiteboard" in failure.subject
+    assert any(f.requirement == "tool depth in the contact obstacle" for f in certify(cell, bad).failures)
+
+
+def test_tool_tilt(smooth):
+    from tcmpc.model.tool_axis import solve_axis_ik
+
+    cell, tr = smooth
+    result = check_tilt_bound(check_context(cell, tr))
+    assert_passes(result)
+    assert result.worst <= 0  # every bounded sample within its max_tilt [deg over it]
+    largest = certify(cell, tr).tool_tilt_by_segment
+    assert [d["segment"] for d in largest] == [1, 2, 3]
+    assert all(d["max_tilt"] == pytest.approx(15.0) and 0 <= d["value"] <= d["max_tilt"] for d in largest)
+    # One sample of the contact posed with the tool's axis 20 deg from the board's normal: the check fails there.
+    contact = np.flatnonzero(tr.segment == 1)
+    k = int(contact[len(contact) // 3])
+    robot = cell.robot
+    a = np.radians(20.0)
+    q, error, _ = solve_axis_ik(
+        robot, ctx_tip(cell, tr, k), np.array([np.cos(a), 0.0, -np.sin(a)]), tr.q[k, robot.active_index]
+    )
+    assert error < 1e-9
+
+    def pose(value):
+        value[k, robot.active_index] = q
+
+    failure = only_failure(check_tilt_bound(check_context(cell, tampered(tr, q=pose))), "tool tilt")
+    assert failure.time == tr.t[k] and failure.value == pytest.approx(20.0, abs=1e-4)
+    assert failure.limit == pytest.approx(15.0)
+
+
+def ctx_tip(cell, tr, k: int) -> np.ndarray:
+    """The tool tip at sample k [m]."""
+    return cell.robot.tip_position(tr.q[k, cell.robot.active_index])
 
 
 def test_rest(smooth):

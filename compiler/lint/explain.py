@@ -58,6 +58,8 @@ def explanation(context: LintContext) -> dict[str, Any]:
                 "stop": bool(segment.stop),
                 "speed_max": None if segment.speed is None else segment.speed.max,
                 "speed_target": None if segment.speed is None else segment.speed.target,
+                "max_tilt": segment.tool_axis.max_tilt if segment.tool_axis is not None else None,
+                "tool_direction": _tool_direction(segment),
             }
         )
     out["segments"] = segments
@@ -117,6 +119,16 @@ def _person(person: Person) -> dict[str, Any]:
     }
 
 
+def _tool_direction(segment: Any) -> list[float] | str | None:
+    """The direction a segment's tool-axis bound holds the tool to: its own, "inward normal" on a contact, or None."""
+    axis = segment.tool_axis
+    if axis is None:
+        return None
+    if axis.direction is not None:
+        return [float(x) for x in axis.direction]
+    return "inward normal" if segment.contact is not None else None
+
+
 def explain(context: LintContext) -> str:
     """A plain-text account of the task's path, transitions and subproblems, as far as they could be built."""
     return render(explanation(context))
@@ -134,9 +146,17 @@ def render(facts: dict[str, Any]) -> str:
         stop = ", stop at end" if seg["stop"] else ""
         speed = f", speed target {seg['speed_target']:g} m/s" if seg.get("speed_target") is not None else ""
         speed += f", speed max {seg['speed_max']:g} m/s" if seg.get("speed_max") is not None else ""
+        axis = ""
+        if seg["max_tilt"] is not None:
+            towards = seg["tool_direction"]
+            if isinstance(towards, list):
+                towards = "[" + ", ".join(f"{x:g}" for x in towards) + "]"
+            else:
+                towards = "the inward normal" if towards else "no direction (TC331)"
+            axis = f", tool axis within {seg['max_tilt']:g} deg of {towards}"
         out.append(
             f"  {seg['index']}. {seg['kind']:<6} s {seg['s_start']:.4f} .. {seg['s_end']:.4f} m "
-            f"({seg['length']:.4f} m), {contact}{force}{speed}{stop}"
+            f"({seg['length']:.4f} m), {contact}{force}{speed}{axis}{stop}"
         )
     out.append("transition points:")
     if facts["transitions"] is None:

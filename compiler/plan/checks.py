@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from tcmpc.constants import CONTACT_PENETRATION
 from tcmpc.model.collision import DISTANCE_TOLERANCE
 from tcmpc.model.robot import Robot
 
 from .budget import CHECK_EVERY, NEVER, Deadline
 from .problem import Problem
+from .tilt import TiltKeeper
 
 #: any() and all() of a boolean array as the ufunc reductions that ndarray.any and .all run, without their Python
 #: wrapper (a third of their cost on the planner's small arrays, checked several times per step).
@@ -66,7 +68,8 @@ class SampleChecker:
         self.max_obstacle_speed = max((o.max_speed(o.bounding_radius()) for o in problem.scene.obstacles), default=0.0)
         self._spares: OrderedDict[tuple[int, float, bytes], np.ndarray] = OrderedDict()
         self._last_motion: tuple[int, float, float, bytes, bytes] | None = None
-        self._last_hit: str | None = None
+        self._last_rejection: Rejection | None = None
+        self.tilt = TiltKeeper(problem.robot, problem.task, problem.scene)
         times = [t for o in problem.scene.obstacles for t in o.waypoint_times]
         self.motion_start, self.motion_end = (min(times), max(times)) if times else (0.0, 0.0)
 
@@ -93,9 +96,9 @@ class SampleChecker:
         at_from, at_to = q_from.tobytes(), q_to.tobytes()
         motion = (segment, t_from, t_to, at_from, at_to)
         if motion == self._last_motion:
-            return None if self._last_hit is None else Rejection("collision", self._last_hit, segment, s)
+            return None if self._last_rejection is None else replace(self._last_rejection, s=s)
         rejection = self._advance(q_from, q_to, t_from, t_to, segment, s, (at_from, at_to))
-        self._last_motion, self._last_hit = motion, None if rejection is None else rejection.subject
+        self._last_motion, self._last_rejection = motion, rejection
         return rejection
 
     def _advance(
@@ -110,6 +113,9 @@ class SampleChecker:
     ) -> Rejection | None:
         """`collision` by conservative advancement (`at`: q_from's and q_to's bytes, the memory's keys)."""
         world = self.world
+        rejection = self.tool_tilt(q_to, segment, s) or self.tool_at_contact(q_to, segment, t_to, s)
+        if rejection is not None:
+            return rejection
         profile = world.distance_profile(segment)
         spare = self._spares.get(self._key(at[0], t_from, segment))
         if spare is None:
@@ -150,10 +156,26 @@ class SampleChecker:
             # An OrderedDict forgets its oldest in O(1); a dict's first key is found past every slot deleted before.
             spares.popitem(last=False)
         spares[self._key(q, t, segment)] = spare
+    def tool_tilt(self, q: np.ndarray, segment: int, s: float) -> Rejection | None:
+        """The tool's axis at q within its segment's `tool_axis.max_tilt`."""
+        if not self.tilt.active:
+            return None
+        excess = self.tilt.excess(q, segment)
+        if excess is None:
+            return None
+        return Rejection("tool tilt", "tool axis", segment, s, f"{np.degrees(excess[0]):.1f} deg")
+
+    def tool_at_contact(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
+        """The tool at q no deeper than CONTACT_PENETRATION in the obstacle of the surface it may touch on `segment`
+        (the conservative advancement leaves that pair out: the tip is on the surface, nothing is spare)."""
+        depth = self.world.contact_penetration(q, segment, t, self.data)
+        if depth > CONTACT_PENETRATION:
+            return Rejection("collision", "tool rim in the contact obstacle", segment, s, f"{depth * 1e3:.2f} mm deep")
+        return None
 
     def configuration(self, q: np.ndarray, segment: int, t: float, s: float) -> Rejection | None:
-        """Check one configuration alone (joint limits and collision)."""
-        rejection = self.joint_limit(q, segment, s)
+        """Check one configuration alone (joint limits, tool tilt and collision)."""
+        rejection = self.joint_limit(q, segment, s) or self.tool_tilt(q, segment, s)
         if rejection is not None:
             return rejection
         hit = self.world.first_collision(q, segment, t, self.data)

@@ -152,6 +152,7 @@ def _visits(
 def _state_at(
     problem: Problem,
     kin: Kinematics,
+    checker: SampleChecker,
     state: KinematicState,
     q_prime: np.ndarray,
     sdot: float,
@@ -175,6 +176,7 @@ def _state_at(
     norm = vector_norm(null_term)
     if norm > cap:
         null_term *= cap / norm if norm > 0 else 0.0
+    null_term = checker.tilt.second_order_null(q, q_prime, state.J, state.J_pinv, point.segment, range_term, null_term)
     q_second = range_term + null_term
     qd = q_prime * sdot
     qdd = q_second * sdot * sdot + q_prime * sddot
@@ -279,7 +281,7 @@ def second_order_edge(
     for step in range(len(visits) + 1):
         if step % CHECK_EVERY == 0:
             checker.deadline.check()
-        sample = _state_at(problem, kin, state, q_prime, sdot, sddot, point, a_now, s)
+        sample = _state_at(problem, kin, checker, state, q_prime, sdot, sddot, point, a_now, s)
         if isinstance(sample, Rejection):
             return sample
         q_second, qd, qdd, tau = sample

@@ -24,6 +24,8 @@ from .clearance import Clearance, check_clearance
 from .closure import NAME as CLOSURE
 from .closure import check_closure
 from .contact import pressing_in_place
+from .contact_depth import NAME as CONTACT_DEPTH
+from .contact_depth import check_contact_depth
 from .context import CheckContext, check_context
 from .continuity import check_continuity
 from .frozen_joints import check_frozen_joints
@@ -36,6 +38,7 @@ from .separation import NAME as SEPARATION
 from .separation import check_separation
 from .task_error import NAME as TASK_ERROR
 from .task_error import check_task_error
+from .tilt_bound import check_tilt_bound, largest_tilts
 from .tolerances import CLOSURE_TOLERANCE, TASK_ERROR_TOLERANCE
 from .tool_speed import check_tool_speed
 from .tool_tilt import tool_tilt
@@ -75,6 +78,8 @@ CHECKS: tuple[Check, ...] = (
     check_tool_speed,
     check_clearance,
     check_separation,
+    check_contact_depth,
+    check_tilt_bound,
     check_rest,
     check_transition_force,
     check_closure,
@@ -110,6 +115,8 @@ class Certificate:
     velocity_ratio_max: dict
     closure: float | None = None
     checks: tuple[str, ...] = field(default=())
+    #: Per segment with a tool-axis bound or a contact, the tool axis's largest tilt from its direction [deg].
+    tool_tilt_by_segment: tuple[dict, ...] = field(default=())
     results: tuple[CheckResult, ...] = field(default=(), compare=False)
     #: Per obstacle, the smallest margin above the clearance required [m] and the robot body nearest it.
     clearance_by_obstacle: dict[str, Extreme] = field(default_factory=dict)
@@ -117,6 +124,9 @@ class Certificate:
     torque_rate_ratio_max: Extreme | None = None
     #: The tool's largest tilt from its contact surface's inward normal on contact segments [rad] (None: no contact).
     tool_tilt_max: Extreme | None = None
+    #: The tool's deepest reach into its contact surface's obstacle beyond the pressed-in surface [m] (None: no
+    #: contact or no tool body).
+    contact_depth_max: Extreme | None = None
     #: The rests inside the trajectory (between its first and last samples), from the joint velocities.
     rests: tuple[Rest, ...] = ()
     #: Per person: the smallest distance to the robot [m], the smallest margin d - S_p [m] and where it is.
@@ -144,9 +154,12 @@ class Certificate:
             None if self.torque_rate_ratio_max is None else self.torque_rate_ratio_max.as_dict()
         )
         out["tool_tilt_max"] = None if self.tool_tilt_max is None else self.tool_tilt_max.as_dict()
+        out["contact_depth_max"] = None if self.contact_depth_max is None else self.contact_depth_max.as_dict()
         out["rests"] = [r.as_dict() for r in self.rests]
         if self.people:
             out["people"] = self.people
+        if self.tool_tilt_by_segment:
+            out["tool_tilt_by_segment"] = [dict(d) for d in self.tool_tilt_by_segment]
         return out
 
 
@@ -192,10 +205,12 @@ def certify(cell: Workcell, trajectory: Trajectory) -> Certificate:
         _per_joint(ctx, ctx.velocity_ratio),
         closure.worst if closure is not None else None,
         tuple(r.name for r in results),
+        tuple(largest_tilts(ctx)),
         results,
         {name: Extreme(value, where.time, where.s, where.subject) for name, value, where in clearance.by_subject},
         _largest(by_check.get(TORQUE_RATE)),
         _largest_tilt(ctx),
+        _largest(by_check.get(CONTACT_DEPTH)),
         rests_inside(trajectory, pressing_in_place(ctx.robot, trajectory)),
         dict(by_check[SEPARATION].details) if SEPARATION in by_check else {},
     )
