@@ -203,7 +203,7 @@ def test_a_move_towards_a_person_is_slowed_down_until_every_sample_keeps_its_bou
     alone = build_workcell(loaded(text))
     near = build_workcell(
         loaded(
-            with_humans("    - {name: guest, pose: {xyz: [0.3, -1.3, -0.75]}}\n").replace(
+            with_humans("    - {name: guest, pose: {xyz: [0.3, -1.34, -0.75]}}\n").replace(
                 "  start: [0.45, -0.30, 0.50]",
                 "  start: [0.45, -0.30, 0.50]\n  retract: {q: [-40, -10, 0, 90, 0, -60]}",
             )

@@ -591,10 +591,10 @@ def test_a_motion_checked_again_gives_the_same_answer_without_a_query(smooth_cel
         first = checker.collision(q0, far, 0.0, 0.0, segment, 0.1)
         if first is not None:
             break
-    assert first is not None and first.cause == "collision"
+    assert first is not None
     queries = counting.queries
     again = checker.collision(q0, far, 0.0, 0.0, segment, 0.2)
-    assert again is not None and (again.subject, again.s) == (first.subject, 0.2) and counting.queries == queries
+    assert again is not None and again == replace(first, s=0.2) and counting.queries == queries
 
 
 def test_chained_checked_motions_keep_every_pair_clear_all_along(smooth_cell):

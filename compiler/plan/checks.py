@@ -156,6 +156,7 @@ class SampleChecker:
             # An OrderedDict forgets its oldest in O(1); a dict's first key is found past every slot deleted before.
             spares.popitem(last=False)
         spares[self._key(q, t, segment)] = spare
+
     def tool_tilt(self, q: np.ndarray, segment: int, s: float) -> Rejection | None:
         """The tool's axis at q within its segment's `tool_axis.max_tilt`."""
         if not self.tilt.active:

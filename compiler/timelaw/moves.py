@@ -24,7 +24,7 @@ from tcmpc.trajectory import TrajectoryPart
 
 from .reference import TimeLawInfeasible
 from .sampling import periods
-from .separation import separation_ratios
+from .separation import RATIO_CAP, separation_ratios
 
 #: Where a move's torques change faster than a torque-rate limit between two samples, its jerk limits are lowered
 #: by the excess (times this safety factor) and its acceleration limits by the square root of that, at most this
@@ -63,7 +63,10 @@ def _ruckig_move(
     inp.max_acceleration = list(map(float, acceleration))
     inp.max_jerk = list(map(float, jerk))
     trajectory = RuckigTrajectory(n)
-    result = otg.calculate(inp, trajectory)
+    try:
+        result = otg.calculate(inp, trajectory)
+    except ValueError as error:  # a code the binding's Result does not name (e.g. a duration out of its range)
+        raise TimeLawInfeasible(f"the {label} move could not be computed (Ruckig: {error})") from None
     if result not in (Result.Working, Result.Finished):
         raise TimeLawInfeasible(f"the {label} move could not be computed (Ruckig: {result})")
     duration = float(trajectory.duration)
@@ -152,6 +155,11 @@ def joint_move(
         ratio = float(np.max(separation_ratios(cell, part, t_offset)))
         if ratio <= 1.0:
             break
+        if ratio >= RATIO_CAP:
+            raise TimeLawInfeasible(
+                f"the {label} move comes within a person's protective separation distance, where no speed is safe; "
+                "choose another home configuration or move the person"
+            )
         # The same move slowed down in time by 1 / c: every speed towards a person scales with c.
         c = RATE_SAFETY / ratio
         velocity, acceleration, jerk = velocity * c, acceleration * c**2, jerk * c**3
