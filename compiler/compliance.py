@@ -1,5 +1,5 @@
 """The compliant-contact stage: the joined trajectory's references moved into the surfaces they press on, as deep as
-the surface returns f_d.
+the surface returns f_d, and held off them where the path arrives at them.
 
 A compliant surface (contact stiffness k_s, damping b_s) pushes back only as deep as it is penetrated, so a
 reference on the surface gets a force shared between the controller's stiffness and the surface's. Here every
@@ -13,6 +13,15 @@ it is zero, or constant at rest, at both ends), and tau is recomputed from the c
 J^T (f_d - f_mu), f_mu the surface's regularised Coulomb friction on the tip, against its sliding
 (`forces.friction_force`): the arm pushes the tip along against it.
 
+Where the path arrives at a pressed surface at zero force, a reference on the surface is touched at the slightest
+tracking error along its normal: before the plan's force makes the contact (CONTACT_FORCE), the arm would bump
+into it. So the references stand REFERENCE_STANDOFF off the surface there (`standoffs`): faded in over
+STANDOFF_TIME before the path arrives (a smoothstep in time: at most 0.29 m/s^2 along the normal over a whole
+STANDOFF_TIME), and closed by a smoothstep in time from the arrival, timed so that the reference reaches the
+surface where the depth p first returns CONTACT_FORCE; it then closes the rest and follows p. A release leaves
+the references on the surface as the path leaves it (the stand-off is for the arrival). A touch that holds the
+path's first or last sample (a plan that starts or ends on the surface, at rest) has no stand-off.
+
 The plan and the time law stay on the task's path: the offset is an export-time correction of the references,
 small against every margin the time law keeps; the certificate checks the exported references against the offset
 path and the limits as they are.
@@ -25,8 +34,9 @@ from dataclasses import replace
 import numpy as np
 import pinocchio as pin
 
+from tcmpc.constants import CONTACT_FORCE, REFERENCE_STANDOFF, STANDOFF_TIME, SURFACE_TOUCH
 from tcmpc.join import tip_positions
-from tcmpc.model.forces import penetration
+from tcmpc.model.forces import penetration, smoothstep
 from tcmpc.model.robot import Robot
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import Trajectory
@@ -67,15 +77,18 @@ def _torques(cell: Workcell, tr: Trajectory, q: np.ndarray, qd: np.ndarray, qdd:
     return np.array([robot.contact_torques(data, q[k], qd[k], qdd[k], tr.force[k], mu[k]) for k in range(len(tr))])
 
 
-def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
+def _pressing(cell: Workcell, surface_name: str) -> list[int]:
+    """The indices of the path segments that press on this surface."""
+    return [k for k, seg in enumerate(cell.task.task.path) if seg.contact == surface_name and seg.force is not None]
+
+
+def depths(cell: Workcell, tr: Trajectory) -> np.ndarray:
     """How far the reference sits inside each surface at every sample [m], along its inward normal, shape (n, 3):
     the depth at which the surface returns the force pressed on it (`forces.penetration`; f_d / k_s at a steady
     force)."""
     out = np.zeros((len(tr), 3))
     for surface in cell.task.scene.surfaces:
-        pressing = [
-            k for k, seg in enumerate(cell.task.task.path) if seg.contact == surface.name and seg.force is not None
-        ]
+        pressing = _pressing(cell, surface.name)
         if not pressing:
             continue
         inward = -np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
@@ -84,9 +97,117 @@ def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
     return out
 
 
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[(first, last)] indices of the runs of consecutive True samples of `mask`."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _fade(t: np.ndarray, a: int, b: int, left: float, right: float) -> np.ndarray:
+    """The stand-off's share [-] over samples a..b between two touches of the surface (`left`, `right`: the share
+    of the stand-off at the sample before a, after b; 0 for none): faded out after the left one and in before the
+    right one over STANDOFF_TIME (over the time there is when the stretch is shorter), held throughout when both
+    are and the stretch is too short for both fades."""
+    start = float(t[a - 1]) if left else float(t[a])
+    end = float(t[b + 1]) if right else float(t[b])
+    share = np.zeros(b - a + 1)
+    if left and right and end - start < 2.0 * STANDOFF_TIME:
+        return share + max(left, right)
+    span = t[a : b + 1]
+    if left:
+        length = min(STANDOFF_TIME, end - start)
+        share = np.maximum(share, left * (1.0 - smoothstep((span - start) / length)))
+    if right:
+        length = min(STANDOFF_TIME, end - start)
+        share = np.maximum(share, right * smoothstep((span - (end - length)) / length))
+    return share
+
+
+def _inverse_smoothstep(y: float) -> float:
+    """x in [0, 1] with smoothstep(x) = y (bisection: the quintic is increasing there)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if smoothstep(mid) < y else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
+    """The stand-off's share [-] over the samples of one touch of a surface at times t [s]: 1 - a quintic
+    smoothstep in time from the first sample, timed so that REFERENCE_STANDOFF times it is the depth `closed` [m]
+    where the depth (-x [m]) first reaches `closed`: there the reference reaches the surface (it then closes the
+    rest of the stand-off, and stays closed: a release leaves the reference on the surface, as the path leaves
+    it); 1 throughout when the depth never reaches `closed`. Where the surface is so soft that `closed` exceeds
+    half the stand-off, half of it is left there (the reference has reached the surface before). A closing
+    shorter than STANDOFF_TIME lowers the whole stand-off by the square of the ratio (so the share starts below 1)."""
+    deep = np.flatnonzero(x <= -closed)
+    if not len(deep):
+        return np.ones(len(t))
+    touch = max(int(deep[0]), 1)
+    at_touch = _inverse_smoothstep(1.0 - min(closed / REFERENCE_STANDOFF, 0.5))
+    length = (t[touch] - t[0]) / at_touch
+    # Closed faster than it was faded in, the stand-off is lowered so that its acceleration along the normal stays
+    # within the fade-in's (a force built up while the tip slides on closes it in a few ms).
+    scale = min(1.0, (length / STANDOFF_TIME) ** 2)
+    share: np.ndarray = scale * (1.0 - smoothstep((t - t[0]) / length))
+    return share
+
+
+def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
+    """How far the reference stands off a surface [m] at times t [s], shape (n,), for the path's distance x [m]
+    off it minus the reference's depth in it, closed where the depth reaches `closed` [m].
+
+    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF on arriving,
+    closed in time as the force builds up (`_closing`); in the free stretch before a touch it fades in, and after
+    one that leaves it off the surface (it never pressed to `closed`) it fades out (`_fade`). A touch that holds
+    the path's first or last sample (the plan starts or ends there) has none."""
+    height = np.zeros(len(t))
+    path = np.flatnonzero(on_path)
+    if not len(path):
+        return height
+    touching = on_path & (x <= SURFACE_TOUCH)
+    for a, b in _runs(touching):
+        if path[0] < a and b < path[-1]:
+            height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed)
+    for a, b in _runs(on_path & ~touching):
+        left = float(height[a - 1]) if a > path[0] else 0.0
+        right = float(height[b + 1]) if b < path[-1] else 0.0
+        if left or right:
+            height[a : b + 1] = _fade(t, a, b, left, right)
+    return REFERENCE_STANDOFF * height
+
+
+def standoffs(cell: Workcell, tr: Trajectory, depth: np.ndarray | None = None) -> np.ndarray:
+    """How far the reference stands off each pressed surface at every sample [m], along its outward normal, shape
+    (n, 3): `standoff_height` of the path's distance off it minus the depth (`depths`, or `depth` when given)."""
+    depth = depths(cell, tr) if depth is None else depth
+    out = np.zeros((len(tr), 3))
+    for surface in cell.task.scene.surfaces:
+        pressing = _pressing(cell, surface.name)
+        if not pressing:
+            continue
+        outward = np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
+        largest = float(np.max(np.where(np.isin(tr.segment, pressing), -(tr.force @ outward), 0.0), initial=0.0))
+        if largest <= 0.0:
+            continue
+        # Closed where the force reaches CONTACT_FORCE, or half a smaller largest force.
+        closed = min(CONTACT_FORCE, 0.5 * largest) / surface.stiffness
+        x = (tr.tip_d - np.asarray(surface.point, dtype=float)) @ outward + depth @ outward
+        out += np.outer(standoff_height(tr.t, x, tr.segment >= 0, closed), outward)
+    return out
+
+
+def offsets(cell: Workcell, tr: Trajectory) -> np.ndarray:
+    """Where the reference's tip sits relative to the path at every sample [m], shape (n, 3): inside the pressed
+    surfaces (`depths`) and off them where the path arrives at zero force (`standoffs`)."""
+    depth = depths(cell, tr)
+    return depth + standoffs(cell, tr, depth)
+
+
 def compliant_references(cell: Workcell, tr: Trajectory) -> Trajectory:
-    """The joined trajectory `tr` with q, q-dot, q-ddot moved into the pressed surfaces (`offsets`), tau recomputed
-    with friction, and the tip the forward kinematics of the new q (tip_d stays the task's path y_d(s))."""
+    """The joined trajectory `tr` with q, q-dot, q-ddot moved into the pressed surfaces and off them (`offsets`),
+    tau recomputed with friction, and the tip the forward kinematics of the new q (tip_d stays the task's path
+    y_d(s))."""
     offset = offsets(cell, tr)
     q = tr.q.copy()
     for k in np.flatnonzero(np.linalg.norm(offset, axis=1) > _NEWTON_TOLERANCE):

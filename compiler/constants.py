@@ -104,6 +104,20 @@ SETTLE_TIME_CONSTANTS = 5.0
 #: ... before the plan's last this many samples, which stay on the path (at rest).
 END_SAMPLES_AT_REST = 3
 
+#: A contact counts as made while the force pressed on the surface is above this [N]: in the plan (f_d) as in
+#: `tcmpc simulate` (MuJoCo's normal force); 17 um into a board of 3e4 N/m.
+CONTACT_FORCE = 0.5
+#: Where the path arrives at a pressed surface, or leaves it, at zero force, the references stand this far off it
+#: [m] (along its normal) until the force builds up to CONTACT_FORCE: a controller tracking them within this along
+#: the normal touches the surface when the plan's force makes the contact, not on arriving. Measured in
+#: simulation: 0.08 mm of tracking error along the normal on arriving at the whiteboard (nonsmooth example).
+REFERENCE_STANDOFF = 5e-4
+#: ... faded in before arriving and out after leaving over this time [s] (a quintic smoothstep: its largest
+#: acceleration along the normal, 5.8 REFERENCE_STANDOFF / STANDOFF_TIME^2, is 0.29 m/s^2).
+STANDOFF_TIME = 0.1
+#: The path touches a surface where it is at most this far off it [m] (on it up to rounding).
+SURFACE_TOUCH = 1e-9
+
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").
 Q_INIT_TOLERANCE = 1e-3

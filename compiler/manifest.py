@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from tcmpc import __version__
-from tcmpc.compliance import offsets
+from tcmpc.compliance import depths, standoffs
 from tcmpc.model.limits import limits_record
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
@@ -58,12 +58,16 @@ def _tool_speed(cell: Workcell, tr: Trajectory) -> dict:
 
 def references_record(cell: Workcell, tr: Trajectory) -> dict:
     """How the exported references differ from the task's path: offset into the pressed surfaces as deep as they
-    return f_d (the largest |offset| [m]), and tau with the surfaces' Coulomb friction."""
-    offset = np.linalg.norm(offsets(cell, tr), axis=1)
+    return f_d (the largest depth [m]), off them where the path arrives or leaves at zero force (the largest
+    stand-off [m]), and tau with the surfaces' Coulomb friction."""
+    depth = depths(cell, tr)
+    offset = np.linalg.norm(depth, axis=1)
+    standoff = np.linalg.norm(standoffs(cell, tr, depth), axis=1)
     mu = cell.forces.mu(tr.segment)
     return {
         "offset": bool(offset.max(initial=0.0) > 0.0),
         "max_offset": float(offset.max(initial=0.0)),
+        "max_standoff": float(standoff.max(initial=0.0)),
         "friction_feed_forward": bool(np.any((mu > 0.0) & (np.linalg.norm(tr.force, axis=1) > 0.0))),
     }
 

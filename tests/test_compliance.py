@@ -9,7 +9,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tcmpc.constants import FRICTION_SPEED
+from tcmpc import compliance
+from tcmpc.compliance import compliant_references, standoff_height, standoffs
+from tcmpc.constants import CONTACT_FORCE, FRICTION_SPEED, REFERENCE_STANDOFF, STANDOFF_TIME
 from tcmpc.join import join
 from tcmpc.model.forces import coulomb_direction, friction_force
 from tcmpc.verify import certify
@@ -57,6 +59,9 @@ def test_references_sit_as_deep_in_the_surface_as_returns_the_force(built, reque
     returned = board.stiffness * depth + board.damping * np.gradient(depth, tr.period)
     contact = pressing > 0
     inside = contact & np.roll(contact, 1) & np.roll(contact, -1)  # p' from samples on the board
+    # (where the references no longer stand off the board: they close the stand-off as the force makes the contact)
+    standoff = np.linalg.norm(standoffs(result.cell, tr), axis=1)
+    inside &= (standoff == 0.0) & np.roll(standoff == 0.0, 1) & np.roll(standoff == 0.0, -1)
     assert inside.sum() > 100
     assert np.abs(returned - pressing)[inside].max() < 0.01 * pressing.max()
     # Where the force has been steady for 20 time constants b_s / k_s, the depth is f_d / k_s.
@@ -65,13 +70,19 @@ def test_references_sit_as_deep_in_the_surface_as_returns_the_force(built, reque
     assert len(steady) > 10
     assert np.abs(depth[steady] - pressing[steady] / board.stiffness).max() < 1e-9
     assert pressing.max() / board.stiffness > 1e-4  # 10 N on 3e4 N/m: 0.33 mm
-    # Off the board the reference is the path (the depth relaxes within 30 time constants after contact).
+    # Off the board the reference is the path (the depth relaxes within 30 time constants after contact), or stands
+    # off the board along its normal where the path arrives at it.
     far = np.flatnonzero(~contact)
     after = np.array([np.all(~contact[max(0, k - 30 * window // 20) : k + 1]) for k in far])
-    assert np.abs(tr.tip[far[after]] - tr.tip_d[far[after]]).max() < 1e-5
+    off = (tr.tip - tr.tip_d)[far[after]]
+    normal = np.asarray(board.normal) / np.linalg.norm(board.normal)
+    assert np.abs(off - np.outer(off @ normal, normal)).max() < 1e-5
+    assert (off @ normal).min() > -1e-5 and (off @ normal).max() < REFERENCE_STANDOFF + 1e-5
+    assert np.abs(standoff[far[after]] - off @ normal).max() < 1e-5
     record = json.loads((folder / "plan.json").read_text())["references"]
     assert record["offset"] is True
     assert record["max_offset"] == pytest.approx(depth[contact].max(), rel=1e-6)
+    assert record["max_standoff"] == pytest.approx(REFERENCE_STANDOFF)
 
 
 @pytest.mark.slow
@@ -88,6 +99,56 @@ def test_certificate_fails_references_not_offset_or_offset_wrongly(built_smooth)
         task = replace(cell.task, scene=replace(cell.task.scene, surfaces=(replace(board, **change),)))
         assert TASK_ERROR in _failed(certify(replace(cell, task=task), result.trajectory)), change
     assert TASK_ERROR not in _failed(certify(cell, result.trajectory))
+
+
+def _touch(x_free: np.ndarray, depth: np.ndarray, x_leave: np.ndarray) -> np.ndarray:
+    """The path's distance off a surface minus the depth [m]: free, then touching (-depth), then free."""
+    return np.concatenate([x_free, -depth, x_leave])
+
+
+def test_references_stand_off_until_the_force_makes_the_contact():
+    period = 1e-3
+    closed = CONTACT_FORCE / 3e4  # the depth that returns CONTACT_FORCE from a board of 3e4 N/m [m]
+    u = np.linspace(0.0, 1.0, 300)
+    arrive = 0.02 * (1.0 - u) ** 2  # from 2 cm off the surface to it, slowing down
+    build_up = 10.0 / 3e4 * (3 * u**2 - 2 * u**3)  # 10 N built up at rest
+    x = _touch(arrive, np.concatenate([build_up, build_up[::-1]]), 0.02 * u[1:] ** 2)
+    t = period * np.arange(len(x))
+    height = standoff_height(t, x, np.ones(len(x), dtype=bool), closed)
+    touching = np.flatnonzero(x <= 0.0)
+    first, deep = touching[0], np.flatnonzero(x <= -closed)[0]
+    assert height[0] == height[-1] == 0.0
+    assert height[first] == pytest.approx(REFERENCE_STANDOFF)
+    # The reference (x + height off the surface) stays off it until the depth returns CONTACT_FORCE, and is on
+    # it there; then it closes the rest of the stand-off and stays closed through the release and the leaving.
+    reference = x + height
+    assert reference[:deep].min() > 0.0
+    assert height[deep] == pytest.approx(closed, rel=1e-9)  # on the surface at the first sample that deep
+    assert abs(reference[deep]) <= abs(x[deep] - x[deep - 1])
+    closed_at = deep + np.flatnonzero(height[deep:] == 0.0)[0]
+    assert np.all(height[closed_at:] == 0.0)
+    assert t[closed_at] - t[first] < 1.5 * (t[deep] - t[first])
+    # Continuous (a smoothstep's slope is at most 15/8), and faded in over STANDOFF_TIME with a bounded
+    # acceleration along the normal [m/s^2].
+    assert np.abs(np.diff(height)).max() <= 15 / 8 * REFERENCE_STANDOFF * period / (t[deep] - t[first])
+    assert np.flatnonzero(height > 0.0)[0] == pytest.approx(first - STANDOFF_TIME / period, abs=1)
+    accel = np.diff(height[:first], 2) / period**2
+    assert np.abs(accel).max() <= 5.78 * REFERENCE_STANDOFF / STANDOFF_TIME**2
+    # A plan that starts (or ends) on the surface has no stand-off there.
+    starts_on = _touch(np.array([]), np.concatenate([build_up, build_up[::-1]]), 0.02 * u[1:] ** 2)
+    t = period * np.arange(len(starts_on))
+    assert not standoff_height(t, starts_on, np.ones(len(t), dtype=bool), closed).any()
+
+
+@pytest.mark.slow
+def test_certificate_fails_references_that_do_not_stand_off(built_nonsmooth, monkeypatch):
+    result, _ = built_nonsmooth
+    cell = result.cell
+    assert TASK_ERROR not in _failed(certify(cell, result.trajectory))
+    monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 1e-9)
+    on_the_board = compliant_references(cell, join(result.timed, cell.robot))
+    assert np.abs(on_the_board.tip - result.trajectory.tip).max() > 0.9 * REFERENCE_STANDOFF
+    assert TASK_ERROR in _failed(certify(cell, on_the_board))
 
 
 def _friction_of(robot, tr, k: int) -> tuple[np.ndarray, np.ndarray]:

@@ -10,13 +10,17 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import task_variant
 
+from tcmpc import compliance
 from tcmpc.backends.csv_ import read_csv
 from tcmpc.build import build
 from tcmpc.cli import main
+from tcmpc.constants import CONTACT_FORCE
 from tcmpc.simulate import simulate_folder
 from tcmpc.simulate.mjcf import CONTACT_IMPEDANCE, TIP_SITE, contact_solref, simulation_model
 from tcmpc.simulate.replay import read_plan
+from tcmpc.verify import contact as verify_contact
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -185,3 +189,40 @@ def test_a_robot_with_meshes_or_a_mobile_base_is_refused_with_a_message(example)
     robot = load_robot(task.robot, EXAMPLES)
     with pytest.raises(SimulationModelError, match="cannot be simulated yet"):
         simulation_model(robot, build_scene(task.scene), task, 1000.0)
+
+
+def _short_touch_task(tmp_path: Path) -> Path:
+    """whiteboard_nonsmooth shortened: the tip meets the board at 45 deg and stops, builds 10 N up at rest,
+    writes 5 cm at 0.1 m/s, releases at rest and leaves at 45 deg (no lamp: a short path gets by without it)."""
+    lamp = "    - name: lamp\n      cylinder: {radius: 0.06, length: 0.6}\n      pose: {xyz: [0.40, 0.05, 1.02]}\n"
+    replace = {
+        lamp: "",
+        "line: {to: [0.70, 0.20, 0.50]}": "line: {to: [0.70, 0.01, 0.50]}",
+        "line: {to: [0.45, 0.45, 0.50]}": "line: {to: [0.60, 0.06, 0.50]}",
+        "output:": "simulation:\n  tolerance: {contact_timing: 0.01}\n\noutput:",
+    }
+    return task_variant(EXAMPLES / "whiteboard_nonsmooth.yaml", tmp_path, replace)
+
+
+@pytest.mark.slow
+def test_contact_is_made_and_broken_when_the_plan_makes_and_breaks_it(tmp_path, monkeypatch):
+    task = _short_touch_task(tmp_path)
+    build(task, tmp_path / "plan")
+    result = simulate_folder(tmp_path / "plan")
+    (board,) = result.content["surfaces"]
+    (contact,) = board["contacts"]
+    assert result.passed  # made and broken within 10 ms of the plan's f_d crossing CONTACT_FORCE
+    assert abs(contact["made"]) <= 0.01 and abs(contact["broken"]) <= 0.01
+    assert board["contacts_unplanned"] == [] and result.content["other_contacts"] == []
+    # Before the plan's force makes the contact the simulated tip does not press the board.
+    plan, run = result.run.plan, result.run
+    first = contact["planned"][0]
+    assert run.normal_force[plan.t < first - 0.01, 0].max(initial=0.0) <= CONTACT_FORCE
+    # References on the board where the path arrives (a stand-off of 1 nm): the arm bumps into it on arriving.
+    monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 1e-9)
+    monkeypatch.setattr(verify_contact, "REFERENCE_STANDOFF", 1e-9)
+    build(task, tmp_path / "on_the_board")
+    bumped = simulate_folder(tmp_path / "on_the_board")
+    assert not bumped.passed
+    (board,) = bumped.content["surfaces"]
+    assert board["contacts_unplanned"] or abs(board["contacts"][0]["made"]) > 0.01

@@ -15,13 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
+from tcmpc.constants import CONTACT_FORCE
+
 from .replay import Replay
 
 FILE = "simulation.json"
 MODEL_FILE = "model.xml"
 FORMAT = 1
-#: A simulated contact counts as made while its normal force is above this [N].
-CONTACT_FORCE = 0.5
 #: Two contact intervals closer than this [s] are one (a force that flickers about CONTACT_FORCE).
 CONTACT_GAP = 0.005
 #: A simulated contact within this time [s] of a planned one belongs to it.

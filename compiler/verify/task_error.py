@@ -1,6 +1,6 @@
 """Check: the tool tip (forward kinematics of q) is on the reference path at every sample on the path: the desired
-path y_d(s), moved into a compliant surface as deep as it returns f_d (f_d / k_s at a steady force;
-`contact.reference_offset`)."""
+path y_d(s), moved into a compliant surface as deep as it returns f_d (f_d / k_s at a steady force), or off it
+where the path nears it at zero force (`contact.reference_offset`)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ def check_task_error(ctx: CheckContext) -> CheckResult:
     approach and retract moves, off the path, count 0)."""
     tr = ctx.trajectory
     on_path = tr.segment >= 0
-    reference = ctx.path(tr.s) + reference_offset(ctx.task, tr.segment, tr.force, tr.period)
+    path = ctx.path(tr.s)
+    reference = path + reference_offset(ctx.task, tr.segment, tr.force, tr.period, path, tr.t)
     error = np.where(on_path, np.linalg.norm(ctx.tip - reference, axis=1), 0.0)
     (k,) = worst_index(error)
     failures = []
