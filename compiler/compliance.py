@@ -15,12 +15,14 @@ J^T (f_d - f_mu), f_mu the surface's regularised Coulomb friction on the tip, ag
 
 Where the path arrives at a pressed surface at zero force, a reference on the surface is touched at the slightest
 tracking error along its normal: before the plan's force makes the contact (CONTACT_FORCE), the arm would bump
-into it. So the references stand REFERENCE_STANDOFF off the surface there (`standoffs`): faded in over
-STANDOFF_TIME before the path arrives (a smoothstep in time: at most 0.29 m/s^2 along the normal over a whole
-STANDOFF_TIME), and closed by a smoothstep in time from the arrival, timed so that the reference reaches the
-surface where the depth p first returns CONTACT_FORCE; it then closes the rest and follows p. A release leaves
-the references on the surface as the path leaves it (the stand-off is for the arrival). A touch that holds the
-path's first or last sample (a plan that starts or ends on the surface, at rest) has no stand-off.
+into it. So the references stand REFERENCE_STANDOFF off the surface there (`standoffs`): faded in before the path
+arrives and closed from the arrival, each a smoothstep in time no faster than the share of the joints' limits the
+time law leaves (`model.standoff`: the fade-in runs while the law may brake at (1 - margin) of a limit); the
+closing is timed so that the reference reaches the surface where the depth p first returns CONTACT_FORCE, then
+closes the rest and follows p. A build-up at rest is long enough for that (`timelaw.dwell`); where there is less
+time (a force built up while sliding on, a short stretch before the touch) the stand-off is lower instead. A
+release leaves the references on the surface as the path leaves it (the stand-off is for the arrival). A touch
+that holds the path's first or last sample (a plan that starts or ends on the surface, at rest) has no stand-off.
 
 The plan and the time law stay on the task's path: the offset is an export-time correction of the references,
 small against every margin the time law keeps; the certificate checks the exported references against the offset
@@ -29,15 +31,17 @@ path and the limits as they are.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
 
-from tcmpc.constants import CONTACT_FORCE, REFERENCE_STANDOFF, STANDOFF_TIME, SURFACE_TOUCH
+from tcmpc.constants import CONTACT_FORCE, REFERENCE_STANDOFF, SURFACE_TOUCH
 from tcmpc.join import tip_positions
 from tcmpc.model.forces import penetration, smoothstep
 from tcmpc.model.robot import Robot
+from tcmpc.model.standoff import StandoffTimes, closing_fraction, standoff_times
 from tcmpc.model.workcell import Workcell
 from tcmpc.trajectory import Trajectory
 
@@ -103,78 +107,106 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _fade(t: np.ndarray, a: int, b: int, left: float, right: float) -> np.ndarray:
+def _fade(t: np.ndarray, a: int, b: int, left: tuple[float, float], right: tuple[float, float]) -> np.ndarray:
     """The stand-off's share [-] over samples a..b between two touches of the surface (`left`, `right`: the share
-    of the stand-off at the sample before a, after b; 0 for none): faded out after the left one and in before the
-    right one over STANDOFF_TIME (over the time there is when the stretch is shorter), held throughout when both
-    are and the stretch is too short for both fades."""
-    start = float(t[a - 1]) if left else float(t[a])
-    end = float(t[b + 1]) if right else float(t[b])
+    of the stand-off at the sample before a, after b, 0 for none, and the duration [s] of its fade): faded out
+    after the left one and in before the right one (over the time there is when the stretch is shorter: the touch's
+    share was lowered for that), held throughout when both are and the stretch is too short for both fades."""
+    (after, after_time), (before, before_time) = left, right
+    start = float(t[a - 1]) if after else float(t[a])
+    end = float(t[b + 1]) if before else float(t[b])
     share = np.zeros(b - a + 1)
-    if left and right and end - start < 2.0 * STANDOFF_TIME:
-        return share + max(left, right)
+    if after and before and end - start < after_time + before_time:
+        return share + max(after, before)
     span = t[a : b + 1]
-    if left:
-        length = min(STANDOFF_TIME, end - start)
-        share = np.maximum(share, left * (1.0 - smoothstep((span - start) / length)))
-    if right:
-        length = min(STANDOFF_TIME, end - start)
-        share = np.maximum(share, right * smoothstep((span - (end - length)) / length))
+    if after:
+        length = min(after_time, end - start)
+        share = np.maximum(share, after * (1.0 - smoothstep((span - start) / length)))
+    if before:
+        length = min(before_time, end - start)
+        share = np.maximum(share, before * smoothstep((span - (end - length)) / length))
     return share
 
 
-def _inverse_smoothstep(y: float) -> float:
-    """x in [0, 1] with smoothstep(x) = y (bisection: the quintic is increasing there)."""
-    lo, hi = 0.0, 1.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if smoothstep(mid) < y else (lo, mid)
-    return 0.5 * (lo + hi)
+def _closing_length(t: np.ndarray, touch: int, closed: float, scale: float) -> float:
+    """The closing's duration [s] for a stand-off of `scale` REFERENCE_STANDOFF that has `closed` [m] left at
+    sample `touch` (t from the touch's first sample)."""
+    return float(t[touch] - t[0]) / closing_fraction(closed, scale * REFERENCE_STANDOFF)
 
 
-def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
+def _closing(t: np.ndarray, x: np.ndarray, closed: float, times: StandoffTimes, room: float) -> np.ndarray:
     """The stand-off's share [-] over the samples of one touch of a surface at times t [s]: 1 - a quintic
-    smoothstep in time from the first sample, timed so that REFERENCE_STANDOFF times it is the depth `closed` [m]
-    where the depth (-x [m]) first reaches `closed`: there the reference reaches the surface (it then closes the
-    rest of the stand-off, and stays closed: a release leaves the reference on the surface, as the path leaves
-    it); 1 throughout when the depth never reaches `closed`. Where the surface is so soft that `closed` exceeds
-    half the stand-off, half of it is left there (the reference has reached the surface before). A closing
-    shorter than STANDOFF_TIME lowers the whole stand-off by the square of the ratio (so the share starts below 1)."""
+    smoothstep in time from the first sample, timed so that the stand-off is the depth `closed` [m] where the depth
+    (-x [m]) first reaches `closed`: there the reference reaches the surface (it then closes the rest of the
+    stand-off, and stays closed: a release leaves the reference on the surface, as the path leaves it); constant
+    when the depth never reaches `closed`. Where the surface is so soft that `closed` exceeds half the stand-off,
+    half of it is left there (the reference has reached the surface before).
+
+    The share is the largest that keeps the limits' share (`times`, `StandoffTimes.scale`) over the fade-in, which
+    has `room` [s] before the touch, and over the closing, whose duration depends on the share (a lower stand-off
+    has `closed` left later): found by bisection, the closing's allowed share falling as the share rises."""
+    faded = times.scale(min(times.duration, room))
     deep = np.flatnonzero(x <= -closed)
-    if not len(deep):
-        return np.ones(len(t))
+    if not len(deep) or faded <= 0.0:
+        return np.full(len(t), faded)
     touch = max(int(deep[0]), 1)
-    at_touch = _inverse_smoothstep(1.0 - min(closed / REFERENCE_STANDOFF, 0.5))
-    length = (t[touch] - t[0]) / at_touch
-    # Closed faster than it was faded in, the stand-off is lowered so that its acceleration along the normal stays
-    # within the fade-in's (a force built up while the tip slides on closes it in a few ms).
-    scale = min(1.0, (length / STANDOFF_TIME) ** 2)
-    share: np.ndarray = scale * (1.0 - smoothstep((t - t[0]) / length))
+    lo, hi = 0.0, faded
+    if times.scale(_closing_length(t, touch, closed, hi)) < hi:
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if times.scale(_closing_length(t, touch, closed, mid)) >= mid else (lo, mid)
+    else:
+        lo = hi
+    if lo <= 0.0:
+        return np.zeros(len(t))
+    share: np.ndarray = lo * (1.0 - smoothstep((t - t[0]) / _closing_length(t, touch, closed, lo)))
     return share
 
 
-def standoff_height(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
+def standoff_height(
+    t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float, times_at: Callable[[int], StandoffTimes]
+) -> np.ndarray:
     """How far the reference stands off a surface [m] at times t [s], shape (n,), for the path's distance x [m]
-    off it minus the reference's depth in it, closed where the depth reaches `closed` [m].
+    off it minus the reference's depth in it, closed where the depth reaches `closed` [m]; `times_at(k)`: the
+    `StandoffTimes` of REFERENCE_STANDOFF at sample k, where a touch begins.
 
-    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF on arriving,
-    closed in time as the force builds up (`_closing`); in the free stretch before a touch it fades in, and after
-    one that leaves it off the surface (it never pressed to `closed`) it fades out (`_fade`). A touch that holds
+    Where the path touches the surface (x <= SURFACE_TOUCH) the stand-off is REFERENCE_STANDOFF on arriving
+    (lower where the limits' share leaves no room for it), closed in time as the force builds up (`_closing`); in
+    the free stretch before a touch it fades in over the touch's `StandoffTimes.duration`, and after one that
+    leaves it off the surface (it never pressed to `closed`) it fades out likewise (`_fade`). A touch that holds
     the path's first or last sample (the plan starts or ends there) has none."""
     height = np.zeros(len(t))
+    fade_time = np.zeros(len(t))
     path = np.flatnonzero(on_path)
     if not len(path):
         return height
     touching = on_path & (x <= SURFACE_TOUCH)
+    previous_end = int(path[0])
     for a, b in _runs(touching):
         if path[0] < a and b < path[-1]:
-            height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed)
+            times = times_at(a)
+            height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed, times, float(t[a] - t[previous_end]))
+            fade_time[a : b + 1] = times.duration
+        previous_end = b
     for a, b in _runs(on_path & ~touching):
-        left = float(height[a - 1]) if a > path[0] else 0.0
-        right = float(height[b + 1]) if b < path[-1] else 0.0
-        if left or right:
+        left = (float(height[a - 1]), float(fade_time[a - 1])) if a > path[0] else (0.0, 0.0)
+        right = (float(height[b + 1]), float(fade_time[b + 1])) if b < path[-1] else (0.0, 0.0)
+        if left[0] or right[0]:
             height[a : b + 1] = _fade(t, a, b, left, right)
     return REFERENCE_STANDOFF * height
+
+
+def _times_at(cell: Workcell, tr: Trajectory, outward: np.ndarray) -> Callable[[int], StandoffTimes]:
+    """`StandoffTimes` of REFERENCE_STANDOFF along `outward` at sample k of `tr`, in the limits' share of k's
+    segment."""
+
+    def at(k: int) -> StandoffTimes:
+        acceleration, jerk, torque_rate = cell.limits.margin_shares(np.array([tr.segment[k]]))
+        return standoff_times(
+            cell.robot, tr.q[k], outward, REFERENCE_STANDOFF, acceleration[0], jerk[0], torque_rate[0]
+        )
+
+    return at
 
 
 def standoffs(cell: Workcell, tr: Trajectory, depth: np.ndarray | None = None) -> np.ndarray:
@@ -193,7 +225,8 @@ def standoffs(cell: Workcell, tr: Trajectory, depth: np.ndarray | None = None) -
         # Closed where the force reaches CONTACT_FORCE, or half a smaller largest force.
         closed = min(CONTACT_FORCE, 0.5 * largest) / surface.stiffness
         x = (tr.tip_d - np.asarray(surface.point, dtype=float)) @ outward + depth @ outward
-        out += np.outer(standoff_height(tr.t, x, tr.segment >= 0, closed), outward)
+        height = standoff_height(tr.t, x, tr.segment >= 0, closed, _times_at(cell, tr, outward))
+        out += np.outer(height, outward)
     return out
 
 

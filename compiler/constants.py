@@ -110,11 +110,9 @@ CONTACT_FORCE = 0.5
 #: Where the path arrives at a pressed surface, or leaves it, at zero force, the references stand this far off it
 #: [m] (along its normal) until the force builds up to CONTACT_FORCE: a controller tracking them within this along
 #: the normal touches the surface when the plan's force makes the contact, not on arriving. Measured in
-#: simulation: 0.08 mm of tracking error along the normal on arriving at the whiteboard (nonsmooth example).
+#: simulation: 0.08 mm of tracking error along the normal on arriving at the whiteboard (nonsmooth example). It is
+#: faded in and closed no faster than the limits' share the time law leaves (`tcmpc.model.standoff`).
 REFERENCE_STANDOFF = 5e-4
-#: ... faded in before arriving and out after leaving over this time [s] (a quintic smoothstep: its largest
-#: acceleration along the normal, 5.8 REFERENCE_STANDOFF / STANDOFF_TIME^2, is 0.29 m/s^2).
-STANDOFF_TIME = 0.1
 #: The path touches a surface where it is at most this far off it [m] (on it up to rounding).
 SURFACE_TOUCH = 1e-9
 

@@ -11,7 +11,8 @@ import pytest
 
 from tcmpc import compliance
 from tcmpc.compliance import compliant_references, standoff_height, standoffs
-from tcmpc.constants import CONTACT_FORCE, FRICTION_SPEED, REFERENCE_STANDOFF, STANDOFF_TIME
+from tcmpc.model.standoff import StandoffTimes
+from tcmpc.constants import CONTACT_FORCE, FRICTION_SPEED, REFERENCE_STANDOFF
 from tcmpc.join import join
 from tcmpc.model.forces import coulomb_direction, friction_force
 from tcmpc.verify import certify
@@ -106,6 +107,10 @@ def _touch(x_free: np.ndarray, depth: np.ndarray, x_leave: np.ndarray) -> np.nda
     return np.concatenate([x_free, -depth, x_leave])
 
 
+#: A stand-off's durations as `model.standoff` derives them: 40 ms for the acceleration share, shorter for the rest.
+_TIMES = StandoffTimes(REFERENCE_STANDOFF, 0.04, 0.03, 0.02)
+
+
 def test_references_stand_off_until_the_force_makes_the_contact():
     period = 1e-3
     closed = CONTACT_FORCE / 3e4  # the depth that returns CONTACT_FORCE from a board of 3e4 N/m [m]
@@ -114,7 +119,7 @@ def test_references_stand_off_until_the_force_makes_the_contact():
     build_up = 10.0 / 3e4 * (3 * u**2 - 2 * u**3)  # 10 N built up at rest
     x = _touch(arrive, np.concatenate([build_up, build_up[::-1]]), 0.02 * u[1:] ** 2)
     t = period * np.arange(len(x))
-    height = standoff_height(t, x, np.ones(len(x), dtype=bool), closed)
+    height = standoff_height(t, x, np.ones(len(x), dtype=bool), closed, lambda k: _TIMES)
     touching = np.flatnonzero(x <= 0.0)
     first, deep = touching[0], np.flatnonzero(x <= -closed)[0]
     assert height[0] == height[-1] == 0.0
@@ -128,16 +133,33 @@ def test_references_stand_off_until_the_force_makes_the_contact():
     closed_at = deep + np.flatnonzero(height[deep:] == 0.0)[0]
     assert np.all(height[closed_at:] == 0.0)
     assert t[closed_at] - t[first] < 1.5 * (t[deep] - t[first])
-    # Continuous (a smoothstep's slope is at most 15/8), and faded in over STANDOFF_TIME with a bounded
+    # Continuous (a smoothstep's slope is at most 15/8), and faded in over the durations' longest with a bounded
     # acceleration along the normal [m/s^2].
-    assert np.abs(np.diff(height)).max() <= 15 / 8 * REFERENCE_STANDOFF * period / (t[deep] - t[first])
-    assert np.flatnonzero(height > 0.0)[0] == pytest.approx(first - STANDOFF_TIME / period, abs=1)
+    shortest = min(_TIMES.duration, t[deep] - t[first])
+    assert np.abs(np.diff(height)).max() <= 15 / 8 * REFERENCE_STANDOFF * period / shortest
+    assert np.flatnonzero(height > 0.0)[0] == pytest.approx(first - _TIMES.duration / period, abs=1)
     accel = np.diff(height[:first], 2) / period**2
-    assert np.abs(accel).max() <= 5.78 * REFERENCE_STANDOFF / STANDOFF_TIME**2
+    assert np.abs(accel).max() <= 5.78 * REFERENCE_STANDOFF / _TIMES.duration**2
     # A plan that starts (or ends) on the surface has no stand-off there.
     starts_on = _touch(np.array([]), np.concatenate([build_up, build_up[::-1]]), 0.02 * u[1:] ** 2)
     t = period * np.arange(len(starts_on))
-    assert not standoff_height(t, starts_on, np.ones(len(t), dtype=bool), closed).any()
+    assert not standoff_height(t, starts_on, np.ones(len(t), dtype=bool), closed, lambda k: _TIMES).any()
+
+
+def test_a_stand_off_closed_faster_than_its_durations_is_lower():
+    """A force built up in a few ms (while the tip slides on) leaves the closing less time than the acceleration
+    share needs: the stand-off is lowered so that its acceleration along the normal stays within the share's."""
+    period = 1e-3
+    closed = CONTACT_FORCE / 3e4
+    u = np.linspace(0.0, 1.0, 300)
+    fast = 10.0 / 3e4 * np.clip(u * 10.0, 0.0, 1.0) ** 2
+    x = _touch(0.02 * (1.0 - u) ** 2, fast, 0.02 * u[1:] ** 2)
+    t = period * np.arange(len(x))
+    height = standoff_height(t, x, np.ones(len(x), dtype=bool), closed, lambda k: _TIMES)
+    first = np.flatnonzero(x <= 0.0)[0]
+    assert 0.0 < height[first] < 0.5 * REFERENCE_STANDOFF
+    accel = np.diff(height, 2) / period**2
+    assert np.abs(accel).max() <= 1.01 * 5.78 * REFERENCE_STANDOFF / _TIMES.acceleration**2
 
 
 @pytest.mark.slow

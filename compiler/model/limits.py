@@ -116,6 +116,21 @@ class PathLimits:
         kinematic = 1.0 - self.velocity_margin
         return acceleration * kinematic, jerk * kinematic, torque_rate * (1.0 - self.torque_margin)
 
+    def margin_shares(self, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`rates_along` less `time_law_rates`: the share of the acceleration [rad/s^2], jerk [rad/s^3] and torque-rate
+        [Nm/s] limits the time law leaves to the export-time corrections of the references (inf where unlimited)."""
+        acceleration, jerk, torque_rate = self.rates_along(segments)
+
+        def share(limit: np.ndarray, margin: float) -> np.ndarray:
+            out: np.ndarray = np.where(np.isfinite(limit), limit * margin, np.inf)
+            return out
+
+        return (
+            share(acceleration, self.velocity_margin),
+            share(jerk, self.velocity_margin),
+            share(torque_rate, self.torque_margin),
+        )
+
     def time_law_torque(self, torque: np.ndarray) -> np.ndarray:
         """Torque limits [Nm] as the time law bounds them: `torque` less the time law's margin."""
         return torque * (1.0 - self.torque_margin)

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from tcmpc.constants import CONTACT_FORCE, REFERENCE_STANDOFF
 from tcmpc.model.forces import smoothstep
+from tcmpc.model.standoff import build_up_for_closing, standoff_times
 from tcmpc.trajectory import TrajectoryPart
 
 from .coefficients import segment_limits
@@ -16,6 +18,24 @@ from .sampling import periods
 #: that the force never changes faster than `time_law.force_rate`, and at least 1.875 |J^T df|_j / torque_rate_j so
 #: that no joint's torque (g + J^T f at rest) changes faster than its torque-rate limit.
 _PEAK_SLOPE = 1.875
+
+
+def _closing_time(cell, qf: np.ndarray, segment: int, f_from: np.ndarray, f_to: np.ndarray) -> float:
+    """How long [s] a build-up from zero force onto a pressed surface, on arriving there at rest, must last for the
+    references' stand-off to close within the share of the limits the law leaves (`model.standoff`; the stand-off
+    is closed where the force reaches CONTACT_FORCE, `tcmpc.compliance`); 0 for any other change of force."""
+    seg = cell.task.task.path[segment]
+    surface = next((f for f in cell.task.scene.surfaces if f.name == seg.contact), None)
+    if surface is None or seg.force is None:
+        return 0.0
+    outward = np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
+    pressed = -float(np.asarray(f_to, dtype=float) @ outward)
+    if pressed <= 0.0 or np.any(f_from):
+        return 0.0
+    contact = min(CONTACT_FORCE, 0.5 * pressed)
+    acceleration, jerk, torque_rate = cell.limits.margin_shares(np.array([segment]))
+    times = standoff_times(cell.robot, qf, outward, REFERENCE_STANDOFF, acceleration[0], jerk[0], torque_rate[0])
+    return build_up_for_closing(times, contact / surface.stiffness, contact / pressed)
 
 
 def force_dwell(
@@ -53,6 +73,8 @@ def force_dwell(
             float(np.linalg.norm(delta)) / cell.task.time_law.force_rate,
             float(np.max(np.abs(delta @ J) / torque_rate[0])),
         )
+        if segment_before is not None:
+            duration = max(duration, _closing_time(cell, qf, segment, f_from, f_to))
     n = max(1, periods(duration - lag, period))
     times = np.arange(n + 1) * period
     alpha = smoothstep((times + lag) / max(n * period + lag, 1e-300))

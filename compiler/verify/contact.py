@@ -3,12 +3,15 @@
 Read from the task here (segment -> its `contact` -> the surface), not from the force profile the planner and the
 time law use, so that the offset of the references and the friction in tau are recomputed, not repeated:
 the reference's tip sits inside the surface as deep as it returns f_d (f_d / k_s at a steady force), or up to
-REFERENCE_STANDOFF off it where the path arrives at it at zero force (until the depth returns CONTACT_FORCE), and
+REFERENCE_STANDOFF off it where the path arrives at it at zero force (until the depth returns CONTACT_FORCE; faded
+in and closed no faster than the share of the limits the time law leaves, or lower where there is less time), and
 tau holds J^T (f_d - f_mu) with the Coulomb friction f_mu = -mu |f_d| v_t / sqrt(|v_t|^2 + FRICTION_SPEED^2) against
 the tip's sliding velocity v_t.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -19,7 +22,6 @@ from tcmpc.constants import (
     FRICTION_SPEED,
     REFERENCE_STANDOFF,
     SETTLE_TIME_CONSTANTS,
-    STANDOFF_TIME,
     SURFACE_TOUCH,
 )
 from tcmpc.model.robot import Robot
@@ -73,64 +75,138 @@ def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _closing(t: np.ndarray, x: np.ndarray, closed: float) -> np.ndarray:
-    """The stand-off's share over one touch: 1 - a quintic smoothstep in time from its start, REFERENCE_STANDOFF
-    times it equal to `closed` (at most half the stand-off) where the depth -x first reaches `closed`; 1
-    throughout if it never does; all of it lowered by (length / STANDOFF_TIME)^2 when the smoothstep's length is
-    shorter than STANDOFF_TIME."""
-    deep = np.flatnonzero(x <= -closed)
-    if not len(deep):
-        return np.ones(len(t))
-    i = max(int(deep[0]), 1)
-    left = 1.0 - min(closed / REFERENCE_STANDOFF, 0.5)
+#: A quintic smoothstep's largest second and third derivatives on [0, 1] (10 / sqrt(3); 60, at its ends).
+_PEAK_ACCELERATION, _PEAK_JERK = 10.0 / np.sqrt(3.0), 60.0
+
+#: A stand-off's margin shares at a sample: sample index -> (acceleration [rad/s^2], jerk [rad/s^3] of the
+#: active joints, torque rate [Nm/s] of every joint), each inf where unlimited.
+Shares = Callable[[int], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _shortest(coefficient: float, gain: np.ndarray, share: np.ndarray, power: float) -> float:
+    gain = np.abs(gain)
+    limited = np.isfinite(share) & (gain > 0.0)
+    if np.any(limited & (share <= 0.0)):
+        return float(np.inf)
+    if not limited.any():
+        return 0.0
+    return float(np.max(coefficient * gain[limited] / share[limited]) ** (1.0 / power))
+
+
+def standoff_durations(
+    robot: Robot, q: np.ndarray, outward: np.ndarray, shares: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> tuple[float, float, float]:
+    """The shortest durations [s] of a smoothstep of REFERENCE_STANDOFF along `outward` at configuration q that
+    keep each joint's acceleration, jerk and torque rate within `shares`: the active joints move J^+ n per metre
+    (minimum norm), the torques M J^+ n per m/s^2."""
+    model, data = robot.full_model, robot.full_model.createData()
+    active = robot.active_index
+    J = pin.computeFrameJacobian(model, data, q, robot.full_tip_frame, pin.LOCAL_WORLD_ALIGNED)[:3, active]
+    gain = J.T @ np.linalg.solve(J @ J.T, outward)
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    h = REFERENCE_STANDOFF
+    return (
+        _shortest(_PEAK_ACCELERATION * h, gain, shares[0], 2.0),
+        _shortest(_PEAK_JERK * h, gain, shares[1], 3.0),
+        _shortest(_PEAK_JERK * h, M[:, active] @ gain, shares[2], 3.0),
+    )
+
+
+def _allowed(durations: tuple[float, float, float], length: float) -> float:
+    """The largest share of the stand-off a smoothstep over `length` [s] may move within the limits' shares."""
+    if length <= 0.0 or not np.isfinite(max(durations)):
+        return 0.0
+    a, j, r = durations
+    return float(
+        min(1.0, (length / a) ** 2 if a else 1.0, (length / j) ** 3 if j else 1.0, (length / r) ** 3 if r else 1.0)
+    )
+
+
+def _inverse_quintic(y: float) -> float:
     lo, hi = 0.0, 1.0
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if float(_quintic(np.array(mid))) < left:
-            lo = mid
-        else:
-            hi = mid
-    length = (t[i] - t[0]) / (0.5 * (lo + hi))
-    # no harsher along the normal than the fade-in: a shorter closing lowers the stand-off by the ratio squared
-    share: np.ndarray = min(1.0, (length / STANDOFF_TIME) ** 2) * (1.0 - _quintic((t - t[0]) / length))
+        lo, hi = (mid, hi) if float(_quintic(np.array(mid))) < y else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _closing(
+    t: np.ndarray, x: np.ndarray, closed: float, durations: tuple[float, float, float], room: float
+) -> np.ndarray:
+    """The stand-off's share over one touch: 1 - a quintic smoothstep in time from its start, equal to `closed`
+    (at most half the stand-off) where the depth -x first reaches `closed`; constant if it never does; the share
+    the largest the limits' shares allow over the fade-in (`room` [s] before the touch) and over the closing, whose
+    length depends on the share."""
+    faded = _allowed(durations, min(max(durations), room))
+    deep = np.flatnonzero(x <= -closed)
+    if not len(deep) or faded <= 0.0:
+        return np.full(len(t), faded)
+    i = max(int(deep[0]), 1)
+
+    def length(share: float) -> float:
+        return float(t[i] - t[0]) / _inverse_quintic(1.0 - min(closed / (share * REFERENCE_STANDOFF), 0.5))
+
+    lo, hi = 0.0, faded
+    if _allowed(durations, length(hi)) >= hi:
+        lo = hi
+    else:
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _allowed(durations, length(mid)) >= mid else (lo, mid)
+    if lo <= 0.0:
+        return np.zeros(len(t))
+    share: np.ndarray = lo * (1.0 - _quintic((t - t[0]) / length(lo)))
     return share
 
 
-def _standoff(t: np.ndarray, x: np.ndarray, on_path: np.ndarray, closed: float) -> np.ndarray:
+def _standoff(
+    t: np.ndarray,
+    x: np.ndarray,
+    on_path: np.ndarray,
+    closed: float,
+    durations_at: Callable[[int], tuple[float, float, float]],
+) -> np.ndarray:
     """The reference's stand-off off a surface [m] at times t [s] for the path's distance x [m] off it minus the
     depth: where it touches the surface REFERENCE_STANDOFF times `_closing`; off it faded in before arriving, and
-    out after a touch that left some, over STANDOFF_TIME (or the time there is; held where the stretch is too
-    short for both); none on a touch that holds the path's first or last sample."""
-    height = np.zeros(len(t))
+    out after a touch that left some, over the touch's longest duration (or the time there is; held where the
+    stretch is too short for both); none on a touch that holds the path's first or last sample."""
+    height, fade = np.zeros(len(t)), np.zeros(len(t))
     path = np.flatnonzero(on_path)
     if not len(path):
         return height
     touching = on_path & (x <= SURFACE_TOUCH)
+    previous = int(path[0])
     for a, b in _stretches(touching):
         if a > path[0] and b < path[-1]:
-            height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed)
+            durations = durations_at(a)
+            height[a : b + 1] = _closing(t[a : b + 1], x[a : b + 1], closed, durations, float(t[a] - t[previous]))
+            fade[a : b + 1] = max(durations)
+        previous = b
     for a, b in _stretches(on_path & ~touching):
-        after = float(height[a - 1]) if a > path[0] else 0.0
-        before = float(height[b + 1]) if b < path[-1] else 0.0
+        after, after_time = (float(height[a - 1]), float(fade[a - 1])) if a > path[0] else (0.0, 0.0)
+        before, before_time = (float(height[b + 1]), float(fade[b + 1])) if b < path[-1] else (0.0, 0.0)
         start, end = float(t[a - 1] if after else t[a]), float(t[b + 1] if before else t[b])
         span = t[a : b + 1]
-        length = min(STANDOFF_TIME, end - start)
-        if after and before and end - start < 2.0 * STANDOFF_TIME:
+        if after and before and end - start < after_time + before_time:
             height[a : b + 1] = max(after, before)
         elif after or before:
-            fade_out = after * (1.0 - _quintic((span - start) / length)) if after else 0.0
-            fade_in = before * _quintic((span - end + length) / length) if before else 0.0
+            fade_out = after * (1.0 - _quintic((span - start) / min(after_time, end - start))) if after else 0.0
+            fade_in = (
+                before * _quintic((span - end + min(before_time, end - start)) / min(before_time, end - start))
+                if before
+                else 0.0
+            )
             height[a : b + 1] = np.maximum(fade_out, fade_in)
     return REFERENCE_STANDOFF * height
 
 
-def reference_offset(
-    task: tm.Task, segment: np.ndarray, force: np.ndarray, period: float, path: np.ndarray, time: np.ndarray
-) -> np.ndarray:
+def reference_offset(task: tm.Task, robot: Robot, tr: Trajectory, path: np.ndarray, shares: Shares) -> np.ndarray:
     """Where the reference's tip sits relative to the path [m], shape (n, 3): along each pressed surface's inward
     normal, as deep as the surface (k_s p + b_s p' = f) returns f_d's component along it (f_d / k_s at a steady
-    force), and off it where the path (points `path`, shape (n, 3)) arrives at it or leaves it at zero force;
-    samples at `time` [s], `period` apart."""
+    force), and off it where the path (points `path`, shape (n, 3)) arrives at it or leaves it at zero force, as
+    fast as the margin `shares` at the arrival's sample let the joints of the exported q move."""
+    segment = tr.segment
     out = np.zeros((len(segment), 3))
     for surface in task.scene.surfaces:
         mine = np.zeros(len(segment), dtype=bool)
@@ -140,13 +216,17 @@ def reference_offset(
         if not mine.any():
             continue
         inward = -np.asarray(surface.normal, dtype=float) / np.linalg.norm(surface.normal)
-        pressed = np.where(mine, force @ inward, 0.0)
-        depth = _kelvin_voigt_depth(pressed, surface.stiffness, surface.damping, period)
+        pressed = np.where(mine, tr.force @ inward, 0.0)
+        depth = _kelvin_voigt_depth(pressed, surface.stiffness, surface.damping, tr.period)
         out += np.outer(depth, inward)
         if pressed.max() > 0.0:
             closed = min(CONTACT_FORCE, 0.5 * float(pressed.max())) / surface.stiffness
             x = (np.asarray(surface.point, dtype=float) - path) @ inward - depth
-            out -= np.outer(_standoff(time, x, segment >= 0, closed), inward)
+
+            def durations_at(k: int, outward: np.ndarray = -inward) -> tuple[float, float, float]:
+                return standoff_durations(robot, tr.q[k], outward, shares(k))
+
+            out -= np.outer(_standoff(tr.t, x, segment >= 0, closed, durations_at), inward)
     return out
 
 
