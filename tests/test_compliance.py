@@ -11,10 +11,10 @@ import pytest
 
 from tcmpc import compliance
 from tcmpc.compliance import compliant_references, standoff_height, standoffs
-from tcmpc.model.standoff import StandoffTimes
 from tcmpc.constants import CONTACT_FORCE, FRICTION_SPEED, REFERENCE_STANDOFF
 from tcmpc.join import join
 from tcmpc.model.forces import coulomb_direction, friction_force
+from tcmpc.model.standoff import StandoffTimes
 from tcmpc.verify import certify
 from tcmpc.verify.task_error import NAME as TASK_ERROR
 from tcmpc.verify.torque_consistency import NAME as TORQUE_CONSISTENCY

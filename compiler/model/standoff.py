@@ -52,7 +52,7 @@ class StandoffTimes:
         if length <= 0.0 or not math.isfinite(self.duration):
             return 0.0
         bounds = ((self.acceleration, 2.0), (self.jerk, 3.0), (self.torque_rate, 3.0))
-        return min([1.0] + [(length / shortest) ** power for shortest, power in bounds if shortest > 0.0])
+        return float(min([1.0] + [(length / shortest) ** power for shortest, power in bounds if shortest > 0.0]))
 
 
 def _shortest(coefficient: float, gain: np.ndarray, share: np.ndarray, power: float) -> float:
