@@ -163,6 +163,27 @@ def test_a_stand_off_closed_faster_than_its_durations_is_lower():
 
 
 @pytest.mark.slow
+def test_stand_off_moves_the_joints_within_the_share_of_their_limits_the_law_leaves(built_nonsmooth, monkeypatch):
+    """On arriving at the board (braking into the corner, then building 10 N up at rest) the stand-off's fade-in
+    and closing add to each joint's acceleration, jerk and torque rate no more than the margins' share of its
+    limit (up to the terms of the arm's own motion under a moving J^+ n, which the durations leave out: 1 %)."""
+    result, _ = built_nonsmooth
+    cell, tr = result.cell, result.trajectory
+    assert np.linalg.norm(standoffs(cell, join(result.timed, cell.robot)), axis=1).max() == pytest.approx(
+        REFERENCE_STANDOFF
+    )  # the build-up at rest leaves the closing room for the whole stand-off
+    monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 1e-12)
+    flat = compliant_references(cell, join(result.timed, cell.robot))
+    active = cell.robot.active_index
+    acceleration, jerk, torque_rate = cell.limits.margin_shares(tr.segment)
+    added = (tr.qdd - flat.qdd)[:, active]
+    assert np.abs(added).max() > 0.5 * np.min(acceleration)  # the stand-off moves the joints at all
+    assert np.all(np.abs(added) <= 1.01 * acceleration)
+    assert np.all(np.abs(np.diff(added, axis=0)) / tr.period <= 1.01 * jerk[1:])
+    assert np.all(np.abs(np.diff(tr.tau - flat.tau, axis=0)) / tr.period <= 1.01 * torque_rate[1:])
+
+
+@pytest.mark.slow
 def test_certificate_fails_references_that_do_not_stand_off(built_nonsmooth, monkeypatch):
     result, _ = built_nonsmooth
     cell = result.cell
