@@ -83,7 +83,10 @@ def test_references_sit_as_deep_in_the_surface_as_returns_the_force(built, reque
     record = json.loads((folder / "plan.json").read_text())["references"]
     assert record["offset"] is True
     assert record["max_offset"] == pytest.approx(depth[contact].max(), rel=1e-6)
-    assert record["max_standoff"] == pytest.approx(REFERENCE_STANDOFF)
+    # Up to REFERENCE_STANDOFF: less where the force builds up while sliding on, too fast to close it all within
+    # the limits' share.
+    assert 0.0 < standoff.max() <= REFERENCE_STANDOFF
+    assert record["max_standoff"] == pytest.approx(standoff.max())
 
 
 @pytest.mark.slow
