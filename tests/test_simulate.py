@@ -16,10 +16,10 @@ from tcmpc import compliance
 from tcmpc.backends.csv_ import read_csv
 from tcmpc.build import build
 from tcmpc.cli import main
-from tcmpc.constants import CONTACT_FORCE
 from tcmpc.simulate import simulate_folder
 from tcmpc.simulate.mjcf import CONTACT_IMPEDANCE, TIP_SITE, contact_solref, simulation_model
 from tcmpc.simulate.replay import read_plan
+from tcmpc.timelaw import dwell
 from tcmpc.verify import contact as verify_contact
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -217,12 +217,14 @@ def test_contact_is_made_and_broken_when_the_plan_makes_and_breaks_it(tmp_path, 
     # Before the plan's force makes the contact the simulated tip does not press the board.
     plan, run = result.run.plan, result.run
     first = contact["planned"][0]
-    assert run.normal_force[plan.t < first - 0.01, 0].max(initial=0.0) <= CONTACT_FORCE
-    # References on the board where the path arrives (a stand-off of 1 nm): the arm bumps into it on arriving.
+    assert run.normal_force[plan.t < first - 0.01, 0].max(initial=0.0) == 0.0  # not even touched
+    # References on the board where the path arrives (a stand-off of 1 nm, the build-up as the force rate alone
+    # times it): the arm touches the board on arriving, before the plan's force makes the contact.
     monkeypatch.setattr(compliance, "REFERENCE_STANDOFF", 1e-9)
     monkeypatch.setattr(verify_contact, "REFERENCE_STANDOFF", 1e-9)
+    monkeypatch.setattr(dwell, "REFERENCE_STANDOFF", 1e-9)
     build(task, tmp_path / "on_the_board")
     bumped = simulate_folder(tmp_path / "on_the_board")
-    assert not bumped.passed
     (board,) = bumped.content["surfaces"]
-    assert board["contacts_unplanned"] or abs(board["contacts"][0]["made"]) > 0.01
+    early = bumped.run.plan.t < board["contacts"][0]["planned"][0] - 0.01
+    assert bumped.run.normal_force[early, 0].max(initial=0.0) > 0.0
