@@ -54,6 +54,10 @@ def force_dwell(
 ) -> TrajectoryPart:
     """Hold q (active joints) at rest while the desired force goes from f_from to f_to (smoothly, C2) [N].
 
+    Its duration, unless given, keeps `time_law.force_rate` and the torque-rate limits; a build-up from zero on
+    arriving at a pressed surface (`segment_before` given) lasts at least long enough for the references' stand-off
+    to close within the limits' share (`_closing_time`): the robot is at rest, so that costs time only here.
+
     `lag` [s] is how long before the part's first sample the robot came to rest (a piece ends between two
     samples): the build-up starts then, so the first sample already carries its first bit of force.
 
