@@ -237,7 +237,8 @@ def test_rest_at_a_stop(built_nonsmooth):
     at_stop = np.isclose(tr.s, stop, atol=1e-9, rtol=0.0)
 
     def moving(qd):
-        qd[at_stop, 0] = 1e-3
+        # Added: at the stop the references may move (into the board, and closing the stand-off) at about that speed.
+        qd[at_stop, 0] += 1e-3
 
     failure = only_failure(check_rest(check_context(cell, tampered(tr, qd=moving))), "rest at a stop")
     assert failure.s == stop
