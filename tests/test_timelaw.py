@@ -129,6 +129,8 @@ def nonsmooth_timed(nonsmooth_cell, nonsmooth_plan):
 
 @pytest.mark.slow
 def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed):
+    from tcmpc.timelaw.dwell import _closing_time
+
     tr = join(nonsmooth_timed, nonsmooth_cell.robot)
     labels = tr.phases
     build_up = [k for k, label in enumerate(labels) if label.startswith("force 0 -> 10 N")]
@@ -141,7 +143,14 @@ def test_force_is_built_up_and_released_at_rest(nonsmooth_cell, nonsmooth_timed)
         assert force[-1] == pytest.approx(f1) and abs(force[0] - f0) < 0.01
         assert np.all(tr.qd[rows] == 0)  # at rest all along
         assert np.abs(np.diff(force)).max() / tr.period <= rate * (1 + 1e-9)  # never faster than force_rate
-        assert len(rows) * tr.period == pytest.approx(1.875 * 10 / rate, abs=2 * tr.period)
+        # As long as the force rate needs; the build-up on arriving, as long as the references' stand-off needs to
+        # close within the limits' share, which is longer here.
+        closing = _closing_time(
+            nonsmooth_cell, tr.q[rows[-1]], int(tr.segment[rows[-1]]), np.zeros(3), tr.force[rows[-1]]
+        )
+        expected = max(1.875 * 10 / rate, closing) if f0 == 0 else 1.875 * 10 / rate
+        assert len(rows) * tr.period == pytest.approx(expected, abs=2 * tr.period)
+        assert (closing > 1.875 * 10 / rate) == (f0 == 0)
 
 
 @pytest.mark.slow
