@@ -108,6 +108,17 @@ END_SAMPLES_AT_REST = 3
 #: on the free segments that lead to and from it (where the tip reaches the surface). The tip presses on the
 #: surface; a tilted flat-ended tool would dig its rim in: the tool may touch, never dig deeper than this.
 CONTACT_PENETRATION = 0.5e-3
+#: A contact counts as made while the force pressed on the surface is above this [N]: in the plan (f_d) as in
+#: `tcmpc simulate` (MuJoCo's normal force); 17 um into a board of 3e4 N/m.
+CONTACT_FORCE = 0.5
+#: Where the path arrives at a pressed surface, or leaves it, at zero force, the references stand this far off it
+#: [m] (along its normal) until the force builds up to CONTACT_FORCE: a controller tracking them within this along
+#: the normal touches the surface when the plan's force makes the contact, not on arriving. Measured in
+#: simulation: 0.08 mm of tracking error along the normal on arriving at the whiteboard (nonsmooth example). It is
+#: faded in and closed no faster than the limits' share the time law leaves (`tcmpc.model.standoff`).
+REFERENCE_STANDOFF = 5e-4
+#: The path touches a surface where it is at most this far off it [m] (on it up to rounding).
+SURFACE_TOUCH = 1e-9
 
 # --- robot -------------------------------------------------------------------------------------------------------
 #: Largest distance between the tool tip at q_init and task.start [m] (TC104: "more than 1 mm off").

@@ -21,7 +21,7 @@ from tcmpc.model.robot import TOOL_BODY, body_labels
 from tcmpc.task import model as tm
 
 from .clearance import _obstacle_shape, _robot_shape
-from .contact import reference_offset
+from .contact import pressed_offset
 from .context import CheckContext
 from .result import CheckResult, Failure, Where
 from .tolerances import DISTANCE_TOLERANCE
@@ -46,10 +46,10 @@ def touched_obstacle(path: tuple[tm.Segment, ...], surface_obstacle: dict[str, s
 
 def _pressed_depth(ctx: CheckContext) -> np.ndarray:
     """How deep the reference's tip sits in each pressed surface [m], shape (n, 3), along its inward normal: the
-    task-error check's reading of the references (`contact.reference_offset`). Only the depth counts here: an
-    offset that moved the references off a surface (away from the obstacle) would not press the obstacle in."""
+    task-error check's reading of the references' depth (`contact.pressed_offset`). Only the depth counts here:
+    the stand-off moves the references off a surface (away from the obstacle) and does not press the obstacle in."""
     tr = ctx.trajectory
-    return reference_offset(ctx.task, tr.segment, tr.force, tr.period)
+    return pressed_offset(ctx.task, tr.segment, tr.force, tr.period)
 
 
 def penetration_depth(a: fcl.CollisionObject, b: fcl.CollisionObject) -> float:
