@@ -87,7 +87,8 @@ class _TimedSubproblem:
     stops: tuple[Stop, ...] = ()
 
 
-def _piece_label(sub: Subproblem, k: int, pieces: int) -> str:
+def piece_label(sub: Subproblem, k: int, pieces: int) -> str:
+    """The label of piece k (0-based, among the subproblem's `pieces` joint paths and dwells) of a subproblem."""
     return f"subproblem {sub.index + 1}" + (f" piece {k + 1}" if pieces > 1 else "")
 
 
@@ -126,7 +127,7 @@ def _prepared_pieces(
     for sub, pieces in split:
         for k, piece in enumerate(pieces):
             if not isinstance(piece, Dwell):
-                label = _piece_label(sub, k, len(pieces))
+                label = piece_label(sub, k, len(pieces))
                 ready = prepare_piece(cell, sub, piece, label, period)
                 lam = ready.lam
                 s = piece.s(lam)
@@ -230,7 +231,7 @@ def _time_subproblem(
             continue
         ready = prepared[(sub.index, k)]
         dwell_after = _dwell_follows(cell, sub, pieces, k)
-        label = _piece_label(sub, k, len(pieces))
+        label = piece_label(sub, k, len(pieces))
         request = PieceRequest(sub, piece, label, ready, _clock(parts, period), dwell_after)
         part, timing, delay = time_piece(cell, request, law)
         s0 = float(piece.s(np.array([0.0]))[0])

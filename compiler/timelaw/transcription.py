@@ -8,26 +8,33 @@ u_k, integrated exactly (a triple integrator):
     lambda_k+1 = lambda_k + h lambda-dot_k + h^2/2 lambda-ddot_k + h^3/6 u_k, and so on for lambda-dot, lambda-ddot.
 
 The path functions q'(lambda), q''(lambda), q'''(lambda) and the path dynamics A, B, C (`coefficients`, on a
-fine grid of DYNAMICS_POINTS points, every joint) are CasADi B-spline interpolants in lambda; the limits (with the
-time law's margins on torque and velocity, tool speed bounds in xmax) linear interpolants. At every node: joint
-velocity and tool speed (lambda-dot^2 <= xmax), torque A lambda-ddot + B lambda-dot^2 + C, acceleration
+fine grid of DYNAMICS_POINTS points, every joint) are CasADi B-spline interpolants in lambda; the limits linear
+interpolants. The limits are those the benchmark measures the law against (`checked_dynamics`): velocity and
+torque less the task's margins; the acceleration, jerk and torque-rate limits themselves (the time law also keeps
+its margins on these, and a reserve on the velocity limits: a yardstick of the law is measured against the limits,
+not against the law's own reserves); the tool speed bounds and the people's separation (in xmax). At every node:
+joint velocity and tool speed (lambda-dot^2 <= xmax), torque A lambda-ddot + B lambda-dot^2 + C, acceleration
 q' lambda-ddot + q'' lambda-dot^2; at both ends of every interval (where its jerk applies): jerk
 q' u + 3 q'' lambda-dot lambda-ddot + q''' lambda-dot^3 and torque rate A' lambda-dot lambda-ddot + A u +
 B' lambda-dot^3 + 2 B lambda-dot lambda-ddot + C' lambda-dot (' = d/d lambda, the interpolants' own derivatives).
 Rest at both ends (lambda-dot = lambda-ddot = 0, so the torques leave and reach the holding torques C).
 
-Solved by IPOPT to TOLERANCE (1e-9, also on the constraint violation, the limits scaled to 1), warm-started from
-toppra's law (through a moving average, stretched to the acceleration limits). N starts at one interval per
-FIRST_STEP (20 ms) of toppra's duration, at least MIN_GRID (100), and is doubled (at most GRIDS_SOLVED grids, up to
-MAX_GRID intervals) until T changes by less than CONVERGED (0.1 %); `SmoothReference.converged` says whether it
-did. The limits hold at the nodes; between them the law is the exact constant-jerk motion. Slow: it is the
-yardstick of the benchmark and of `tcmpc build --reference`, not part of a build's law.
+Solved by IPOPT to TOLERANCE (1e-9, also on the constraint violation, the limits scaled to 1). IPOPT finds a local
+minimum near its start, so the start matters: given the time law's own motion of the piece (`law_start`: its
+samples projected back onto the joint path), IPOPT starts from a motion that already holds the limits and
+improves on it (up to the constant-jerk discretisation); toppra's law (through a moving average, stretched to the
+acceleration limits) is the start without it, or when IPOPT fails from it. N starts at one interval per
+FIRST_STEP (20 ms) of toppra's duration, at least MIN_GRID (100), and is doubled from the last solution (at most
+GRIDS_SOLVED grids, up to MAX_GRID intervals) until T changes by less than CONVERGED (0.1 %);
+`SmoothReference.converged` says whether it did. The limits hold at the nodes; between them the law is the exact
+constant-jerk motion. Slow: it is the yardstick of the benchmark and of `tcmpc build --reference`, not part of a
+build's law.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -36,13 +43,16 @@ from tcmpc.errors import TcmpcError
 from tcmpc.model.split import Subproblem
 from tcmpc.model.workcell import Workcell
 from tcmpc.plan.driver import TaskPlan
+from tcmpc.trajectory import TrajectoryPart
 
-from .coefficients import PathDynamics, path_dynamics
+from .coefficients import PathDynamics, path_dynamics, segments_of
 from .geometric import JointPath, split_pieces
-from .law import TimedTask
+from .law import TimedTask, piece_label
 from .piece import PreparedPiece, prepare_piece
 from .reference import TimeOptimal
 from .sampling import node_times, sample_at
+from .separation import separation_xmax
+from .speed import speed_xmax
 
 #: The first grid has intervals of about FIRST_STEP [s] along the warm start (at least MIN_GRID of them); N is
 #: doubled up to MAX_GRID until two consecutive grids agree on T within CONVERGED.
@@ -56,6 +66,9 @@ TOLERANCE = 1e-9
 #: Points of the fine grid in lambda on which the path functions and dynamics are tabulated (at least two per
 #: interval between the joint path's own samples, where q''' jumps).
 DYNAMICS_POINTS = 801
+#: When the law's samples are projected back onto the joint path, each lies within this many points of the table
+#: (at least 4001 points over the path) after the one before.
+PROJECTION_WINDOW = 400
 #: Bounds at or beyond this count as none [in the limit's unit].
 _NO_BOUND = 1e8
 
@@ -276,24 +289,65 @@ def warm_start(dynamics: PathDynamics, reference: TimeOptimal, n: int) -> NodeLa
     return NodeLaw(value, rate, acceleration, np.diff(acceleration) / h, h)
 
 
-def smooth_reference(dynamics: PathDynamics, q3: np.ndarray, reference: TimeOptimal) -> SmoothReference:
+def law_start(joint_path: JointPath, part: TrajectoryPart, active: np.ndarray) -> NodeLaw:
+    """The time law's motion of `joint_path` read back from its samples `part` (active joints `active`): each
+    sample's q projected onto the path (the nearest lambda at or after the previous sample's), lambda-dot and
+    lambda-ddot by least squares from q-dot = q' lambda-dot and q-ddot = q' lambda-ddot + q'' lambda-dot^2; one
+    interval per sample."""
+    q, qd, qdd = part.q[:, active], part.qd[:, active], part.qdd[:, active]
+    length = joint_path.length
+    table = np.linspace(0.0, length, max(4001, 20 * len(joint_path.lam)))
+    q_table = joint_path.q(table)
+    lam = np.empty(len(q))
+    k = 0
+    for i, qi in enumerate(q):
+        # The law moves forward along the path, by less than PROJECTION_WINDOW table points per sample.
+        window = slice(k, min(k + PROJECTION_WINDOW, len(table)))
+        k += int(np.argmin(np.sum((q_table[window] - qi) ** 2, axis=1)))
+        lam[i] = table[k]
+    for _ in range(3):  # Newton on q'(lambda) . (q(lambda) - q) = 0 from the table's nearest point
+        q0, q1, q2 = (joint_path.q(lam, d) for d in (0, 1, 2))
+        residual = np.sum(q1 * (q0 - q), axis=1)
+        slope = np.sum(q2 * (q0 - q), axis=1) + np.sum(q1 * q1, axis=1)
+        lam = np.maximum.accumulate(np.clip(lam - residual / slope, 0.0, length))
+    lam[0], lam[-1] = 0.0, length
+    q1, q2 = joint_path.q(lam, 1), joint_path.q(lam, 2)
+    norm = np.sum(q1 * q1, axis=1)
+    lamd = np.maximum(np.sum(q1 * qd, axis=1) / norm, 0.0)
+    lamdd = np.sum(q1 * (qdd - q2 * (lamd**2)[:, None]), axis=1) / norm
+    lamd[[0, -1]] = 0.0
+    lamdd[[0, -1]] = 0.0
+    h = float(part.t[-1] - part.t[0]) / (len(lam) - 1)
+    return NodeLaw(lam, lamd, lamdd, np.diff(lamdd) / h, h)
+
+
+def _succeeded(status: str) -> bool:
+    return status.startswith("Solve_Succeeded") or status == "Solved_To_Acceptable_Level"
+
+
+def smooth_reference(
+    dynamics: PathDynamics, q3: np.ndarray, reference: TimeOptimal, start: NodeLaw | None = None
+) -> SmoothReference:
     """T*_smooth of one piece: `dynamics` on a fine grid (with q_second and the rate limits), q3 = q'''(lambda) at
-    its grid points (shape (N+1, active joints)) and toppra's law on that grid.
+    its grid points (shape (N+1, active joints)), toppra's law on that grid and, if given, the time law's motion
+    `start` (on any number of intervals) to start from.
 
     Raises:
-        ReferenceFailed: IPOPT does not converge on the first grid.
+        ReferenceFailed: IPOPT does not converge on the first grid (from either start).
     """
     started = time.process_time()
     first = int(np.clip(np.ceil(node_times(dynamics.lam, reference.x)[-1] / FIRST_STEP), MIN_GRID, MAX_GRID))
-    law = warm_start(dynamics, reference, first)
     history: list[tuple[int, float]] = []
     status, iterations = "not run", 0
     grids = [first]
     while 2 * grids[-1] <= MAX_GRID and len(grids) < GRIDS_SOLVED:
         grids.append(2 * grids[-1])
+    law = start.resampled(first) if start is not None else warm_start(dynamics, reference, first)
     for n in grids:
         solved, status, iterations = _solve(dynamics, q3, law if law.n == n else law.resampled(n))
-        if not status.startswith("Solve_Succeeded") and status != "Solved_To_Acceptable_Level":
+        if not history and not _succeeded(status) and start is not None:
+            solved, status, iterations = _solve(dynamics, q3, warm_start(dynamics, reference, n))
+        if not _succeeded(status):
             if not history:
                 raise ReferenceFailed(f"IPOPT found no minimum-time law ({status})", status=status)
             break
@@ -305,17 +359,46 @@ def smooth_reference(dynamics: PathDynamics, q3: np.ndarray, reference: TimeOpti
     return SmoothReference(history[-1][1], history[-1][0], tuple(history), status, iterations, cpu, law)
 
 
-def piece_reference(cell: Workcell, sub: Subproblem, joint_path: JointPath, prepared: PreparedPiece) -> SmoothReference:
-    """T*_smooth of one joint path of the task, its dynamics tabulated on DYNAMICS_POINTS points in lambda.
+def checked_dynamics(cell: Workcell, sub: Subproblem, joint_path: JointPath, lam: np.ndarray) -> PathDynamics:
+    """The path dynamics of a joint path at `lam` [rad] under the limits a law is measured against: velocity [rad/s]
+    and torque [Nm] less the task's margins, the acceleration, jerk and torque-rate limits with the segments' scales
+    and no margin, the tool speed bounds and the people's separation."""
+    task, robot, limits = cell.task, cell.robot, cell.limits
+    dynamics = path_dynamics(robot, task, cell.path, cell.forces, sub, joint_path, lam, limits)
+    s = joint_path.s(lam)
+    segments = segments_of(cell.path, sub, s)
+    velocity, _ = limits.along(segments)
+    q, q1 = joint_path.q(lam), dynamics.q_prime
+    speed = np.abs(q1)
+    with np.errstate(divide="ignore"):
+        allowed = velocity * (1.0 - limits.velocity_margin) / np.maximum(speed, 1e-12)
+        xmax = np.min(np.where(speed > 1e-12, allowed**2, np.inf), axis=1)
+    xmax = np.minimum(xmax, speed_xmax(task, robot, cell.path.offsets, s, q, q1))
+    acceleration, jerk, torque_rate = limits.rates_along(segments)
+    return replace(
+        dynamics,
+        xmax=separation_xmax(task, robot, q, q1, xmax),
+        acceleration_max=acceleration,
+        jerk_max=jerk,
+        torque_rate_max=torque_rate,
+    )
+
+
+def piece_reference(
+    cell: Workcell, sub: Subproblem, joint_path: JointPath, prepared: PreparedPiece, part: TrajectoryPart | None = None
+) -> SmoothReference:
+    """T*_smooth of one joint path of the task, its dynamics tabulated on DYNAMICS_POINTS points in lambda; started
+    from the time law's samples of it, `part`, if given.
 
     Raises:
         ReferenceFailed: IPOPT does not converge on the first grid.
     """
     lam = np.linspace(0.0, joint_path.length, max(DYNAMICS_POINTS, 2 * len(joint_path.lam) + 1))
-    dynamics = path_dynamics(cell.robot, cell.task, cell.path, cell.forces, sub, joint_path, lam, cell.limits)
+    dynamics = checked_dynamics(cell, sub, joint_path, lam)
     x = np.interp(lam, prepared.lam, prepared.reference.x)
     reference = TimeOptimal(x, prepared.reference.duration, 0.0)
-    return smooth_reference(dynamics, joint_path.q(lam, 3), reference)
+    start = law_start(joint_path, part, cell.robot.active_index) if part is not None else None
+    return smooth_reference(dynamics, joint_path.q(lam, 3), reference, start)
 
 
 @dataclass(frozen=True)
@@ -328,19 +411,24 @@ class TaskReference:
 
 
 def task_reference(cell: Workcell, plan: TaskPlan, timed: TimedTask) -> TaskReference:
-    """T*_smooth of each piece the time law timed in `timed`, and of the task.
+    """T*_smooth of each piece the time law timed in `timed`, started from the law's own motion of it, and of the
+    task.
 
     Raises:
         ReferenceFailed: IPOPT does not converge on one of the pieces.
     """
+    parts = {part.label: part for part in timed.parts}
     by_subproblem = []
     for sub, result in zip(cell.subproblems, plan.results):
         assert result.path is not None, "a timed task has every subproblem's path"
-        joint_paths = [p for p in split_pieces(result.path) if isinstance(p, JointPath)]
+        pieces = split_pieces(result.path)
         references = []
-        for k, joint_path in enumerate(joint_paths):
-            prepared = prepare_piece(cell, sub, joint_path, f"subproblem {sub.index + 1} piece {k + 1}", timed.period)
-            references.append(piece_reference(cell, sub, joint_path, prepared))
+        for k, joint_path in enumerate(pieces):
+            if not isinstance(joint_path, JointPath):
+                continue
+            label = piece_label(sub, k, len(pieces))
+            prepared = prepare_piece(cell, sub, joint_path, label, timed.period)
+            references.append(piece_reference(cell, sub, joint_path, prepared, parts.get(label)))
         by_subproblem.append(tuple(references))
     motion = sum(sp.duration for sp in timed.subproblems)
     smooth = sum(r.duration for refs in by_subproblem for r in refs)
