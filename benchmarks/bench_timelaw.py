@@ -160,6 +160,8 @@ class Run:
     seed: int
     figures: dict[str, float] = field(default_factory=dict)
     failure: str | None = None
+    #: With --reference, per piece: the law's duration and T*_smooth [s], the transcription's grids and T on each.
+    pieces: list[dict] = field(default_factory=list)
 
 
 def run_one(cell: Workcell, name: str, method: str, seed: int, reference: bool) -> Run | None:
@@ -196,6 +198,17 @@ def run_one(cell: Workcell, name: str, method: str, seed: int, reference: bool) 
         run.figures["reference_grid"] = max(r.grid for refs in smooth.pieces for r in refs)
         # 1 when every piece's T*_smooth changed by less than 0.1 % on the last refinement of its grid.
         run.figures["reference_converged"] = float(all(r.converged for refs in smooth.pieces for r in refs))
+        laws = [p for sp in timed.subproblems for p in sp.pieces]
+        references = [r for refs in smooth.pieces for r in refs]
+        run.pieces = [
+            {
+                "T": law.duration,
+                "T*smooth": r.duration,
+                "T*toppra": law.time_optimal,
+                "grids": [list(g) for g in r.history],
+            }
+            for law, r in zip(laws, references)
+        ]
     return run
 
 
@@ -275,6 +288,9 @@ def main(argv: list[str] | None = None) -> int:
                     break
                 runs.append(run)
                 print(_row(run), flush=True)
+                if run.pieces:
+                    ratios = " ".join(f"{p['T'] / p['T*smooth']:.4f}" for p in run.pieces)
+                    print(f"{'':<38}pieces' T/T*_smooth: {ratios}", flush=True)
     measured = [r for r in runs if r.failure is None]
     for key in (*COLUMNS, "task T/T*smooth", "reference_cpu", "reference_grid", "reference_converged"):
         values = [r.figures[key] for r in measured if key in r.figures and not np.isnan(r.figures[key])]
@@ -290,7 +306,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{'PASS' if holds else 'FAIL'}  {name}: {figure}")
     if args.json:
         records = [
-            {"example": r.example, "method": r.method, "seed": r.seed, "failure": r.failure, **r.figures} for r in runs
+            {
+                "example": r.example,
+                "method": r.method,
+                "seed": r.seed,
+                "failure": r.failure,
+                **r.figures,
+                "pieces": r.pieces,
+            }
+            for r in runs
         ]
         args.json.write_text(json.dumps({"runs": records, "rates": rates}, indent=2))
     return 0 if all(holds for _, holds, _ in properties) else 1
