@@ -25,10 +25,11 @@ samples projected back onto the joint path), IPOPT starts from a motion that alr
 improves on it (up to the constant-jerk discretisation); toppra's law (through a moving average, stretched to the
 acceleration limits) is the start without it, or when IPOPT fails from it. N starts at one interval per
 FIRST_STEP (20 ms) of toppra's duration, at least MIN_GRID (100), and is doubled from the last solution (at most
-GRIDS_SOLVED grids, up to MAX_GRID intervals) until T changes by less than CONVERGED (0.1 %);
-`SmoothReference.converged` says whether it did. The limits hold at the nodes; between them the law is the exact
-constant-jerk motion. Slow: it is the yardstick of the benchmark and of `tcmpc build --reference`, not part of a
-build's law.
+GRIDS_SOLVED grids, up to MAX_GRID intervals) until T changes by less than CONVERGED (0.1 %); where a refined
+grid's solve ends slower than that (IPOPT in a worse local minimum) it is solved again from the law's start and
+the faster kept. `SmoothReference.converged` says whether T settled. The limits hold at the nodes; between them
+the law is the exact constant-jerk motion. Slow: it is the yardstick of the benchmark and of
+`tcmpc build --reference`, not part of a build's law.
 """
 
 from __future__ import annotations
@@ -325,6 +326,12 @@ def _succeeded(status: str) -> bool:
     return status.startswith("Solve_Succeeded") or status == "Solved_To_Acceptable_Level"
 
 
+def _improved(law: NodeLaw, status: str, before: float) -> bool:
+    """Whether a refined grid's solve succeeded without getting slower than the coarser grid's T `before` [s] by
+    more than CONVERGED (a finer grid checks the limits at more nodes, which may cost that much)."""
+    return _succeeded(status) and law.h * law.n <= before * (1.0 + CONVERGED)
+
+
 def smooth_reference(
     dynamics: PathDynamics, q3: np.ndarray, reference: TimeOptimal, start: NodeLaw | None = None
 ) -> SmoothReference:
@@ -347,6 +354,12 @@ def smooth_reference(
         solved, status, iterations = _solve(dynamics, q3, law if law.n == n else law.resampled(n))
         if not history and not _succeeded(status) and start is not None:
             solved, status, iterations = _solve(dynamics, q3, warm_start(dynamics, reference, n))
+        if history and start is not None and not _improved(solved, status, history[-1][1]):
+            # From the coarser grid's law IPOPT can end in a slower local minimum (or fail); the time law's own
+            # motion holds the limits at every node of any grid, so a second start from it keeps the better.
+            again, again_status, again_iterations = _solve(dynamics, q3, start.resampled(n))
+            if _succeeded(again_status) and (not _succeeded(status) or again.h < solved.h):
+                solved, status, iterations = again, again_status, again_iterations
         if not _succeeded(status):
             if not history:
                 raise ReferenceFailed(f"IPOPT found no minimum-time law ({status})", status=status)
