@@ -215,7 +215,12 @@ def test_no_force_plot_for_a_task_without_contact(plan, tmp_path):
     variant = task_variant(
         source,
         tmp_path,
-        {board: "", surfaces: "\n", "      contact: board\n      force: {normal: 10, ramp: 0.05}\n": ""},
+        {
+            board: "",
+            surfaces: "\n",
+            "      contact: board\n      tool_axis: {max_tilt: 15}             # the marker within 15 deg of the board's normal\n"
+            "      force: {normal: 10, ramp: 0.05}\n": "",
+        },
     )
     task, diagnostics = load_task(variant)
     assert task is not None, diagnostics

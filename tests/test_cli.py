@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import subprocess
@@ -114,10 +115,15 @@ def test_plan_reports_each_subproblem_and_its_stops():
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
     assert sum(line.startswith("subproblem ") for line in lines) == 3
-    stops = [line for line in lines if "stop(s) on the way" in line]
-    assert len(stops) == 3
-    # the first subproblem's branch stops to reconfigure before the lamp; its shortcut does not
-    assert stops[0].strip().startswith("0 stop(s)") and "the path follows it forward" in stops[0]
+    at = [k for k, line in enumerate(lines) if "stop(s) on the way" in line]
+    assert len(at) == 3
+    for k in at:
+        # each count is the number of stops listed under it; a branch the path was made from stopped no less often
+        count = int(lines[k].split()[0])
+        listed = itertools.takewhile(lambda line: line.startswith("    "), lines[k + 1 :])
+        assert count == len(list(listed))
+        if "the branch found had" in lines[k]:
+            assert int(lines[k].split("the branch found had ")[1].split(";")[0]) >= count
     assert lines[-1].startswith("dynamic planner, seed 0: plan found")
 
 

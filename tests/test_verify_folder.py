@@ -184,7 +184,7 @@ def _time_repeats(header, rows):
 def _remove_obstacle(folder: Path) -> None:
     edit_text(
         "task.yaml",
-        "    - name: lamp\n      cylinder: {radius: 0.06, length: 0.6}\n      pose: {xyz: [0.40, 0.05, 1.02]}\n",
+        "    - name: lamp\n      cylinder: {radius: 0.06, length: 0.6}\n      pose: {xyz: [0.40, 0.05, 0.965]}\n",
         "",
         rehashed=False,
     )(folder)

@@ -138,6 +138,9 @@ def shortcut(
     for stop in stops:
         s_stop = float(path.s[stop])
         leaf = leaf_of.get(s_stop)
+        if leaf is not None and leaf >= problem.n_leaves - 1:
+            segment = int(problem.segment[min(int(np.searchsorted(problem.grid, s_stop)), len(problem.segment) - 1)])
+            blocked.setdefault(s_stop, Rejection("path end", "", segment, float("nan")))
         if leaf is None or leaf >= problem.n_leaves - 1:
             continue
         own: Rejection | None = None

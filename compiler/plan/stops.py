@@ -57,6 +57,9 @@ class StopCause(Enum):
     SHARP_TURN = "sharp turn"
     #: A moving obstacle is in the way at the time the forward motion would pass.
     MOVING_OBSTACLE = "moving obstacle"
+    #: A reconfiguration where the last leaf begins: no stretch of path follows it to spread the motion over (a
+    #: cyclic task's joints brought back to their start configuration, at rest, before the end).
+    PATH_END = "no path left after it"
     #: The planner's paths are not refined (the method refines nothing).
     NOT_REFINED = "not refined"
     #: The forward motion failed for another reason (see the detail).
@@ -70,6 +73,7 @@ _CAUSES = {
     "holding torque": StopCause.HOLDING_TORQUE,
     "torque": StopCause.HOLDING_TORQUE,
     "sharp turn": StopCause.SHARP_TURN,
+    "path end": StopCause.PATH_END,
 }
 
 
