@@ -111,9 +111,10 @@ CONTACT_PENETRATION = 0.5e-3
 #: A contact counts as made while the force pressed on the surface is above this [N]: in the plan (f_d) as in
 #: `tcmpc simulate` (MuJoCo's normal force); 17 um into a board of 3e4 N/m.
 CONTACT_FORCE = 0.5
-#: Where the path arrives at a pressed surface, or leaves it, at zero force, the references stand this far off it
-#: [m] (along its normal) until the force builds up to CONTACT_FORCE: a controller tracking them within this along
-#: the normal touches the surface when the plan's force makes the contact, not on arriving. Measured in
+#: Where the path arrives at a pressed surface at zero force (and after a touch that did not close it), the
+#: references stand this far off it [m] (along its normal) until the force builds up to CONTACT_FORCE: a
+#: controller tracking them within this along the normal touches the surface when the plan's force makes the
+#: contact, not on arriving. Measured in
 #: simulation: 0.08 mm of tracking error along the normal on arriving at the whiteboard (nonsmooth example). It is
 #: faded in and closed no faster than the limits' share the time law leaves (`tcmpc.model.standoff`).
 REFERENCE_STANDOFF = 5e-4

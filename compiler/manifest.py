@@ -58,7 +58,7 @@ def _tool_speed(cell: Workcell, tr: Trajectory) -> dict:
 
 def references_record(cell: Workcell, tr: Trajectory) -> dict:
     """How the exported references differ from the task's path: offset into the pressed surfaces as deep as they
-    return f_d (the largest depth [m]), off them where the path arrives or leaves at zero force (the largest
+    return f_d (the largest depth [m]), off them where the path arrives at zero force (the largest
     stand-off [m]), and tau with the surfaces' Coulomb friction."""
     depth = depths(cell, tr)
     offset = np.linalg.norm(depth, axis=1)

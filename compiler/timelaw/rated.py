@@ -35,7 +35,7 @@ _NO_BOUND = 1e8
 #: IPOPT's iterations per solve: it converges in 30 to 80 on the examples; one that has not by far is restarted from
 #: a slower law (`piece`) rather than left to run on.
 MAX_ITERATIONS = 300
-#: IPOPT is given the optional constraints within this fraction of their bounds (`rate_limited_law`), at most
+#: IPOPT is given the optional constraints that reach this fraction of their bounds (`rate_limited_law`), at most
 #: MAX_ROUNDS times per law (the last with every constraint). Either changes the CPU time only, not the law.
 ACTIVE = 0.2
 MAX_ROUNDS = 6
@@ -247,11 +247,12 @@ def rate_limited_law(
     each grid point inside the times its configuration is free of the moving obstacles (`delay0` [s]: the wait
     before the piece to start IPOPT from).
 
-    The torques and jerks are mostly far from their limits: IPOPT is given those within ACTIVE of their bounds at
-    its start (and every acceleration and torque-rate bound), and the law it returns is checked against all of
-    them; those it exceeds, and those within ACTIVE of their bounds there, are added and IPOPT restarted from it,
-    until it holds every one. A law that holds every constraint and is optimal with some of them left out is
-    optimal with all of them: the law is the same, from a smaller problem.
+    The torques and jerks are mostly far from their limits: IPOPT is given those that reach ACTIVE of their bounds
+    at its start (and every acceleration and torque-rate bound), and the law it returns is checked against all of
+    them; those it exceeds, and those that reach ACTIVE of their bounds there, are added and IPOPT restarted from
+    it, until it holds every one (a reduced problem that IPOPT fails on is solved again in full). A law that holds
+    every constraint and is optimal with some of them left out is optimal with all of them: the law is the same,
+    from a smaller problem.
     """
     nq = dynamics.q_prime.shape[1]
     problem = _problem(dynamics.n, dynamics.A.shape[1], nq, windows is not None)
@@ -260,6 +261,7 @@ def rate_limited_law(
     scale = 1.0 / np.maximum(bounds, 1e-300)
     w = np.concatenate([x_warm, [delay0]]) if windows is not None else np.asarray(x_warm, dtype=float)
     chosen = ~problem.optional | (_ratios(problem, w, p, scale) >= ACTIVE)
+    start = w.copy()
     iterations, solve_time, build_time = 0, 0.0, 0.0
     for round_ in range(MAX_ROUNDS):
         if round_ == MAX_ROUNDS - 1:
@@ -272,7 +274,13 @@ def rate_limited_law(
         status = str(stats.get("return_status", "unknown"))
         iterations += int(stats.get("iter_count", 0))
         if not status_ok(status):
-            break
+            if chosen.all():
+                break
+            # A failed solve of the reduced problem is not the law's answer: the full problem is solved from the
+            # same start.
+            chosen[:] = True
+            w = start.copy()
+            continue
         ratio = _ratios(problem, w, p, scale)
         if not np.any(ratio[~chosen] > 1.0):
             break

@@ -228,8 +228,9 @@ def pressed_offset(task: tm.Task, segment: np.ndarray, force: np.ndarray, period
 def reference_offset(task: tm.Task, robot: Robot, tr: Trajectory, path: np.ndarray, shares: Shares) -> np.ndarray:
     """Where the reference's tip sits relative to the path [m], shape (n, 3): along each pressed surface's inward
     normal, as deep as the surface (k_s p + b_s p' = f) returns f_d's component along it (f_d / k_s at a steady
-    force), and off it where the path (points `path`, shape (n, 3)) arrives at it or leaves it at zero force, as
-    fast as the margin `shares` at the arrival's sample let the joints of the exported q move."""
+    force), and off it where the path (points `path`, shape (n, 3)) arrives at it at zero force (and after a touch
+    that did not close it), as fast as the margin `shares` at the arrival's sample let the joints of the exported q
+    move."""
     segment = tr.segment
     out = np.zeros((len(segment), 3))
     for surface, inward, pressed, depth in _pressings(task, segment, tr.force, tr.period):
