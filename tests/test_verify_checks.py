@@ -169,9 +169,26 @@ def test_clearance(smooth):
     assert " / " in failure.subject and 0 < failure.value <= 0.05 + 1e-9
 
 
+def _tilted_at(cell, tr, k, degrees):
+    """tr with sample k posed with the tip where it is and the tool's axis `degrees` [deg] from +x (the board's
+    inward normal), tilted towards -z."""
+    from tcmpc.model.tool_axis import solve_axis_ik
+
+    robot = cell.robot
+    a = np.radians(degrees)
+    q, error, _ = solve_axis_ik(
+        robot, ctx_tip(cell, tr, k), np.array([np.cos(a), 0.0, -np.sin(a)]), tr.q[k, robot.active_index]
+    )
+    assert error < 1e-9
+
+    def pose(value):
+        value[k, robot.active_index] = q
+
+    return tampered(tr, q=pose)
+
+
 def test_contact_depth(smooth):
     from tcmpc.constants import CONTACT_PENETRATION
-    from tcmpc.model.tool_axis import solve_axis_ik
 
     cell, tr = smooth
     result = check_contact_depth(check_context(cell, tr))
@@ -181,25 +198,13 @@ def test_contact_depth(smooth):
     # One contact sample posed with the tip where it is but the tool tilted 40 deg from the board's normal: its rim
     # goes into the board deeper than allowed, and the certificate fails the plan there.
     k = int(np.flatnonzero(tr.segment == 1)[len(np.flatnonzero(tr.segment == 1)) // 2])
-    robot = cell.robot
-    a = np.radians(40.0)
-    q, error, _ = solve_axis_ik(
-        robot, ctx_tip(cell, tr, k), np.array([np.cos(a), 0.0, -np.sin(a)]), tr.q[k, robot.active_index]
-    )
-    assert error < 1e-9
-
-    def pose(value):
-        value[k, robot.active_index] = q
-
-    bad = tampered(tr, q=pose)
+    bad = _tilted_at(cell, tr, k, 40.0)
     failure = only_failure(check_contact_depth(check_context(cell, bad)), "tool depth in the contact obstacle")
     assert failure.time == tr.t[k] and failure.value > CONTACT_PENETRATION and "whiteboard" in failure.subject
     assert any(f.requirement == "tool depth in the contact obstacle" for f in certify(cell, bad).failures)
 
 
 def test_tool_tilt(smooth):
-    from tcmpc.model.tool_axis import solve_axis_ik
-
     cell, tr = smooth
     result = check_tilt_bound(check_context(cell, tr))
     assert_passes(result)
@@ -210,17 +215,7 @@ def test_tool_tilt(smooth):
     # One sample of the contact posed with the tool's axis 20 deg from the board's normal: the check fails there.
     contact = np.flatnonzero(tr.segment == 1)
     k = int(contact[len(contact) // 3])
-    robot = cell.robot
-    a = np.radians(20.0)
-    q, error, _ = solve_axis_ik(
-        robot, ctx_tip(cell, tr, k), np.array([np.cos(a), 0.0, -np.sin(a)]), tr.q[k, robot.active_index]
-    )
-    assert error < 1e-9
-
-    def pose(value):
-        value[k, robot.active_index] = q
-
-    failure = only_failure(check_tilt_bound(check_context(cell, tampered(tr, q=pose))), "tool tilt")
+    failure = only_failure(check_tilt_bound(check_context(cell, _tilted_at(cell, tr, k, 20.0))), "tool tilt")
     assert failure.time == tr.t[k] and failure.value == pytest.approx(20.0, abs=1e-4)
     assert failure.limit == pytest.approx(15.0)
 

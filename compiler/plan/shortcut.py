@@ -138,10 +138,12 @@ def shortcut(
     for stop in stops:
         s_stop = float(path.s[stop])
         leaf = leaf_of.get(s_stop)
-        if leaf is not None and leaf >= problem.n_leaves - 1:
-            segment = int(problem.segment[min(int(np.searchsorted(problem.grid, s_stop)), len(problem.segment) - 1)])
-            blocked.setdefault(s_stop, Rejection("path end", "", segment, float("nan")))
-        if leaf is None or leaf >= problem.n_leaves - 1:
+        if leaf is None:
+            continue
+        if leaf >= problem.n_leaves - 1:
+            # No stretch of path follows it to spread the reconfiguration over.
+            g = int(np.clip(np.searchsorted(problem.grid, s_stop - 1e-12), 0, len(problem.segment) - 1))
+            blocked.setdefault(s_stop, Rejection("path end", "", int(problem.segment[g]), float("nan")))
             continue
         own: Rejection | None = None
         for lead in LEADS:
